@@ -9,10 +9,14 @@
 //!
 //! * [`types`], [`params`] — SI signal types shared by plant and controllers, and the paper's
 //!   parameter tables (Table 1, Table 2) as defaults.
+//! * [`arm_model`] — the arm's kinematics and inertia seen from its cylinders (mount geometry,
+//!   Lagrange dynamics, reflected inertia): one model, used by the plant with its true parameters
+//!   and by the controllers' equivalent mass with their nominal ones.
 //! * [`plant`] — the physics: two servo-valve/cylinder actuators (eq. 2) driving the 2-DOF arm,
 //!   with the `coupled` and `paper` load models. Knows nothing about control or FMI.
 //! * [`control`] — the four controllers behind one [`control::Controller`] trait. They see only
-//!   measurements, demands and *nominal* parameters, never the plant's true loads.
+//!   measurements, demands and *nominal* parameters, never the plant's true loads, and never
+//!   import the plant.
 //! * [`sim`] — the native closed loop (no FMI): demand cases, metrics, the results table.
 //! * [`fmi2`] — a model-agnostic FMI 2.0 Co-Simulation layer (ABI types, state machine, argument
 //!   checks, logging, FMU state, modelDescription generation). It never sees hydraulics.
@@ -22,6 +26,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
+pub mod arm_model;
 pub mod control;
 pub mod fmi2;
 pub mod fmu;

@@ -1,8 +1,9 @@
 //! Physics of the plant: equilibrium, leakage sag, energy, end stops, integrator convergence,
 //! geometry, and the paper model's load levels.
 
+use eha::arm_model::{Arm, ArmModel, MountGeometry};
 use eha::params::{ArmParams, HydraulicParams};
-use eha::plant::{Arm, LoadModel, MountGeometry, Plant, PlantConfig, State};
+use eha::plant::{LoadModel, Plant, PlantConfig, State};
 use eha::types::{restore_state, save_state, Demand, DemandCase, Vec2};
 
 const H: f64 = 1e-4; // 10 kHz communication step
@@ -176,7 +177,7 @@ fn energy_balance_of_the_unforced_coupled_arm() {
     x[6] = 0.0; // spools closed
     x[7] = 0.0;
     set_state(&mut p, &x);
-    let arm = *p.arm();
+    let arm = *p.arm_model().arm();
     let e0 = total_energy(&p, &arm);
     let ke0 = 0.5 * 300.0 * 0.06f64.powi(2);
     let (mut ymin, mut ymax) = (Vec2::repeat(1.0), Vec2::repeat(-1.0));
@@ -321,7 +322,7 @@ fn integrator_converges_at_fourth_order() {
 #[test]
 fn geometry_non_singular_between_stops() {
     let cfg = PlantConfig::default();
-    let arm = Arm::new(&cfg.arm);
+    let arm = ArmModel::new(&cfg.arm, &cfg.geometry);
     for i in 0..2 {
         let m = cfg.geometry.mounts[i];
         let lim = cfg.end_stops[i].limit;
@@ -343,7 +344,7 @@ fn geometry_non_singular_between_stops() {
     for a in -10..=10 {
         for b in -10..=10 {
             let y = Vec2::new(0.032 * a as f64 / 10.0, 0.032 * b as f64 / 10.0);
-            let m = eha::plant::reflected_inertia(&cfg.geometry, &arm, y);
+            let m = arm.reflected_inertia(&y);
             let det = m.determinant();
             assert!(m[(0, 0)] > 0.0 && det > 0.0);
             lo = lo.min(m[(1, 1)]);

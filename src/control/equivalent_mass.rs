@@ -18,15 +18,15 @@
 //! off-diagonal coupling `N_ij·ÿ_j`, the Coriolis and gravity loads and any model error, is left to
 //! the disturbance observer.
 //!
-//! The model uses nominal arm parameters and a nominal mount geometry of its own
-//! ([`ArmParams`], [`MountGeometry`]), never the plant's instance.
+//! N is computed by the shared arm model [`crate::arm_model::ArmModel`] (the same code as the
+//! plant's), built from nominal arm parameters and a nominal mount geometry of the controller's
+//! own ([`ArmParams`], [`MountGeometry`]), never from the plant's instance.
 
 use nalgebra::Matrix2;
 
 use super::nominal::NominalActuator;
+use crate::arm_model::{ArmModel, MountGeometry};
 use crate::params::ArmParams;
-use crate::plant::arm::Arm;
-use crate::plant::geometry::{MountGeometry, MountKernel};
 use crate::types::Vec2;
 
 /// The design-mass model (see the module docs). SI units.
@@ -64,53 +64,6 @@ impl EquivalentMass {
             arm_inertia_fraction: 1.0,
             ..Self::lumped()
         }
-    }
-
-    /// The cylinder-space inertia N(y) = R⁻¹·M(θ(y))·R⁻¹ (kg) at cylinder positions `y` (m).
-    pub fn reflected_inertia(&self, y: &Vec2) -> Matrix2<f64> {
-        let theta = self.geometry.joint_angles(*y);
-        let r = self.geometry.moment_arms(theta);
-        let m = Arm::new(&self.arm).mass_matrix(theta);
-        let inv_r = Vec2::new(1.0 / r[0], 1.0 / r[1]);
-        Matrix2::from_fn(|i, j| m[(i, j)] * inv_r[i] * inv_r[j])
-    }
-
-    /// The design masses m_model,i (kg) and the coupling-feed-forward inertia w_c·N_12(y) (kg) at
-    /// measured positions `y` (m). With w = w_c = 0 the geometry is not evaluated at all.
-    pub fn evaluate(&self, nominal: &[NominalActuator; 2], y: &Vec2) -> (Vec2, f64) {
-        self.mix(nominal, || self.reflected_inertia(y))
-    }
-
-    /// [`Self::evaluate`] with the reflected inertia from `n` (called only when needed).
-    #[inline]
-    fn mix(&self, nominal: &[NominalActuator; 2], n: impl FnOnce() -> Matrix2<f64>) -> (Vec2, f64) {
-        let lumped = Vec2::new(nominal[0].mass, nominal[1].mass);
-        let (w, wc) = (self.arm_inertia_fraction, self.coupling_feedforward);
-        if w == 0.0 && wc == 0.0 {
-            return (lumped, 0.0);
-        }
-        let n = n();
-        let eq = self.rod_mass + Vec2::new(n[(0, 0)], n[(1, 1)]);
-        (lumped * (1.0 - w) + eq * w, wc * n[(0, 1)])
-    }
-
-    /// The design masses m_model,i (kg) at measured positions `y` (m), given the lumped masses in
-    /// `nominal`. With w = 0 the geometry is not evaluated at all.
-    pub fn model_mass(&self, nominal: &[NominalActuator; 2], y: &Vec2) -> Vec2 {
-        self.mix_mass(nominal, || self.reflected_inertia(y))
-    }
-
-    /// [`Self::model_mass`] with the reflected inertia from `n` (called only when needed).
-    #[inline]
-    fn mix_mass(&self, nominal: &[NominalActuator; 2], n: impl FnOnce() -> Matrix2<f64>) -> Vec2 {
-        let lumped = Vec2::new(nominal[0].mass, nominal[1].mass);
-        let w = self.arm_inertia_fraction;
-        if w == 0.0 {
-            return lumped;
-        }
-        let n = n();
-        let eq = self.rod_mass + Vec2::new(n[(0, 0)], n[(1, 1)]);
-        lumped * (1.0 - w) + eq * w
     }
 
     /// Checks the model's parameters.
@@ -154,17 +107,13 @@ impl EquivalentMass {
     }
 }
 
-/// An [`EquivalentMass`] prepared for evaluation at every sample. [`EquivalentMass::evaluate`]
-/// goes through the joint angles (acos, sin, cos of each mount, sixteen transcendental calls per
-/// sample); this uses the plant's mount kernels instead, which get r_i and cos θ_i from the law of
-/// cosines with one square root per mount, the trigonometric functions of the parameters being
-/// computed once here. Same quantities, equal to rounding (see the test below); a controller
-/// builds it from its configuration and never changes it.
+/// An [`EquivalentMass`] prepared for evaluation at every sample: the parameters and the shared
+/// [`ArmModel`] built from its nominal arm and mounts. A controller builds it from its
+/// configuration and never changes it.
 #[derive(Clone, Copy, Debug)]
 pub struct MassModel {
     params: EquivalentMass,
-    mounts: [MountKernel; 2],
-    arm: Arm,
+    arm: ArmModel,
 }
 
 impl MassModel {
@@ -172,11 +121,7 @@ impl MassModel {
     pub fn new(params: EquivalentMass) -> Self {
         Self {
             params,
-            mounts: [
-                MountKernel::new(&params.geometry.mounts[0]),
-                MountKernel::new(&params.geometry.mounts[1]),
-            ],
-            arm: Arm::new(&params.arm),
+            arm: ArmModel::new(&params.arm, &params.geometry),
         }
     }
 
@@ -185,35 +130,43 @@ impl MassModel {
         &self.params
     }
 
-    /// [`EquivalentMass::reflected_inertia`].
+    /// The cylinder-space inertia N(y) = R⁻¹·M(θ(y))·R⁻¹ (kg) at cylinder positions `y` (m), of
+    /// the nominal arm on the nominal mounts.
     #[inline]
     pub fn reflected_inertia(&self, y: &Vec2) -> Matrix2<f64> {
-        let e0 = self.mounts[0].eval(y[0]);
-        let e1 = self.mounts[1].eval(y[1]);
-        let m = self
-            .arm
-            .terms_trig(
-                e0.cos_theta,
-                e0.sin_theta,
-                e1.cos_theta,
-                e1.sin_theta,
-                Vec2::zeros(),
-            )
-            .mass;
-        let inv_r = Vec2::new(1.0 / e0.r, 1.0 / e1.r);
-        Matrix2::from_fn(|i, j| m[(i, j)] * inv_r[i] * inv_r[j])
+        self.arm.reflected_inertia(y)
     }
 
-    /// [`EquivalentMass::evaluate`].
+    /// The design masses m_model,i (kg) and the coupling-feed-forward inertia w_c·N_12(y) (kg) at
+    /// measured positions `y` (m), given the lumped masses in `nominal`. With w = w_c = 0 the
+    /// geometry is not evaluated at all.
     #[inline]
     pub fn evaluate(&self, nominal: &[NominalActuator; 2], y: &Vec2) -> (Vec2, f64) {
-        self.params.mix(nominal, || self.reflected_inertia(y))
+        let lumped = Vec2::new(nominal[0].mass, nominal[1].mass);
+        let (w, wc) = (
+            self.params.arm_inertia_fraction,
+            self.params.coupling_feedforward,
+        );
+        if w == 0.0 && wc == 0.0 {
+            return (lumped, 0.0);
+        }
+        let n = self.reflected_inertia(y);
+        let eq = self.params.rod_mass + Vec2::new(n[(0, 0)], n[(1, 1)]);
+        (lumped * (1.0 - w) + eq * w, wc * n[(0, 1)])
     }
 
-    /// [`EquivalentMass::model_mass`].
+    /// The design masses m_model,i (kg) at measured positions `y` (m), given the lumped masses in
+    /// `nominal`. With w = 0 the geometry is not evaluated at all.
     #[inline]
     pub fn model_mass(&self, nominal: &[NominalActuator; 2], y: &Vec2) -> Vec2 {
-        self.params.mix_mass(nominal, || self.reflected_inertia(y))
+        let lumped = Vec2::new(nominal[0].mass, nominal[1].mass);
+        let w = self.params.arm_inertia_fraction;
+        if w == 0.0 {
+            return lumped;
+        }
+        let n = self.reflected_inertia(y);
+        let eq = self.params.rod_mass + Vec2::new(n[(0, 0)], n[(1, 1)]);
+        lumped * (1.0 - w) + eq * w
     }
 }
 
@@ -226,32 +179,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn mass_model_equals_the_joint_angle_evaluation() {
-        let nominal = [NominalActuator::paper(0), NominalActuator::paper(1)];
-        let mut p = EquivalentMass::coupled_arm();
-        p.coupling_feedforward = 0.5;
-        p.arm_inertia_fraction = 0.7;
-        let k = MassModel::new(p);
-        for i in -29..=29 {
-            for j in -29..=29 {
-                let y = Vec2::new(i as f64, j as f64) * 1e-3;
-                let (a, b) = (p.reflected_inertia(&y), k.reflected_inertia(&y));
-                assert!((a - b).amax() < 1e-9 * a.amax(), "y = {y}: {a} vs {b}");
-                let ((ma, na), (mb, nb)) = (p.evaluate(&nominal, &y), k.evaluate(&nominal, &y));
-                assert!((ma - mb).amax() < 1e-9 * ma.amax() && (na - nb).abs() < 1e-9 * a.amax());
-                assert_eq!(k.model_mass(&nominal, &y), mb);
-            }
-        }
-        let lumped = MassModel::new(EquivalentMass::lumped());
-        assert_eq!(
-            lumped.model_mass(&nominal, &Vec2::new(0.01, -0.02)),
-            Vec2::new(3.347, 1.498)
-        );
-    }
-
-    #[test]
     fn equivalent_mass_levels_and_lumped_limit() {
-        let e = EquivalentMass::coupled_arm();
+        let e = MassModel::new(EquivalentMass::coupled_arm());
         let nominal = [NominalActuator::paper(0), NominalActuator::paper(1)];
         let mid = e.model_mass(&nominal, &Vec2::zeros());
         // shoulder: M11 ≈ 0.49 kg·m² over r ≈ 40 mm squared; elbow: I2f = 0.045 kg·m² over r².
@@ -261,27 +190,39 @@ mod tests {
         let n_lo = e.reflected_inertia(&Vec2::new(0.0, -0.029))[(0, 1)];
         let n_hi = e.reflected_inertia(&Vec2::new(0.0, 0.029))[(0, 1)];
         assert!(n_lo * n_hi < 0.0, "{n_lo} {n_hi}");
-        let lumped = EquivalentMass::lumped().model_mass(&nominal, &Vec2::new(0.01, -0.02));
+        let lumped =
+            MassModel::new(EquivalentMass::lumped()).model_mass(&nominal, &Vec2::new(0.01, -0.02));
         assert_eq!(lumped, Vec2::new(3.347, 1.498));
     }
 
+    /// The weights mix the lumped and the equivalent mass linearly, and the coupling term is the
+    /// weighted off-diagonal of N; `model_mass` is `evaluate`'s first half.
     #[test]
-    fn nominal_model_equals_the_plants_reflected_inertia_with_default_parameters() {
-        let e = EquivalentMass::coupled_arm();
-        let plant = crate::plant::PlantConfig::default();
-        let arm = Arm::new(&plant.arm);
+    fn weights_mix_lumped_and_equivalent_mass() {
+        let nominal = [NominalActuator::paper(0), NominalActuator::paper(1)];
+        let mut p = EquivalentMass::coupled_arm();
+        p.coupling_feedforward = 0.5;
+        p.arm_inertia_fraction = 0.7;
+        let model = MassModel::new(p);
+        let full = MassModel::new(EquivalentMass::coupled_arm());
         for y in [
-            Vec2::new(-0.029, 0.029),
+            Vec2::new(-0.029, 0.02),
             Vec2::zeros(),
-            Vec2::new(0.02, -0.015),
+            Vec2::new(0.011, -0.027),
         ] {
-            let ours = e.reflected_inertia(&y);
-            let theirs = crate::plant::reflected_inertia(&plant.geometry, &arm, y);
+            let n = model.reflected_inertia(&y);
+            let (m, c) = model.evaluate(&nominal, &y);
+            let eq = full.model_mass(&nominal, &y);
+            let lumped = Vec2::new(nominal[0].mass, nominal[1].mass);
             assert!(
-                (ours - theirs).amax() < 1e-9 * theirs.amax(),
-                "{ours} vs {theirs}"
+                (m - (lumped * 0.3 + eq * 0.7)).amax() < 1e-12 * eq.amax(),
+                "{m} {eq}"
             );
+            assert!(
+                (eq - (p.rod_mass + Vec2::new(n[(0, 0)], n[(1, 1)]))).amax() < 1e-12 * eq.amax()
+            );
+            assert_eq!(c, 0.5 * n[(0, 1)]);
+            assert_eq!(model.model_mass(&nominal, &y), m);
         }
-        assert_eq!(e.rod_mass, plant.rod_mass);
     }
 }

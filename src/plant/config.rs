@@ -1,7 +1,7 @@
 //! Plant configuration: every parameter of the plant, its defaults (Table 1, Table 2, the
 //! documented mount) and the FMU-facing parameter table.
 
-use super::geometry::MountGeometry;
+use crate::arm_model::{ArmModel, MountGeometry};
 use crate::params::{table1, ArmParams, HydraulicParams};
 use crate::types::{ParamSpec, Vec2};
 
@@ -271,7 +271,7 @@ impl PlantConfig {
         let masses = match self.load_model {
             LoadModel::Paper => Vec2::new(self.arm.upper_arm_mass, self.arm.forearm_mass),
             LoadModel::Coupled => {
-                let arm = super::Arm::new(&self.arm);
+                let arm = ArmModel::new(&self.arm, &self.geometry);
                 let mut lo = f64::INFINITY;
                 for a in -4..=4 {
                     for b in -4..=4 {
@@ -279,7 +279,7 @@ impl PlantConfig {
                             self.end_stops[0].limit * f64::from(a) / 4.0,
                             self.end_stops[1].limit * f64::from(b) / 4.0,
                         );
-                        let m = super::reflected_inertia(&self.geometry, &arm, y)
+                        let m = arm.reflected_inertia(&y)
                             + nalgebra::Matrix2::from_diagonal(&self.rod_mass);
                         lo = lo.min(m.symmetric_eigenvalues().min());
                     }

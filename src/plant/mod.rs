@@ -25,7 +25,10 @@
 //! rod i measured against eq. (2)'s lumped-mass form, with m_i = Table 2's link mass — and the
 //! disturbance d_i = F_L,i/m_i (m/s²) that the paper's observers estimate. In the paper model
 //! F_L is exactly the applied load. Joint angles: θ1 absolute (upper arm from the horizontal),
-//! θ2 relative (forearm to upper arm), see [`geometry`].
+//! θ2 relative (forearm to upper arm), see [`crate::arm_model::geometry`].
+//!
+//! The arm's kinematics and inertia (mount geometry, M, C, G, their cylinder-space form) are
+//! [`crate::arm_model`], the same code the controllers' equivalent-mass model uses.
 //!
 //! Integration: classical RK4 with equal substeps of at most [`PlantConfig::internal_step`]
 //! inside each [`Plant::step`], the last landing exactly on t + h.
@@ -58,18 +61,14 @@
 //! ```
 
 pub mod actuator;
-pub mod arm;
 mod config;
-pub mod geometry;
 pub mod integrator;
 
-pub use arm::{Arm, ArmTerms};
 pub use config::{EndStop, LoadModel, PlantConfig, MIN_MOMENT_ARM_FRACTION};
-pub use geometry::{CylinderMount, MountGeometry};
 
+use crate::arm_model::{arm, ArmModel};
 use crate::types::{Demand, Measurement, Vec2, VisitState};
 use actuator::{end_stop_force, valve_flow, ActuatorKernel};
-use geometry::MountKernel;
 use nalgebra::{Matrix2, SVector};
 
 /// The plant's state vector: [y1, y2, v1, v2, pL1, pL2, xv1, xv2] (m, m/s, Pa, m).
@@ -137,8 +136,8 @@ struct Eval {
 pub struct Plant {
     cfg: PlantConfig,
     act: [ActuatorKernel; 2],
-    mounts: [MountKernel; 2],
-    arm: Arm,
+    /// The arm through the mounts, from the plant's (true) parameters.
+    arm: ArmModel,
     /// Lumped masses m_i of eq. (2) (Table 2's link masses), for the paper model and F_L.
     lumped: Vec2,
     initial: State,
@@ -163,15 +162,10 @@ impl Plant {
             ActuatorKernel::new(&cfg.hydraulics[0]),
             ActuatorKernel::new(&cfg.hydraulics[1]),
         ];
-        let mounts = [
-            MountKernel::new(&cfg.geometry.mounts[0]),
-            MountKernel::new(&cfg.geometry.mounts[1]),
-        ];
         let mut plant = Self {
             cfg,
             act,
-            mounts,
-            arm: Arm::new(&cfg.arm),
+            arm: ArmModel::new(&cfg.arm, &cfg.geometry),
             lumped: Vec2::new(cfg.arm.upper_arm_mass, cfg.arm.forearm_mass),
             initial: State::zeros(),
             initial_load: Vec2::zeros(),
@@ -253,8 +247,8 @@ impl Plant {
         self.hold_u
     }
 
-    /// The arm dynamics the plant uses.
-    pub fn arm(&self) -> &Arm {
+    /// The arm model (dynamics through the mounts) the plant uses.
+    pub fn arm_model(&self) -> &ArmModel {
         &self.arm
     }
 
@@ -329,30 +323,17 @@ impl Plant {
     /// The reflected arm inertia R⁻¹·M(θ)·R⁻¹ (kg) at cylinder positions `y` (m): the mass
     /// matrix the rods feel (without their own masses) in the coupled model.
     pub fn reflected_inertia(&self, y: Vec2) -> Matrix2<f64> {
-        reflected_inertia(&self.cfg.geometry, &self.arm, y)
+        self.arm.reflected_inertia(&y)
     }
 
     /// Paper model: the arm's Lagrange loads on the demanded motion, F_L = R⁻¹·τ_d (N). The
     /// demanded position is clamped into the end stops (the geometry is only defined there).
     fn paper_loads(&self, d: &Demand) -> Vec2 {
-        let mut e = [self.mounts[0].eval(0.0); 2];
-        let mut dth = Vec2::zeros();
-        let mut ddth = Vec2::zeros();
-        for i in 0..2 {
+        let y = Vec2::from_fn(|i, _| {
             let lim = self.cfg.end_stops[i].limit;
-            e[i] = self.mounts[i].eval(d.position[i].clamp(-lim, lim));
-            dth[i] = d.velocity[i] / e[i].r;
-            ddth[i] = (d.acceleration[i] - e[i].dr * dth[i] * dth[i]) / e[i].r;
-        }
-        let t = self.arm.terms_trig(
-            e[0].cos_theta,
-            e[0].sin_theta,
-            e[1].cos_theta,
-            e[1].sin_theta,
-            dth,
-        );
-        let tau = t.mass * ddth + t.coriolis + t.gravity;
-        Vec2::new(tau[0] / e[0].r, tau[1] / e[1].r)
+            d.position[i].clamp(-lim, lim)
+        });
+        self.arm.cylinder_forces(&y, &d.velocity, &d.acceleration)
     }
 
     /// The right-hand side of the plant at state `x` under voltage `u` and paper load `load`.
@@ -375,52 +356,19 @@ impl Plant {
         let acc = match self.cfg.load_model {
             LoadModel::Paper => (net - load).component_div(&self.lumped),
             LoadModel::Coupled => {
-                let e0 = self.mounts[0].eval(x[Y]);
-                let e1 = self.mounts[1].eval(x[Y + 1]);
-                let dth = Vec2::new(x[V] / e0.r, x[V + 1] / e1.r);
-                let t = self.arm.terms_trig(
-                    e0.cos_theta,
-                    e0.sin_theta,
-                    e1.cos_theta,
-                    e1.sin_theta,
-                    dth,
-                );
-                // R⁻¹·Ṙ·θ̇ with ṙ_i = (dr_i/dθ_i)·θ̇_i.
-                let q = Vec2::new(
-                    e0.dr * dth[0] * dth[0] / e0.r,
-                    e1.dr * dth[1] * dth[1] / e1.r,
-                );
-                let bias = t.coriolis + t.gravity - t.mass * q;
-                let (ir0, ir1) = (1.0 / e0.r, 1.0 / e1.r);
-                let m = &t.mass;
-                let mc = Matrix2::new(
-                    self.cfg.rod_mass[0] + m[(0, 0)] * ir0 * ir0,
-                    m[(0, 1)] * ir0 * ir1,
-                    m[(1, 0)] * ir0 * ir1,
-                    self.cfg.rod_mass[1] + m[(1, 1)] * ir1 * ir1,
-                );
-                arm::solve2(&mc, &(net - Vec2::new(bias[0] * ir0, bias[1] * ir1)))
+                let y = Vec2::new(x[Y], x[Y + 1]);
+                let v = Vec2::new(x[V], x[V + 1]);
+                let t = self.arm.cylinder_terms(&y, &v);
+                let mut mass = t.inertia;
+                mass[(0, 0)] += self.cfg.rod_mass[0];
+                mass[(1, 1)] += self.cfg.rod_mass[1];
+                arm::solve2(&mass, &(net - t.bias))
             }
         };
         dx[V] = acc[0];
         dx[V + 1] = acc[1];
         Eval { dx, acc, net, stop }
     }
-}
-
-/// The reflected arm inertia R⁻¹·M(θ)·R⁻¹ (kg) at cylinder positions `y` (m), θ = θ(y) through
-/// `geometry`. Its diagonal plus the rod masses is the equivalent mass each cylinder drives
-/// (paper-notes item 6); it varies several-fold over the stroke.
-pub fn reflected_inertia(geometry: &MountGeometry, arm: &Arm, y: Vec2) -> Matrix2<f64> {
-    let th = geometry.joint_angles(y);
-    let r = geometry.moment_arms(th);
-    let m = arm.mass_matrix(th);
-    Matrix2::new(
-        m[(0, 0)] / (r[0] * r[0]),
-        m[(0, 1)] / (r[0] * r[1]),
-        m[(1, 0)] / (r[0] * r[1]),
-        m[(1, 1)] / (r[1] * r[1]),
-    )
 }
 
 impl VisitState for Plant {

@@ -217,12 +217,6 @@ impl MountGeometry {
         )
     }
 
-    /// Moment-arm rates ṙ_i = (dr_i/dθ_i)·θ̇_i (m/s) at joint angles `theta` (rad) and rates
-    /// `theta_dot` (rad/s).
-    pub fn moment_arm_rates(&self, theta: Vec2, theta_dot: Vec2) -> Vec2 {
-        self.moment_arm_slopes(theta).component_mul(&theta_dot)
-    }
-
     /// Joint rates θ̇ = R⁻¹·ẏ (rad/s) at cylinder positions `y` (m) and velocities `v` (m/s).
     pub fn joint_rates(&self, y: Vec2, v: Vec2) -> Vec2 {
         let r = self.moment_arms(self.joint_angles(y));
