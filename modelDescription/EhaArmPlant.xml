@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaArmPlant"
-  guid="{ba4c280f-86d3-d2a0-f1b2-17a33316227d}"
+  guid="{19a0c1e2-892b-9229-8317-d6b22bd9ec91}"
   description="2-DOF arm driven by two electro-hydraulic servo actuators (Guo et al., ISA Transactions 2017, eq. 1-2, Tables 1-2), coupled or paper load model"
   author="eha contributors"
   version="0.1.0"
@@ -367,11 +367,11 @@
     <ScalarVariable
       name="leakage_coefficient1"
       valueReference="29"
-      description="Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 (actuator 1)"
+      description="Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 m3/(s.Pa) (actuator 1)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m3/(s.Pa)" min="0" max="1e-8" start="2.5e-11"/>
+      <Real unit="m3/(s.Pa)" min="0" max="1e-9" start="2.5e-11"/>
     </ScalarVariable>
     <!-- index="31" -->
     <ScalarVariable
@@ -417,7 +417,7 @@
     <ScalarVariable
       name="rated_flow1"
       valueReference="34"
-      description="Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop; default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (paper&apos;s printed g_i2) (actuator 1)"
+      description="Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop, which sets k_q of eq. (2); default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (the paper&apos;s printed g_i2) (actuator 1)"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -487,11 +487,11 @@
     <ScalarVariable
       name="leakage_coefficient2"
       valueReference="41"
-      description="Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 (actuator 2)"
+      description="Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 m3/(s.Pa) (actuator 2)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m3/(s.Pa)" min="0" max="1e-8" start="2.5e-11"/>
+      <Real unit="m3/(s.Pa)" min="0" max="1e-9" start="2.5e-11"/>
     </ScalarVariable>
     <!-- index="43" -->
     <ScalarVariable
@@ -537,7 +537,7 @@
     <ScalarVariable
       name="rated_flow2"
       valueReference="46"
-      description="Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop; default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (paper&apos;s printed g_i2) (actuator 2)"
+      description="Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop, which sets k_q of eq. (2); default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (the paper&apos;s printed g_i2) (actuator 2)"
       causality="parameter"
       variability="fixed"
       initial="exact">

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{b963802b-9945-e30e-9c03-b7646c26a3b1}"
+  guid="{b3b35516-0377-cf90-03af-a2fc48681fed}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -733,17 +733,17 @@
     <ScalarVariable
       name="supply_pressure1"
       valueReference="63"
-      description="Nominal supply pressure p_s of actuator 1, eq. (2), (16); Table 1: 40 bar"
+      description="Supply pressure p_s, eq. (2); Table 1: 40 bar (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="Pa" min="1e5" max="1e8" start="4e6"/>
+      <Real unit="Pa" min="1e5" max="5e7" start="4e6"/>
     </ScalarVariable>
     <!-- index="65" -->
     <ScalarVariable
       name="piston_area1"
       valueReference="64"
-      description="Nominal piston area A_p of actuator 1, eq. (2), (15); Table 1: 4.91 cm2"
+      description="Piston area A_p, eq. (2); Table 1: 4.91 cm2 (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -753,7 +753,7 @@
     <ScalarVariable
       name="half_volume1"
       valueReference="65"
-      description="Nominal cylinder half volume V_t of actuator 1, eq. (2), (16); Table 1"
+      description="Half volume of the cylinder V_t in 4*beta_e/V_t, eq. (2); Table 1: 8.74e-5 m3 (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -763,37 +763,37 @@
     <ScalarVariable
       name="bulk_modulus1"
       valueReference="66"
-      description="Nominal effective bulk modulus beta_e of actuator 1, eq. (2), (16); Table 1: 7e8 Pa"
+      description="Effective bulk modulus beta_e, eq. (2); Table 1: 7e8 Pa (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="Pa" min="1e6" max="1e11" start="7e8"/>
+      <Real unit="Pa" min="1e6" max="1e10" start="7e8"/>
     </ScalarVariable>
     <!-- index="68" -->
     <ScalarVariable
       name="leakage_coefficient1"
       valueReference="67"
-      description="Nominal total leakage coefficient C_tl of actuator 1, eq. (2), (16); Table 1"
+      description="Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 m3/(s.Pa) (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m3/(s.Pa)" min="0" max="1e-6" start="2.5e-11"/>
+      <Real unit="m3/(s.Pa)" min="0" max="1e-9" start="2.5e-11"/>
     </ScalarVariable>
     <!-- index="69" -->
     <ScalarVariable
       name="viscous_damping1"
       valueReference="68"
-      description="Nominal viscous damping b of actuator 1, eq. (2), (15); Table 1: 2200 N.s/m"
+      description="Viscous damping b, eq. (2); Table 1: 2200 N.s/m (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="N.s/m" min="0" max="1e7" start="2200"/>
+      <Real unit="N.s/m" min="0" max="1e6" start="2200"/>
     </ScalarVariable>
     <!-- index="70" -->
     <ScalarVariable
       name="load_stiffness1"
       valueReference="69"
-      description="Nominal load spring constant K of actuator 1, eq. (2), (15); Table 1: 0"
+      description="Load spring constant K, eq. (2); Table 1: 0 (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -803,7 +803,7 @@
     <ScalarVariable
       name="valve_gain1"
       valueReference="70"
-      description="Nominal servo-valve gain K_sv of actuator 1 (spool travel per volt), eq. (2), (16); Table 1: 5e-4 m/V"
+      description="Servo-valve gain K_sv (spool travel per volt, counted once), eq. (2); Table 1: 5e-4 m/V (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -813,7 +813,7 @@
     <ScalarVariable
       name="valve_time_constant1"
       valueReference="71"
-      description="Nominal servo-valve time constant T_sv of actuator 1, eq. (2), (16); Table 1: 10 ms"
+      description="Servo-valve time constant T_sv, eq. (2); Table 1: 10 ms (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -823,47 +823,47 @@
     <ScalarVariable
       name="rated_flow1"
       valueReference="72"
-      description="Nominal rated valve flow Q_N of actuator 1 at rated_voltage and rated_pressure_drop; sets the flow coefficient of g_i2, eq. (16)"
+      description="Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop, which sets k_q of eq. (2); default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (the paper&apos;s printed g_i2) (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m3/s" min="1e-7" max="1" start="1.7505882352941178e-4"/>
+      <Real unit="m3/s" min="1e-7" max="0.1" start="1.7505882352941178e-4"/>
     </ScalarVariable>
     <!-- index="74" -->
     <ScalarVariable
       name="rated_pressure_drop1"
       valueReference="73"
-      description="Pressure drop at which rated_flow1 is rated"
+      description="Pressure drop at which rated_flow is rated; default 40 bar (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="Pa" min="1e4" max="1e8" start="4e6"/>
+      <Real unit="Pa" min="1e4" max="5e7" start="4e6"/>
     </ScalarVariable>
     <!-- index="75" -->
     <ScalarVariable
       name="rated_voltage1"
       valueReference="74"
-      description="Valve voltage at which rated_flow1 is rated"
+      description="Valve voltage at which rated_flow is rated; default u_max = 10 V (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="V" min="1e-3" max="1e3" start="10"/>
+      <Real unit="V" min="0.1" max="100" start="10"/>
     </ScalarVariable>
     <!-- index="76" -->
     <ScalarVariable
       name="supply_pressure2"
       valueReference="75"
-      description="Nominal supply pressure p_s of actuator 2, eq. (2), (16); Table 1: 40 bar"
+      description="Supply pressure p_s, eq. (2); Table 1: 40 bar (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="Pa" min="1e5" max="1e8" start="4e6"/>
+      <Real unit="Pa" min="1e5" max="5e7" start="4e6"/>
     </ScalarVariable>
     <!-- index="77" -->
     <ScalarVariable
       name="piston_area2"
       valueReference="76"
-      description="Nominal piston area A_p of actuator 2, eq. (2), (15); Table 1: 4.91 cm2"
+      description="Piston area A_p, eq. (2); Table 1: 4.91 cm2 (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -873,7 +873,7 @@
     <ScalarVariable
       name="half_volume2"
       valueReference="77"
-      description="Nominal cylinder half volume V_t of actuator 2, eq. (2), (16); Table 1"
+      description="Half volume of the cylinder V_t in 4*beta_e/V_t, eq. (2); Table 1: 8.74e-5 m3 (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -883,37 +883,37 @@
     <ScalarVariable
       name="bulk_modulus2"
       valueReference="78"
-      description="Nominal effective bulk modulus beta_e of actuator 2, eq. (2), (16); Table 1: 7e8 Pa"
+      description="Effective bulk modulus beta_e, eq. (2); Table 1: 7e8 Pa (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="Pa" min="1e6" max="1e11" start="7e8"/>
+      <Real unit="Pa" min="1e6" max="1e10" start="7e8"/>
     </ScalarVariable>
     <!-- index="80" -->
     <ScalarVariable
       name="leakage_coefficient2"
       valueReference="79"
-      description="Nominal total leakage coefficient C_tl of actuator 2, eq. (2), (16); Table 1"
+      description="Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 m3/(s.Pa) (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m3/(s.Pa)" min="0" max="1e-6" start="2.5e-11"/>
+      <Real unit="m3/(s.Pa)" min="0" max="1e-9" start="2.5e-11"/>
     </ScalarVariable>
     <!-- index="81" -->
     <ScalarVariable
       name="viscous_damping2"
       valueReference="80"
-      description="Nominal viscous damping b of actuator 2, eq. (2), (15); Table 1: 2200 N.s/m"
+      description="Viscous damping b, eq. (2); Table 1: 2200 N.s/m (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="N.s/m" min="0" max="1e7" start="2200"/>
+      <Real unit="N.s/m" min="0" max="1e6" start="2200"/>
     </ScalarVariable>
     <!-- index="82" -->
     <ScalarVariable
       name="load_stiffness2"
       valueReference="81"
-      description="Nominal load spring constant K of actuator 2, eq. (2), (15); Table 1: 0"
+      description="Load spring constant K, eq. (2); Table 1: 0 (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -923,7 +923,7 @@
     <ScalarVariable
       name="valve_gain2"
       valueReference="82"
-      description="Nominal servo-valve gain K_sv of actuator 2 (spool travel per volt), eq. (2), (16); Table 1: 5e-4 m/V"
+      description="Servo-valve gain K_sv (spool travel per volt, counted once), eq. (2); Table 1: 5e-4 m/V (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -933,7 +933,7 @@
     <ScalarVariable
       name="valve_time_constant2"
       valueReference="83"
-      description="Nominal servo-valve time constant T_sv of actuator 2, eq. (2), (16); Table 1: 10 ms"
+      description="Servo-valve time constant T_sv, eq. (2); Table 1: 10 ms (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -943,31 +943,31 @@
     <ScalarVariable
       name="rated_flow2"
       valueReference="84"
-      description="Nominal rated valve flow Q_N of actuator 2 at rated_voltage and rated_pressure_drop; sets the flow coefficient of g_i2, eq. (16)"
+      description="Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop, which sets k_q of eq. (2); default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (the paper&apos;s printed g_i2) (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m3/s" min="1e-7" max="1" start="1.7505882352941178e-4"/>
+      <Real unit="m3/s" min="1e-7" max="0.1" start="1.7505882352941178e-4"/>
     </ScalarVariable>
     <!-- index="86" -->
     <ScalarVariable
       name="rated_pressure_drop2"
       valueReference="85"
-      description="Pressure drop at which rated_flow2 is rated"
+      description="Pressure drop at which rated_flow is rated; default 40 bar (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="Pa" min="1e4" max="1e8" start="4e6"/>
+      <Real unit="Pa" min="1e4" max="5e7" start="4e6"/>
     </ScalarVariable>
     <!-- index="87" -->
     <ScalarVariable
       name="rated_voltage2"
       valueReference="86"
-      description="Valve voltage at which rated_flow2 is rated"
+      description="Valve voltage at which rated_flow is rated; default u_max = 10 V (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="V" min="1e-3" max="1e3" start="10"/>
+      <Real unit="V" min="0.1" max="100" start="10"/>
     </ScalarVariable>
     <!-- index="88" -->
     <ScalarVariable

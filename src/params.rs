@@ -96,6 +96,82 @@ impl HydraulicParams {
     }
 }
 
+/// Legal ranges (inclusive, SI) of the hydraulic parameters: one set for the plant and for the
+/// controllers' nominal model, so that any actuator the plant accepts can be described to the
+/// controller and vice versa. Each range holds Table 1's value with at least a factor 2 either side
+/// (the robustness envelope varies parameters by ×0.5…2 at most) and stops where the number no
+/// longer describes a working servo-valve/cylinder actuator.
+pub mod hydraulic_ranges {
+    /// p_s (Pa): 1 bar … 500 bar. Industrial hydraulics stop at 350–420 bar; Table 1: 40 bar.
+    pub const SUPPLY_PRESSURE: (f64, f64) = (1e5, 5e7);
+    /// A_p (m²): 1 mm² … 0.1 m² (a 357 mm bore). Table 1: 4.91 cm².
+    pub const PISTON_AREA: (f64, f64) = (1e-6, 0.1);
+    /// V_t (m³): 0.01 cm³ … 100 l. Table 1: 8.74e-5 m³.
+    pub const HALF_VOLUME: (f64, f64) = (1e-8, 0.1);
+    /// β_e (Pa): from heavily aerated oil to several times stiff mineral oil (~1.8e9 Pa), which
+    /// covers water-glycol and a rigid-line idealisation. Table 1: 7e8 Pa.
+    pub const BULK_MODULUS: (f64, f64) = (1e6, 1e10);
+    /// C_tl (m³/(s·Pa)): 0 … 40× Table 1's 2.5e-11. At the top the leakage at 40 bar is
+    /// 240 l/min, twenty times the valve's rated 10.5 l/min: beyond that the cylinder is a
+    /// bypass, not an actuator. (The controller used to accept 1e-6, i.e. 240 000 l/min.)
+    pub const LEAKAGE_COEFFICIENT: (f64, f64) = (0.0, 1e-9);
+    /// b (N·s/m): 0 … 450× Table 1's 2200; at the top 2 mm/s already costs the actuator's whole
+    /// force A_p·p_s ≈ 1964 N.
+    pub const VISCOUS_DAMPING: (f64, f64) = (0.0, 1e6);
+    /// K (N/m): 0 (Table 1) … a stiffness of the order of an end stop's.
+    pub const LOAD_STIFFNESS: (f64, f64) = (0.0, 1e9);
+    /// K_sv (m/V): 0.1 µm/V … 0.1 m/V. Table 1: 5e-4 m/V.
+    pub const VALVE_GAIN: (f64, f64) = (1e-7, 0.1);
+    /// T_sv (s): 10 µs … 1 s. Table 1: 10 ms.
+    pub const VALVE_TIME_CONSTANT: (f64, f64) = (1e-5, 1.0);
+    /// Q_N (m³/s): 6 ml/min … 6000 l/min, the largest valves built. Default 1.75e-4 m³/s.
+    pub const RATED_FLOW: (f64, f64) = (1e-7, 0.1);
+    /// Δp_N (Pa): 0.1 bar … the top supply pressure. Default 40 bar.
+    pub const RATED_PRESSURE_DROP: (f64, f64) = (1e4, 5e7);
+    /// u_N (V): 0.1 V … 100 V. Default 10 V.
+    pub const RATED_VOLTAGE: (f64, f64) = (0.1, 100.0);
+}
+
+/// One entry of [`hydraulic_parameters!`]: `($config, [path to the HydraulicParams], field,
+/// name stem, unit, description, range, actuator number, note)`.
+macro_rules! hydraulic_parameter {
+    ($config:ty, [$($path:tt)+], $field:ident, $stem:literal, $unit:literal, $desc:literal, $range:ident, $n:literal, $note:literal) => {
+        $crate::types::ParamSpec::<$config> {
+            name: concat!($stem, $n),
+            unit: $unit,
+            description: concat!($desc, " (actuator ", $n, ")", $note),
+            min: $crate::params::hydraulic_ranges::$range.0,
+            max: $crate::params::hydraulic_ranges::$range.1,
+            get: |c: &$config| c.$($path)+.$field,
+            set: |c: &mut $config, v: f64| c.$($path)+.$field = v,
+        }
+    };
+}
+
+/// The hydraulic parameter catalogue: the twelve [`HydraulicParams`] of actuator `$n` ("1" or
+/// "2") as FMU parameters of configuration type `$config`, whose `HydraulicParams` sits at
+/// `c.$path`. Names, units, descriptions and [`hydraulic_ranges`] are written here once, for the
+/// plant and the controller alike; `$note` is appended to each description.
+macro_rules! hydraulic_parameters {
+    ($config:ty, $n:literal, $note:literal, $($path:tt)+) => {
+        [
+            $crate::params::hydraulic_parameter!($config, [$($path)+], supply_pressure, "supply_pressure", "Pa", "Supply pressure p_s, eq. (2); Table 1: 40 bar", SUPPLY_PRESSURE, $n, $note),
+            $crate::params::hydraulic_parameter!($config, [$($path)+], piston_area, "piston_area", "m2", "Piston area A_p, eq. (2); Table 1: 4.91 cm2", PISTON_AREA, $n, $note),
+            $crate::params::hydraulic_parameter!($config, [$($path)+], half_volume, "half_volume", "m3", "Half volume of the cylinder V_t in 4*beta_e/V_t, eq. (2); Table 1: 8.74e-5 m3", HALF_VOLUME, $n, $note),
+            $crate::params::hydraulic_parameter!($config, [$($path)+], bulk_modulus, "bulk_modulus", "Pa", "Effective bulk modulus beta_e, eq. (2); Table 1: 7e8 Pa", BULK_MODULUS, $n, $note),
+            $crate::params::hydraulic_parameter!($config, [$($path)+], leakage_coefficient, "leakage_coefficient", "m3/(s.Pa)", "Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 m3/(s.Pa)", LEAKAGE_COEFFICIENT, $n, $note),
+            $crate::params::hydraulic_parameter!($config, [$($path)+], viscous_damping, "viscous_damping", "N.s/m", "Viscous damping b, eq. (2); Table 1: 2200 N.s/m", VISCOUS_DAMPING, $n, $note),
+            $crate::params::hydraulic_parameter!($config, [$($path)+], load_stiffness, "load_stiffness", "N/m", "Load spring constant K, eq. (2); Table 1: 0", LOAD_STIFFNESS, $n, $note),
+            $crate::params::hydraulic_parameter!($config, [$($path)+], valve_gain, "valve_gain", "m/V", "Servo-valve gain K_sv (spool travel per volt, counted once), eq. (2); Table 1: 5e-4 m/V", VALVE_GAIN, $n, $note),
+            $crate::params::hydraulic_parameter!($config, [$($path)+], valve_time_constant, "valve_time_constant", "s", "Servo-valve time constant T_sv, eq. (2); Table 1: 10 ms", VALVE_TIME_CONSTANT, $n, $note),
+            $crate::params::hydraulic_parameter!($config, [$($path)+], rated_flow, "rated_flow", "m3/s", "Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop, which sets k_q of eq. (2); default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (the paper's printed g_i2)", RATED_FLOW, $n, $note),
+            $crate::params::hydraulic_parameter!($config, [$($path)+], rated_pressure_drop, "rated_pressure_drop", "Pa", "Pressure drop at which rated_flow is rated; default 40 bar", RATED_PRESSURE_DROP, $n, $note),
+            $crate::params::hydraulic_parameter!($config, [$($path)+], rated_voltage, "rated_voltage", "V", "Valve voltage at which rated_flow is rated; default u_max = 10 V", RATED_VOLTAGE, $n, $note),
+        ]
+    };
+}
+pub(crate) use {hydraulic_parameter, hydraulic_parameters};
+
 /// Mechanical parameters of the 2-DOF arm (Table 2), SI units.
 ///
 /// Table 2 is garbled in the text dump; the pairing adopted (consistent with the inertias being
@@ -147,6 +223,35 @@ impl Default for ArmParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The catalogue's ranges hold every Table 1 default with the robustness envelope's factors
+    /// (×0.5…2) to spare, and each entry reads and writes its own field.
+    #[test]
+    fn hydraulic_catalogue_holds_the_envelope_around_table1() {
+        struct One(HydraulicParams);
+        let table: [crate::types::ParamSpec<One>; 12] = hydraulic_parameters!(One, "1", "", 0);
+        let defaults = One(HydraulicParams::default());
+        let mut names = std::collections::HashSet::new();
+        for (k, p) in table.iter().enumerate() {
+            assert!(p.name.ends_with('1') && names.insert(p.name), "{}", p.name);
+            let v = (p.get)(&defaults);
+            assert!(
+                p.min <= 0.5 * v && 2.0 * v <= p.max,
+                "{}: {v} in [{}, {}]",
+                p.name,
+                p.min,
+                p.max
+            );
+            let mut c = One(HydraulicParams::default());
+            (p.set)(&mut c, 1000.0 + k as f64);
+            assert_eq!((p.get)(&c), 1000.0 + k as f64, "{}", p.name);
+            let changed = table
+                .iter()
+                .filter(|q| (q.get)(&c) != (q.get)(&defaults))
+                .count();
+            assert_eq!(changed, 1, "{} writes one field", p.name);
+        }
+    }
 
     #[test]
     fn default_flow_gain_is_the_papers_printed_formula() {

@@ -165,6 +165,26 @@ impl<C> Clone for ParamSpec<C> {
 }
 impl<C> Copy for ParamSpec<C> {}
 
+/// Joins two parameter tables at compile time (`N` must be `A + B`): tables built from shared
+/// catalogues (e.g. [`crate::params::hydraulic_ranges`]) are assembled from arrays.
+pub const fn concat_params<C, const A: usize, const B: usize, const N: usize>(
+    a: [ParamSpec<C>; A],
+    b: [ParamSpec<C>; B],
+) -> [ParamSpec<C>; N] {
+    assert!(A + B == N && A > 0);
+    let mut out = [a[0]; N];
+    let mut i = 0;
+    while i < A {
+        out[i] = a[i];
+        i += 1;
+    }
+    while i < N {
+        out[i] = b[i - A];
+        i += 1;
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -26,8 +26,9 @@ use super::reference_filter::CommandFilterParams;
 use super::theorem2;
 use super::velocity_estimator::VelocityEstimatorParams;
 use super::{ControllerKind, DerivativeMethod, Preset, ReferenceSource, VelocitySource};
+use crate::params::hydraulic_parameters;
 use crate::params::table1;
-use crate::types::ParamSpec;
+use crate::types::{concat_params, ParamSpec};
 
 /// Every setting of the controllers (SI units unless stated).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -241,44 +242,6 @@ macro_rules! p {
     };
 }
 
-/// The hydraulic parameters of nominal actuator `$i` (0/1) with FMU names suffixed `$s`.
-macro_rules! hydraulics {
-    ($i:tt, $s:literal) => {
-        [
-            p!(concat!("supply_pressure", $s), "Pa", concat!("Nominal supply pressure p_s of actuator ", $s, ", eq. (2), (16); Table 1: 40 bar"), 1e5, 1e8, nominal[$i].hydraulics.supply_pressure),
-            p!(concat!("piston_area", $s), "m2", concat!("Nominal piston area A_p of actuator ", $s, ", eq. (2), (15); Table 1: 4.91 cm2"), 1e-6, 1e-1, nominal[$i].hydraulics.piston_area),
-            p!(concat!("half_volume", $s), "m3", concat!("Nominal cylinder half volume V_t of actuator ", $s, ", eq. (2), (16); Table 1"), 1e-8, 1e-1, nominal[$i].hydraulics.half_volume),
-            p!(concat!("bulk_modulus", $s), "Pa", concat!("Nominal effective bulk modulus beta_e of actuator ", $s, ", eq. (2), (16); Table 1: 7e8 Pa"), 1e6, 1e11, nominal[$i].hydraulics.bulk_modulus),
-            p!(concat!("leakage_coefficient", $s), "m3/(s.Pa)", concat!("Nominal total leakage coefficient C_tl of actuator ", $s, ", eq. (2), (16); Table 1"), 0.0, 1e-6, nominal[$i].hydraulics.leakage_coefficient),
-            p!(concat!("viscous_damping", $s), "N.s/m", concat!("Nominal viscous damping b of actuator ", $s, ", eq. (2), (15); Table 1: 2200 N.s/m"), 0.0, 1e7, nominal[$i].hydraulics.viscous_damping),
-            p!(concat!("load_stiffness", $s), "N/m", concat!("Nominal load spring constant K of actuator ", $s, ", eq. (2), (15); Table 1: 0"), 0.0, 1e9, nominal[$i].hydraulics.load_stiffness),
-            p!(concat!("valve_gain", $s), "m/V", concat!("Nominal servo-valve gain K_sv of actuator ", $s, " (spool travel per volt), eq. (2), (16); Table 1: 5e-4 m/V"), 1e-7, 1e-1, nominal[$i].hydraulics.valve_gain),
-            p!(concat!("valve_time_constant", $s), "s", concat!("Nominal servo-valve time constant T_sv of actuator ", $s, ", eq. (2), (16); Table 1: 10 ms"), 1e-5, 1.0, nominal[$i].hydraulics.valve_time_constant),
-            p!(concat!("rated_flow", $s), "m3/s", concat!("Nominal rated valve flow Q_N of actuator ", $s, " at rated_voltage and rated_pressure_drop; sets the flow coefficient of g_i2, eq. (16)"), 1e-7, 1.0, nominal[$i].hydraulics.rated_flow),
-            p!(concat!("rated_pressure_drop", $s), "Pa", concat!("Pressure drop at which rated_flow", $s, " is rated"), 1e4, 1e8, nominal[$i].hydraulics.rated_pressure_drop),
-            p!(concat!("rated_voltage", $s), "V", concat!("Valve voltage at which rated_flow", $s, " is rated"), 1e-3, 1e3, nominal[$i].hydraulics.rated_voltage),
-        ]
-    };
-}
-
-const fn concat_params<const A: usize, const B: usize, const N: usize>(
-    a: [ParamSpec<ControllerConfig>; A],
-    b: [ParamSpec<ControllerConfig>; B],
-) -> [ParamSpec<ControllerConfig>; N] {
-    assert!(A + B == N);
-    let mut out = [a[0]; N];
-    let mut i = 0;
-    while i < A {
-        out[i] = a[i];
-        i += 1;
-    }
-    while i < N {
-        out[i] = b[i - A];
-        i += 1;
-    }
-    out
-}
-
 const GENERAL: [ParamSpec<ControllerConfig>; 30] = [
     p!("u_max", "V", "Valve voltage saturation u_max (Table 1: 10 V)", 1e-3, 1e3, u_max),
     p!("k11", "1/s", "Backstepping gain k_11 of actuator 1, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[0][0]),
@@ -350,12 +313,23 @@ const OTHERS: [ParamSpec<ControllerConfig>; 24] = [
     p!("velocity_estimator_model_weight", "1", "Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator: 0 kinematic from position only, 1 model-aided", 0.0, 1.0, velocity_estimator_model_weight),
 ];
 
-const HYD1: [ParamSpec<ControllerConfig>; 12] = hydraulics!(0, "1");
-const HYD2: [ParamSpec<ControllerConfig>; 12] = hydraulics!(1, "2");
+// The nominal hydraulics: the catalogue shared with the plant (names, units, ranges).
+const HYD1: [ParamSpec<ControllerConfig>; 12] = hydraulic_parameters!(
+    ControllerConfig,
+    "1",
+    "; nominal value used by the controller, eq. (15), (16)",
+    nominal[0].hydraulics
+);
+const HYD2: [ParamSpec<ControllerConfig>; 12] = hydraulic_parameters!(
+    ControllerConfig,
+    "2",
+    "; nominal value used by the controller, eq. (15), (16)",
+    nominal[1].hydraulics
+);
 const MINE_A: [ParamSpec<ControllerConfig>; 38] = concat_params(GENERAL, GEOMETRY);
 const MINE_B: [ParamSpec<ControllerConfig>; 24] = concat_params(HYD1, HYD2);
 const MINE: [ParamSpec<ControllerConfig>; 62] = concat_params(MINE_A, MINE_B);
-static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<62, 24, 86>(MINE, OTHERS);
+static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 24, 86>(MINE, OTHERS);
 
 #[cfg(test)]
 mod tests {

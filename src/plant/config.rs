@@ -2,8 +2,8 @@
 //! documented mount) and the FMU-facing parameter table.
 
 use crate::arm_model::{ArmModel, MountGeometry};
-use crate::params::{table1, ArmParams, HydraulicParams};
-use crate::types::{ParamSpec, Vec2};
+use crate::params::{hydraulic_parameters, table1, ArmParams, HydraulicParams};
+use crate::types::{concat_params, ParamSpec, Vec2};
 
 /// Which load acts on the cylinders (FMU parameter `load_model`, an Enumeration).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -129,31 +129,12 @@ macro_rules! p {
     };
 }
 
-static PARAMETERS: &[ParamSpec<PlantConfig>] = &[
-    p!("supply_pressure1", "Pa", "Supply pressure p_s, eq. (2); Table 1: 40 bar (actuator 1)", 100000.0, 50000000.0, hydraulics[0].supply_pressure),
-    p!("piston_area1", "m2", "Piston area A_p, eq. (2); Table 1: 4.91 cm2 (actuator 1)", 1e-06, 0.1, hydraulics[0].piston_area),
-    p!("half_volume1", "m3", "Half volume of the cylinder V_t in 4*beta_e/V_t, eq. (2); Table 1: 8.74e-5 m3 (actuator 1)", 1e-08, 0.1, hydraulics[0].half_volume),
-    p!("bulk_modulus1", "Pa", "Effective bulk modulus beta_e, eq. (2); Table 1: 7e8 Pa (actuator 1)", 1000000.0, 10000000000.0, hydraulics[0].bulk_modulus),
-    p!("leakage_coefficient1", "m3/(s.Pa)", "Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 (actuator 1)", 0.0, 1e-08, hydraulics[0].leakage_coefficient),
-    p!("viscous_damping1", "N.s/m", "Viscous damping b, eq. (2); Table 1: 2200 N.s/m (actuator 1)", 0.0, 1000000.0, hydraulics[0].viscous_damping),
-    p!("load_stiffness1", "N/m", "Load spring constant K, eq. (2); Table 1: 0 (actuator 1)", 0.0, 1000000000.0, hydraulics[0].load_stiffness),
-    p!("valve_gain1", "m/V", "Servo-valve gain K_sv (spool travel per volt, counted once), eq. (2); Table 1: 5e-4 m/V (actuator 1)", 1e-07, 0.1, hydraulics[0].valve_gain),
-    p!("valve_time_constant1", "s", "Servo-valve time constant T_sv, eq. (2); Table 1: 10 ms (actuator 1)", 1e-05, 1.0, hydraulics[0].valve_time_constant),
-    p!("rated_flow1", "m3/s", "Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop; default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (paper's printed g_i2) (actuator 1)", 1e-07, 0.1, hydraulics[0].rated_flow),
-    p!("rated_pressure_drop1", "Pa", "Pressure drop at which rated_flow is rated; default 40 bar (actuator 1)", 10000.0, 50000000.0, hydraulics[0].rated_pressure_drop),
-    p!("rated_voltage1", "V", "Valve voltage at which rated_flow is rated; default u_max = 10 V (actuator 1)", 0.1, 100.0, hydraulics[0].rated_voltage),
-    p!("supply_pressure2", "Pa", "Supply pressure p_s, eq. (2); Table 1: 40 bar (actuator 2)", 100000.0, 50000000.0, hydraulics[1].supply_pressure),
-    p!("piston_area2", "m2", "Piston area A_p, eq. (2); Table 1: 4.91 cm2 (actuator 2)", 1e-06, 0.1, hydraulics[1].piston_area),
-    p!("half_volume2", "m3", "Half volume of the cylinder V_t in 4*beta_e/V_t, eq. (2); Table 1: 8.74e-5 m3 (actuator 2)", 1e-08, 0.1, hydraulics[1].half_volume),
-    p!("bulk_modulus2", "Pa", "Effective bulk modulus beta_e, eq. (2); Table 1: 7e8 Pa (actuator 2)", 1000000.0, 10000000000.0, hydraulics[1].bulk_modulus),
-    p!("leakage_coefficient2", "m3/(s.Pa)", "Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 (actuator 2)", 0.0, 1e-08, hydraulics[1].leakage_coefficient),
-    p!("viscous_damping2", "N.s/m", "Viscous damping b, eq. (2); Table 1: 2200 N.s/m (actuator 2)", 0.0, 1000000.0, hydraulics[1].viscous_damping),
-    p!("load_stiffness2", "N/m", "Load spring constant K, eq. (2); Table 1: 0 (actuator 2)", 0.0, 1000000000.0, hydraulics[1].load_stiffness),
-    p!("valve_gain2", "m/V", "Servo-valve gain K_sv (spool travel per volt, counted once), eq. (2); Table 1: 5e-4 m/V (actuator 2)", 1e-07, 0.1, hydraulics[1].valve_gain),
-    p!("valve_time_constant2", "s", "Servo-valve time constant T_sv, eq. (2); Table 1: 10 ms (actuator 2)", 1e-05, 1.0, hydraulics[1].valve_time_constant),
-    p!("rated_flow2", "m3/s", "Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop; default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (paper's printed g_i2) (actuator 2)", 1e-07, 0.1, hydraulics[1].rated_flow),
-    p!("rated_pressure_drop2", "Pa", "Pressure drop at which rated_flow is rated; default 40 bar (actuator 2)", 10000.0, 50000000.0, hydraulics[1].rated_pressure_drop),
-    p!("rated_voltage2", "V", "Valve voltage at which rated_flow is rated; default u_max = 10 V (actuator 2)", 0.1, 100.0, hydraulics[1].rated_voltage),
+const HYD1: [ParamSpec<PlantConfig>; 12] =
+    hydraulic_parameters!(PlantConfig, "1", "", hydraulics[0]);
+const HYD2: [ParamSpec<PlantConfig>; 12] =
+    hydraulic_parameters!(PlantConfig, "2", "", hydraulics[1]);
+
+const OTHERS: [ParamSpec<PlantConfig>; 32] = [
     p!("upper_arm_mass", "kg", "Upper-arm mass m1 (Table 2: 3.347 kg); also the paper's lumped mass of actuator 1 in eq. (2)", 0.001, 1000.0, arm.upper_arm_mass),
     p!("forearm_mass", "kg", "Forearm mass m2 (Table 2: 1.498 kg); also the paper's lumped mass of actuator 2 in eq. (2)", 0.001, 1000.0, arm.forearm_mass),
     p!("disc_mass", "kg", "Disc load mass m_f at the forearm (Table 2: 1.068 kg)", 0.0, 1000.0, arm.disc_mass),
@@ -188,11 +169,14 @@ static PARAMETERS: &[ParamSpec<PlantConfig>] = &[
     p!("voltage_limit", "V", "Servo amplifier input limit: the valve voltages are clipped at +-voltage_limit", 0.1, 1000.0, voltage_limit),
 ];
 
+const HYDRAULICS: [ParamSpec<PlantConfig>; 24] = concat_params(HYD1, HYD2);
+static PARAMETERS: [ParamSpec<PlantConfig>; 56] = concat_params(HYDRAULICS, OTHERS);
+
 impl PlantConfig {
     /// Every scalar parameter with its FMU name, SI unit, description and legal range.
     /// (`load_model` is an enumeration and not in this table.)
     pub fn parameters() -> &'static [ParamSpec<PlantConfig>] {
-        PARAMETERS
+        &PARAMETERS
     }
 
     /// Looks a parameter up by its FMU name.
@@ -209,7 +193,7 @@ impl PlantConfig {
     ///   inside RK4's stability region: internal_step·[`Self::stiffest_rate`] ≤ 2.5 (RK4's
     ///   real-axis limit is 2.79).
     pub fn validate(&self) -> Result<(), String> {
-        for p in PARAMETERS {
+        for p in &PARAMETERS {
             let v = (p.get)(self);
             if !v.is_finite() || v < p.min || v > p.max {
                 return Err(format!(
