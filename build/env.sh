@@ -48,19 +48,28 @@ ensure_python() {
     fi
 }
 
-# target/venv with exactly build/requirements.txt; rebuilt when the requirements change.
+# target/venv with exactly build/requirements.txt (rebuilt when the requirements change) and the
+# validation package tests/python (pyproject.toml) installed editable into it, which gives the
+# `eha-validation` command; reinstalled when the checkout's path or the pyproject changes.
 ensure_venv() {
     local root=$1
     local venv=$root/target/venv req=$root/build/requirements.txt
-    if [ -x "$venv/bin/python" ] && cmp -s "$req" "$venv/.eha-requirements"; then
+    if ! { [ -x "$venv/bin/python" ] && cmp -s "$req" "$venv/.eha-requirements"; }; then
+        ensure_python
+        echo "creating $venv from build/requirements.txt"
+        rm -rf "$venv"
+        python3 -m venv "$venv"
+        "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$req"
+        cp "$req" "$venv/.eha-requirements"
+    fi
+    local pkg=$root/tests/python stamp
+    stamp="$pkg $(sha256sum <"$pkg/pyproject.toml" | cut -c1-16)"
+    if [ -x "$venv/bin/eha-validation" ] && [ "$(cat "$venv/.eha-package" 2>/dev/null)" = "$stamp" ]; then
         return 0
     fi
-    ensure_python
-    echo "creating $venv from build/requirements.txt"
-    rm -rf "$venv"
-    python3 -m venv "$venv"
-    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$req"
-    cp "$req" "$venv/.eha-requirements"
+    echo "installing the validation package ($pkg) into $venv"
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e "$pkg"
+    printf '%s\n' "$stamp" >"$venv/.eha-package"
 }
 
 # The one packaging command: builds both shared libraries reproducibly and writes

@@ -3,7 +3,7 @@
 # fmpy (target/venv, pinned by build/requirements.txt), then co-simulates the controller FMU
 # against the plant FMU for every controller, demand case and load model, prints the results
 # table and writes it with the plots to target/validation/. Extra arguments go to the validation
-# program (see `build/main.sh --help`).
+# program, `eha-validation` (see `build/main.sh --help`).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 root=$(pwd)
@@ -19,9 +19,8 @@ package_fmus "$root"
 step "Python environment (target/venv)"
 ensure_venv "$root"
 
-step "validation: controller FMU x plant FMU in fmpy"
 export EHA_FMU_DIR="$root/target/fmu"
-PYTHONPATH="$root/tests/python${PYTHONPATH:+:$PYTHONPATH}" \
-    "$root/target/venv/bin/python" -m eha_validation "$@"
+step "validation: controller FMU x plant FMU in fmpy"
+"$root/target/venv/bin/eha-validation" "$@"
 
 step "done in $((SECONDS - EHA_T0)) s"

@@ -1,5 +1,5 @@
 """The two packaged FMUs in closed loop in fmpy over a short horizon: the paper's ranking and the
-magnitudes issue 2 sets.
+magnitudes the acceptance targets set.
 
 Horizon 3 s at the default 1e-4 s communication step, metrics over t ∈ [1, 3] s (the start-up
 transient is excluded as in the full validation's [1, 10] s window). The FMUs are taken from
@@ -18,8 +18,8 @@ from eha_validation.fmu import FmuError, fmu_paths
 HORIZON = 3.0
 STEP = 1e-4
 WINDOW = metrics.Window(1.0, HORIZON)
-CDOB, HDOB, FLAT, HINF = 1, 2, 3, 4
-COUPLED, PAPER = 1, 2
+CDOB, HDOB, FLAT, HINF = "cdob_backstepping", "hdob_backstepping", "flatness_pidob", "robust_hinf"
+COUPLED, PAPER = "coupled", "paper"
 
 
 def _cfg(controller, case, load_model, preset):
@@ -33,22 +33,21 @@ def _cfg(controller, case, load_model, preset):
     )
 
 
-#: Issue 2's sensor noise, velocity estimated from position, DSC virtual-control derivatives.
+#: A rig's sensors (noise, 1 µm quantisation, no velocity sensor), DSC virtual-control derivatives.
 NOISY = cosim.RunConfig(
     controller=CDOB,
     demand=SineCase(1),
     load_model=COUPLED,
-    preset=1,
+    preset="coupled_arm",
     step=STEP,
     stop_time=HORIZON,
-    velocity_source=2,
-    derivative_method=2,
-    noise=cosim.BENCH_NOISE,
+    derivative_method="dsc",
+    sensing=cosim.REALISTIC_SENSING,
 )
 
 RUNS = (
-    [_cfg(k, c, PAPER, 2) for c in (1, 2) for k in (CDOB, FLAT, HINF)]
-    + [_cfg(CDOB, c, COUPLED, 1) for c in (1, 2)]
+    [_cfg(k, c, PAPER, "paper") for c in (1, 2) for k in (CDOB, FLAT, HINF)]
+    + [_cfg(CDOB, c, COUPLED, "coupled_arm") for c in (1, 2)]
     + [NOISY]
 )
 
@@ -60,29 +59,21 @@ def results():
     except FmuError as exc:
         pytest.fail(str(exc), pytrace=False)
     out = runner.run_all(RUNS, jobs=min(2, os.cpu_count() or 1), figure_dir=None, window=WINDOW)
-    errors = [f"{r['config'].describe()}: {r['error']}" for r in out if "error" in r]
+    errors = [f"{r.config.describe()}: {r.error}" for r in out if not r.ok]
     assert not errors, "closed-loop runs failed:\n" + "\n".join(errors)
-    return {
-        (
-            r["config"].controller,
-            r["config"].demand.name,
-            r["config"].load_model,
-            r["config"].noise is not None,
-        ): r
-        for r in out
-    }
+    return {(r.config.controller, r.config.demand.name, r.config.load_model, not r.config.sensing.ideal): r for r in out}
 
 
 def max_e(r) -> float:
-    return max(m["max_e_mm"] for m in r["metrics"])
+    return r.max_e_mm
 
 
 def test_every_run_is_finite_and_within_the_voltage_limit(results):
     for r in results.values():
-        assert r["finite"], f"{r['config'].describe()}: non-finite signal"
-        for m in r["metrics"]:
-            assert m["max_u_V"] <= r["u_max"] * (1 + 1e-12)
-            assert m["max_e_mm"] < 29.0  # never lost the demand
+        assert r.finite, f"{r.config.describe()}: non-finite signal"
+        for m in r.metrics:
+            assert m.max_u_V <= r.u_max * (1 + 1e-12)
+            assert m.max_e_mm < 29.0  # never lost the demand
 
 
 @pytest.mark.parametrize("case", [1, 2])
@@ -95,30 +86,30 @@ def test_paper_ranking_on_the_paper_load_model(results, case):
 def test_cdob_paper_targets(results, case, limit_mm):
     r = results[(CDOB, f"case{case}", PAPER, False)]
     assert max_e(r) <= limit_mm, f"CDOB paper model case {case}: max|e| = {max_e(r):.4g} mm > {limit_mm} mm"
-    for m in r["metrics"]:
-        assert m["sat_pct"] < 1.0
+    for m in r.metrics:
+        assert m.sat_pct < 1.0
 
 
 @pytest.mark.parametrize("case,limit_mm", [(1, 0.02), (2, 0.05)])
 def test_cdob_coupled_arm_targets(results, case, limit_mm):
     r = results[(CDOB, f"case{case}", COUPLED, False)]
-    assert r["config"].effective_preset == 1
+    assert r.config.effective_preset == "coupled_arm"
     assert max_e(r) <= limit_mm, f"CDOB coupled arm case {case}: max|e| = {max_e(r):.4g} mm > {limit_mm} mm"
-    for m in r["metrics"]:
-        assert m["sat_pct"] < 1.0
+    for m in r.metrics:
+        assert m.sat_pct < 1.0
 
 
 def test_the_observers_estimate_the_load(results):
     # H∞ has no observer: its RMS(d̂ − d) is RMS(d), the size of the load itself.
-    load_rms = results[(HINF, "case1", PAPER, False)]["metrics"]
+    load_rms = results[(HINF, "case1", PAPER, False)].metrics
     for k in (CDOB, FLAT):
-        for i, m in enumerate(results[(k, "case1", PAPER, False)]["metrics"]):
-            assert m["rms_obs"] < 0.2 * load_rms[i]["rms_obs"], (k, i + 1, m)
+        for i, m in enumerate(results[(k, "case1", PAPER, False)].metrics):
+            assert m.rms_obs < 0.2 * load_rms[i].rms_obs, (k, i + 1, m)
 
 
-def test_noisy_sensors_with_estimated_velocity_stay_stable_and_accurate(results):
-    # Measured over 10 s: max|e| = 0.015 / 0.052 mm, no saturation (target: stable; report the level).
+def test_realistic_sensors_without_velocity_stay_stable_and_accurate(results):
     r = results[(CDOB, "case1", COUPLED, True)]
-    for i, m in enumerate(r["metrics"], start=1):
-        assert m["sat_pct"] < 1.0, (i, m)
-        assert m["max_e_mm"] < 0.15, (i, m)
+    assert r.config.effective_velocity_source == "estimated"
+    for i, m in enumerate(r.metrics, start=1):
+        assert m.sat_pct < 1.0, (i, m)
+        assert m.max_e_mm < 0.15, (i, m)

@@ -7,8 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from eha_validation import __main__ as cli
-from eha_validation import cosim, metrics
+from eha_validation import cli, cosim, metrics
 from eha_validation.cosim import COL
 from eha_validation.demands import CsvDemand
 from eha_validation.fmu import ExtractedFmu, FmuError, fmu_paths
@@ -30,21 +29,21 @@ def fmus():
 
 def test_csv_demand_runs_and_tracks(fmus):
     dem = CsvDemand(CSV)
-    cfg = cosim.RunConfig(controller=1, demand=dem, load_model=1, step=1e-4, stop_time=dem.end_time)
-    assert cfg.effective_reference_source == 2
+    cfg = cosim.RunConfig(controller="cdob_backstepping", demand=dem, load_model="coupled", step=1e-4, stop_time=dem.end_time)
+    assert cfg.effective_reference_source == "filtered"
     res = cosim.run(cfg, *fmus)
     assert np.all(np.isfinite(res.rec[:-1]))
     m = metrics.compute(res.t, res.rec, res.u_max, True, metrics.Window(1.0, dem.end_time))
     # The demand moves 30 mm in 1 s; tracking it within half a millimetre from positions alone
     # shows the filtered-reference path works (a controller without derivatives lags by mm).
     for i, mi in enumerate(m, start=1):
-        assert mi["max_e_mm"] < 0.5, f"actuator {i}: {mi}"
+        assert mi.max_e_mm < 0.5, f"actuator {i}: {mi}"
     # The controller's own error output agrees with y − y_ref of the master.
     e1 = res.rec[:-1, COL["y1"]] - res.rec[:-1, COL["y1_ref"]]
     assert np.max(np.abs(res.rec[:-1, COL["e1"]] - e1)) < 1e-12
     # The valve voltage is smooth: the file's 10 ms kinks leave less than 1 V of ripple (u minus its
     # 10 ms moving average) — with the backward-difference α̇ it would be ~6 V at 100 Hz.
-    assert cfg.effective_derivative_method == 2
+    assert cfg.effective_derivative_method == "dsc"
     win = (res.t[:-1] >= 1.0) & (res.t[:-1] <= 5.0)
     for i in (1, 2):
         u = res.rec[:-1, COL[f"u{i}"]]
@@ -72,6 +71,8 @@ def test_cli_with_csv_writes_the_table_and_figures(tmp_path, fmus):
             "off",
             "--step",
             "1e-4",
+            "--bench",
+            "off",
         ]
     )
     assert rc == 0

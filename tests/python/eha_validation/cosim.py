@@ -2,10 +2,11 @@
 
 Coupling: Gauss-Seidel, controller first. At each communication point t_k = t0 + k·h:
 
-1. the plant's outputs at t_k (y, v, pL, xv — the sampled measurement) and the demand at t_k
-   (y_ref and its derivatives) are set on the controller's inputs;
+1. the plant's outputs at t_k (y, v, pL, xv — the sampled measurement, through the sensors of
+   :class:`Sensing`) and the demand at t_k (y_ref and its derivatives) are set on the
+   controller's inputs;
 2. ``controller.doStep(t_k, h)``: the controller samples those inputs and computes u, which it then
-   holds over [t_k, t_k + h] (the sampling convention of the FMU contract, issue 3);
+   holds over [t_k, t_k + h] (the sampling convention of the FMU contract);
 3. u1, u2 (and, for the plant's ``paper`` load model, the demand at t_k) are set on the plant;
 4. ``plant.doStep(t_k, h)`` integrates the plant over [t_k, t_k + h] with u held (zero-order hold);
 5. the plant's outputs at t_{k+1} are read.
@@ -15,6 +16,10 @@ t_k, the loop sees no extra delay beyond the zero-order hold of a sampled contro
 same discrete-time loop as the native closed loop of the core library (sample, compute, hold,
 integrate). A Jacobi master (both FMUs stepped from the values of the previous point) would instead
 apply u(t_{k-1}) over [t_k, t_{k+1}], one extra sample of delay.
+
+There is one master loop (:meth:`LoopPair.run`); what varies between runs — demand (the paper's
+cases or a CSV), reference source, sensing (ideal or noisy, quantised, velocity not measured),
+presets and parameters, a wall-clock limit — is a field of :class:`RunConfig`.
 
 Performance: a run is 10⁵ steps × 2 FMUs. Every signal of a run lives in one preallocated
 (n+1)×28 float64 record array whose column order is chosen so that each of the six FMI calls of a
@@ -50,65 +55,102 @@ _C_IN = slice(8, 22)  # controller SetReal: MEASURED + DEMAND
 _C_OUT = slice(22, 28)  # controller GetReal: CONTROL
 _P_IN = slice(16, 24)  # plant SetReal: DEMAND + u1, u2
 
-#: Issue 2's sensor noise: 1 µm RMS on position, 0.05 bar RMS on load pressure.
-BENCH_NOISE = (1e-6, 0.05e5)
+#: Display names of the controller enumeration's items (tables, figures); an item the FMU adds
+#: later is shown by its own name.
+CONTROLLER_LABELS = {
+    "cdob_backstepping": "CDOB",
+    "hdob_backstepping": "HDOB",
+    "flatness_pidob": "Flatness+PIDOB",
+    "robust_hinf": "Robust H∞",
+}
+#: The controller without a disturbance observer (its d̂ output is 0).
+NO_OBSERVER = frozenset({"robust_hinf"})
 
-CONTROLLERS = {1: "cdob_backstepping", 2: "hdob_backstepping", 3: "flatness_pidob", 4: "robust_hinf"}
-CONTROLLER_LABEL = {1: "CDOB", 2: "HDOB", 3: "Flatness+PIDOB", 4: "Robust H∞"}
-PRESETS = {1: "coupled_arm", 2: "paper"}
-LOAD_MODELS = {1: "coupled", 2: "paper"}
-REFERENCE_SOURCES = {1: "inputs", 2: "filtered"}
-VELOCITY_SOURCES = {1: "measured", 2: "estimated"}
-DERIVATIVE_METHODS = {1: "difference", 2: "dsc"}
+
+def controller_label(name: str) -> str:
+    return CONTROLLER_LABELS.get(name, name)
 
 
-def code_of(table: dict[int, str], name: str | int) -> int:
-    """The Enumeration code for a name (or a code) in one of the tables above."""
-    if isinstance(name, int):
-        if name not in table:
-            raise ValueError(f"unknown code {name}; expected one of {sorted(table)}")
-        return name
-    for k, v in table.items():
-        if v == name:
-            return k
-    raise ValueError(f"unknown value {name!r}; expected one of {list(table.values())}")
+@dataclass(frozen=True)
+class Sensing:
+    """What the controller sees of the plant's measured outputs at each sample.
+
+    Gaussian noise is added to the positions (m RMS) and load pressures (Pa RMS), then the
+    positions are quantised to the nearest multiple of `position_quantum` (m; 0: not quantised).
+    Without a velocity sensor the controller's v inputs are 0 and its ``velocity_source`` is
+    ``estimated``. The spool positions pass unchanged.
+    """
+
+    name: str = "ideal"
+    position_noise_rms: float = 0.0
+    pressure_noise_rms: float = 0.0
+    position_quantum: float = 0.0
+    velocity_measured: bool = True
+
+    @property
+    def ideal(self) -> bool:
+        return (
+            self.position_noise_rms == 0.0
+            and self.pressure_noise_rms == 0.0
+            and self.position_quantum == 0.0
+            and self.velocity_measured
+        )
+
+    def __post_init__(self) -> None:
+        for f in ("position_noise_rms", "pressure_noise_rms", "position_quantum"):
+            x = getattr(self, f)
+            if not (math.isfinite(x) and x >= 0.0):
+                raise ValueError(f"sensing {f} must be finite and ≥ 0, got {x!r}")
+
+
+IDEAL_SENSING = Sensing()
+#: A real rig's sensors: 1 µm RMS position noise, 0.05 bar RMS pressure noise, positions quantised
+#: to 1 µm, no velocity sensor.
+REALISTIC_SENSING = Sensing("realistic", 1e-6, 0.05e5, 1e-6, False)
+SENSINGS = {s.name: s for s in (IDEAL_SENSING, REALISTIC_SENSING)}
 
 
 @dataclass(frozen=True)
 class RunConfig:
-    """One closed-loop run. Enumeration fields hold the FMI codes (see the tables above)."""
+    """One closed-loop run. Enumeration fields hold item names of the FMUs' modelDescriptions."""
 
-    controller: int
+    controller: str
     demand: Demand
-    load_model: int = 1
-    preset: int | None = None  #: None: coupled_arm on the coupled load model, paper on paper.
+    load_model: str = "coupled"
+    preset: str | None = None  #: None: coupled_arm on the coupled load model, paper on paper.
     step: float = 1e-4  #: communication step h (s).
     stop_time: float = 10.0
-    reference_source: int | None = None  #: None: inputs for analytic demands, filtered for CSV.
-    velocity_source: int = 1
+    reference_source: str | None = None  #: None: inputs for analytic demands, filtered for CSV.
+    #: None: measured with a velocity sensor, estimated without (see :class:`Sensing`).
+    velocity_source: str | None = None
     #: None: the FMU's default for analytic demands, dsc for CSV demands (see `effective_derivative_method`).
-    derivative_method: int | None = None
-    controller_params: dict = field(default_factory=dict)  #: extra Real parameters by name.
+    derivative_method: str | None = None
+    controller_params: dict = field(default_factory=dict)  #: extra parameters by name.
     plant_params: dict = field(default_factory=dict)
-    #: Sensor noise on what the controller sees: (position RMS in m, pressure RMS in Pa), or None.
-    #: Issue 2's bench-like level is :data:`BENCH_NOISE`. The metrics stay on the true signals.
-    noise: tuple[float, float] | None = None
-    noise_seed: int = 1
+    sensing: Sensing = IDEAL_SENSING
+    sensing_seed: int = 1  #: seed of the sensor noise (numpy default_rng).
+    timeout: float | None = None  #: wall-clock limit of the stepping loop (s), or None.
 
     @property
-    def effective_preset(self) -> int:
+    def effective_preset(self) -> str:
         if self.preset is not None:
             return self.preset
-        return 1 if self.load_model == 1 else 2
+        return "coupled_arm" if self.load_model == "coupled" else "paper"
 
     @property
-    def effective_reference_source(self) -> int:
+    def effective_reference_source(self) -> str:
         if self.reference_source is not None:
             return self.reference_source
-        return 1 if self.demand.analytic_derivatives else 2
+        return "inputs" if self.demand.analytic_derivatives else "filtered"
 
     @property
-    def effective_derivative_method(self) -> int | None:
+    def effective_velocity_source(self) -> str:
+        if self.velocity_source is not None:
+            return self.velocity_source
+        return "measured" if self.sensing.velocity_measured else "estimated"
+
+    @property
+    def effective_derivative_method(self) -> str | None:
         """The α̇ method (Remark 4) the run asks for; None leaves the FMU's preset default.
 
         A CSV demand interpolated linearly has a kink at every sample; the one-sample backward
@@ -119,36 +161,57 @@ class RunConfig:
         """
         if self.derivative_method is not None:
             return self.derivative_method
-        return None if self.demand.analytic_derivatives else 2
+        return None if self.demand.analytic_derivatives else "dsc"
+
+    @property
+    def has_observer(self) -> bool:
+        return self.controller not in NO_OBSERVER
 
     @property
     def key(self) -> str:
         """File-name-safe identifier of the run."""
-        parts = [
-            LOAD_MODELS[self.load_model],
-            self.demand.name,
-            CONTROLLERS[self.controller],
-            f"h{self.step:g}",
-        ]
-        if self.preset is not None and self.preset != (1 if self.load_model == 1 else 2):
-            parts.append("preset-" + PRESETS[self.preset])
-        if self.velocity_source != 1:
-            parts.append("v-" + VELOCITY_SOURCES[self.velocity_source])
+        parts = [self.load_model, self.demand.name, self.controller, f"h{self.step:g}"]
+        if self.preset is not None and self.preset != ("coupled_arm" if self.load_model == "coupled" else "paper"):
+            parts.append("preset-" + self.preset)
+        if self.velocity_source is not None:
+            parts.append("v-" + self.velocity_source)
         if self.derivative_method is not None:
-            parts.append("dm-" + DERIVATIVE_METHODS[self.derivative_method])
-        if self.noise is not None:
-            parts.append("noise")
+            parts.append("dm-" + self.derivative_method)
+        if not self.sensing.ideal:
+            parts.append("sensing-" + self.sensing.name)
         return "_".join(parts)
 
     def describe(self) -> str:
+        sens = "" if self.sensing.ideal else f" sensing={self.sensing.name}"
         return (
-            f"{LOAD_MODELS[self.load_model]:7s} {self.demand.name:8s} "
-            f"{CONTROLLERS[self.controller]:18s} preset={PRESETS[self.effective_preset]:11s} "
-            f"h={self.step:g}s"
+            f"{self.load_model:7s} {self.demand.name:8s} {self.controller:18s} "
+            f"preset={self.effective_preset:11s} h={self.step:g}s{sens}"
         )
 
     def with_(self, **kw) -> RunConfig:
         return replace(self, **kw)
+
+    def controller_parameters(self) -> dict[str, float | int | str]:
+        p: dict[str, float | int | str] = {
+            "controller": self.controller,
+            "preset": self.effective_preset,
+            "reference_source": self.effective_reference_source,
+            "velocity_source": self.effective_velocity_source,
+        }
+        if self.effective_derivative_method is not None:
+            p["derivative_method"] = self.effective_derivative_method
+        p.update(self.controller_params)
+        return p
+
+    def plant_parameters(self, y_start: np.ndarray) -> dict[str, float | int | str]:
+        # Start at rest on the demand, as the paper's sinusoids do at t = 0 (mid-stroke).
+        p: dict[str, float | int | str] = {
+            "load_model": self.load_model,
+            "y1_start": float(y_start[0]),
+            "y2_start": float(y_start[1]),
+        }
+        p.update(self.plant_params)
+        return p
 
 
 @dataclass
@@ -159,9 +222,8 @@ class Timing:
     total: float  #: the stepping loop, wall clock.
     controller: float  #: inside the controller's SetReal/DoStep/GetReal calls.
     plant: float  #: inside the plant's SetReal/DoStep/GetReal calls.
-    setup: float  #: instantiate, parameters, initialisation (both FMUs).
-    call_floor: float = float("nan")  #: cost of one FMI call that does no work (s), see `_call_floor`.
-    calls: dict | None = None  #: with `profile=True`: mean wall time per call (s), by call name.
+    setup: float  #: reset/instantiate, parameters, initialisation (both FMUs).
+    call_floor: float = float("nan")  #: cost of one FMI call that does no work (s), see `call_floor`.
 
     @property
     def python(self) -> float:
@@ -195,92 +257,8 @@ class Result:
         return self.rec[:, COL[name]]
 
 
-def controller_parameters(cfg: RunConfig) -> dict[str, float | int]:
-    p: dict[str, float | int] = {
-        "controller": cfg.controller,
-        "preset": cfg.effective_preset,
-        "reference_source": cfg.effective_reference_source,
-        "velocity_source": cfg.velocity_source,
-    }
-    if cfg.effective_derivative_method is not None:
-        p["derivative_method"] = cfg.effective_derivative_method
-    p.update(cfg.controller_params)
-    return p
-
-
-def plant_parameters(cfg: RunConfig, y_start: np.ndarray) -> dict[str, float | int]:
-    p: dict[str, float | int] = {"load_model": cfg.load_model}
-    # Start at rest on the demand, as the paper's sinusoids do at t = 0 (mid-stroke).
-    p["y1_start"] = float(y_start[0])
-    p["y2_start"] = float(y_start[1])
-    p.update(cfg.plant_params)
-    return p
-
-
-def run(
-    cfg: RunConfig, controller_fmu: ExtractedFmu, plant_fmu: ExtractedFmu, profile: bool = False
-) -> Result:
-    """Run one closed loop from t = 0 to cfg.stop_time with communication step cfg.step.
-
-    `profile`: time each of the six FMI calls of a step separately (a clock read between every
-    call, so the loop itself is slower; for the per-call breakdown, not for the run timing).
-    """
-    h = float(cfg.step)
-    if not (h > 0 and np.isfinite(h)):
-        raise ValueError(f"communication step must be positive and finite, got {h}")
-    n = int(round(cfg.stop_time / h))
-    if n < 1 or abs(n * h - cfg.stop_time) > 1e-9 * max(1.0, cfg.stop_time):
-        raise ValueError(f"stop time {cfg.stop_time} s is not a whole number of steps of {h} s")
-    t = np.arange(n + 1, dtype=float) * h
-    rec = np.zeros((n + 1, NCOL), dtype=np.float64)
-    rec[:, COL["y1_ref"] : COL["y1_ref"] + 6] = cfg.demand.sample(t)
-
-    t_setup = time.perf_counter()
-    ctrl = Slave(controller_fmu, "controller")
-    plant = Slave(plant_fmu, "plant")
-    try:
-        vr_p_out = [plant.vr(nm) for nm in PLANT_EXTRA + MEASURED]
-        vr_p_in = [plant.vr(nm) for nm in DEMAND + ["u1", "u2"]]
-        vr_c_in = [ctrl.vr(nm) for nm in MEASURED + DEMAND]
-        vr_c_out = [ctrl.vr(nm) for nm in CONTROL]
-
-        plant.instantiate(0.0, cfg.stop_time)
-        plant.set_parameters(plant_parameters(cfg, rec[0, COL["y1_ref"] : COL["y1_ref"] + 2]))
-        plant.exit_initialization()
-        stops = None
-        if plant.has("end_stop1") and plant.has("end_stop2"):
-            stops = tuple(plant.get_reals(["end_stop1", "end_stop2"]))
-        ctrl.instantiate(0.0, cfg.stop_time)
-        ctrl.set_parameters(controller_parameters(cfg))
-        u_max = ctrl.get_reals(["u_max"])[0] if ctrl.has("u_max") else 10.0
-        ctrl.exit_initialization()
-        setup = time.perf_counter() - t_setup
-
-        calls = None
-        if profile:
-            calls = _loop_profiled(ctrl, plant, rec, t, h, vr_p_out, vr_p_in, vr_c_in, vr_c_out)
-            tc = sum(v for k, v in calls.items() if k.startswith("controller")) * (len(t) - 1)
-            tp = sum(v for k, v in calls.items() if k.startswith("plant")) * (len(t) - 1)
-            total = float("nan")
-        elif cfg.noise is not None:
-            tc, tp, total = _loop_noisy(ctrl, plant, rec, t, h, vr_p_out, vr_p_in, vr_c_in, vr_c_out, cfg)
-        else:
-            tc, tp, total = _loop(ctrl, plant, rec, t, h, vr_p_out, vr_p_in, vr_c_in, vr_c_out)
-        timing = Timing(
-            steps=n,
-            total=total,
-            controller=tc,
-            plant=tp,
-            setup=setup,
-            call_floor=_call_floor(ctrl),
-            calls=calls,
-        )
-        ctrl.terminate()
-        plant.terminate()
-        return Result(cfg, t, rec, timing, u_max, ctrl.messages + plant.messages, stops)
-    finally:
-        ctrl.unload()
-        plant.unload()
+class RunTimeout(RuntimeError):
+    """The stepping loop exceeded the run's wall-clock limit (:attr:`RunConfig.timeout`)."""
 
 
 def _vr_array(vrs: list[int]):
@@ -288,161 +266,176 @@ def _vr_array(vrs: list[int]):
     return arr, ctypes.addressof(arr), len(vrs)
 
 
-def _loop(ctrl, plant, rec, t, h, vr_p_out, vr_p_in, vr_c_in, vr_c_out):
-    n = len(t) - 1
-    # Keep the VR arrays alive for the duration of the loop.
-    a_po, p_po, n_po = _vr_array(vr_p_out)
-    a_pi, p_pi, n_pi = _vr_array(vr_p_in)
-    a_ci, p_ci, n_ci = _vr_array(vr_c_in)
-    a_co, p_co, n_co = _vr_array(vr_c_out)
-    base = rec.ctypes.data
-    row = rec.strides[0]
-    off_po = 8 * _P_OUT.start
-    off_pi = 8 * _P_IN.start
-    off_ci = 8 * _C_IN.start
-    off_co = 8 * _C_OUT.start
-    c, p = ctrl.component, plant.component
-    c_set, c_get, c_step = ctrl.set_real, ctrl.get_real, ctrl.do_step
-    p_set, p_get, p_step = plant.set_real, plant.get_real, plant.do_step
-    clock = time.perf_counter_ns
-
-    # Plant outputs at t_0 (after initialisation) into row 0.
-    st = p_get(p, p_po, n_po, base + off_po)
-    if st > 1:
-        raise plant.error("fmi2GetReal(outputs) at t = 0", st)
-
-    times = t.tolist()
-    tc = 0
-    tp = 0
-    start = clock()
-    addr = base
-    for k in range(n):
-        tk = times[k]
-        c0 = clock()
-        s1 = c_set(c, p_ci, n_ci, addr + off_ci)
-        s2 = c_step(c, tk, h, 1)
-        s3 = c_get(c, p_co, n_co, addr + off_co)
-        c1 = clock()
-        s4 = p_set(p, p_pi, n_pi, addr + off_pi)
-        s5 = p_step(p, tk, h, 1)
-        addr += row
-        s6 = p_get(p, p_po, n_po, addr + off_po)
-        c2 = clock()
-        tc += c1 - c0
-        tp += c2 - c1
-        if s1 | s2 | s3 | s4 | s5 | s6 > 1:
-            _raise_step_error(ctrl, plant, tk, (s1, s2, s3, s4, s5, s6))
-    total = clock() - start
-    del a_po, a_pi, a_ci, a_co
-    return tc * 1e-9, tp * 1e-9, total * 1e-9
+def time_grid(cfg: RunConfig) -> np.ndarray:
+    h = float(cfg.step)
+    if not (h > 0 and np.isfinite(h)):
+        raise ValueError(f"communication step must be positive and finite, got {h}")
+    n = int(round(cfg.stop_time / h))
+    if n < 1 or abs(n * h - cfg.stop_time) > 1e-9 * max(1.0, cfg.stop_time):
+        raise ValueError(f"stop time {cfg.stop_time} s is not a whole number of steps of {h} s")
+    return np.arange(n + 1, dtype=float) * h
 
 
-def _loop_noisy(ctrl, plant, rec, t, h, vr_p_out, vr_p_in, vr_c_in, vr_c_out, cfg):
-    """The loop of :func:`_loop` with Gaussian sensor noise on the positions and load pressures
-    the controller sees (velocities and spool positions pass unchanged). The controller reads a
-    separate input buffer (measurement + noise, then the demand); the record keeps the true signals.
+class LoopPair:
+    """A controller instance and a plant instance, reused run after run (fmi2Reset in between).
+
+    :func:`run` makes a fresh pair for one run; the robustness study keeps one pair per worker.
     """
-    n = len(t) - 1
-    pos_rms, p_rms = cfg.noise
-    rng = np.random.default_rng(cfg.noise_seed)
-    noise = np.zeros((n + 1, len(MEASURED)))
-    noise[:, 0:2] = pos_rms * rng.standard_normal((n + 1, 2))
-    noise[:, 4:6] = p_rms * rng.standard_normal((n + 1, 2))
-    cin = np.zeros((n + 1, _C_IN.stop - _C_IN.start))
-    cin[:, len(MEASURED) :] = rec[:, COL["y1_ref"] : COL["y1_ref"] + len(DEMAND)]
-    a_po, p_po, n_po = _vr_array(vr_p_out)
-    a_pi, p_pi, n_pi = _vr_array(vr_p_in)
-    a_ci, p_ci, n_ci = _vr_array(vr_c_in)
-    a_co, p_co, n_co = _vr_array(vr_c_out)
-    base, row = rec.ctypes.data, rec.strides[0]
-    cbase, crow = cin.ctypes.data, cin.strides[0]
-    c, p = ctrl.component, plant.component
-    c_set, c_get, c_step = ctrl.set_real, ctrl.get_real, ctrl.do_step
-    p_set, p_get, p_step = plant.set_real, plant.get_real, plant.do_step
-    meas = rec[:, _C_IN.start : _C_IN.start + len(MEASURED)]
-    cmeas = cin[:, : len(MEASURED)]
-    add = np.add
-    clock = time.perf_counter_ns
-    st = p_get(p, p_po, n_po, base + 8 * _P_OUT.start)
-    if st > 1:
-        raise plant.error("fmi2GetReal(outputs) at t = 0", st)
-    times = t.tolist()
-    tc = tp = 0
-    start = clock()
-    for k in range(n):
-        add(meas[k], noise[k], out=cmeas[k])
-        addr = base + k * row
-        c0 = clock()
-        s1 = c_set(c, p_ci, n_ci, cbase + k * crow)
-        s2 = c_step(c, times[k], h, 1)
-        s3 = c_get(c, p_co, n_co, addr + 8 * _C_OUT.start)
-        c1 = clock()
-        s4 = p_set(p, p_pi, n_pi, addr + 8 * _P_IN.start)
-        s5 = p_step(p, times[k], h, 1)
-        s6 = p_get(p, p_po, n_po, addr + row + 8 * _P_OUT.start)
-        c2 = clock()
-        tc += c1 - c0
-        tp += c2 - c1
-        if s1 | s2 | s3 | s4 | s5 | s6 > 1:
-            _raise_step_error(ctrl, plant, times[k], (s1, s2, s3, s4, s5, s6))
-    total = clock() - start
-    del a_po, a_pi, a_ci, a_co
-    return tc * 1e-9, tp * 1e-9, total * 1e-9
+
+    def __init__(self, controller_fmu: ExtractedFmu, plant_fmu: ExtractedFmu):
+        self.ctrl = Slave(controller_fmu, "controller")
+        self.plant = Slave(plant_fmu, "plant")
+        self.runs = 0
+        try:
+            self.ctrl.instantiate()
+            self.plant.instantiate()
+        except Exception:
+            self.close()
+            raise
+        vr_p_out = [self.plant.vr(nm) for nm in PLANT_EXTRA + MEASURED]
+        vr_p_in = [self.plant.vr(nm) for nm in DEMAND + ["u1", "u2"]]
+        vr_c_in = [self.ctrl.vr(nm) for nm in MEASURED + DEMAND]
+        vr_c_out = [self.ctrl.vr(nm) for nm in CONTROL]
+        self._vrs = [_vr_array(v) for v in (vr_p_out, vr_p_in, vr_c_in, vr_c_out)]
+        self._call_floor: float | None = None
+
+    def close(self) -> None:
+        self.ctrl.unload()
+        self.plant.unload()
+
+    def __enter__(self) -> LoopPair:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def run(self, cfg: RunConfig) -> Result:
+        """Run one closed loop from t = 0 to cfg.stop_time with communication step cfg.step."""
+        ctrl, plant = self.ctrl, self.plant
+        t = time_grid(cfg)
+        h = float(cfg.step)
+        rec = np.zeros((len(t), NCOL), dtype=np.float64)
+        rec[:, COL["y1_ref"] : COL["y1_ref"] + 6] = cfg.demand.sample(t)
+
+        t_setup = time.perf_counter()
+        if self.runs > 0:
+            ctrl.reset()
+            plant.reset()
+        self.runs += 1
+        plant.start(0.0, cfg.stop_time)
+        plant.set_parameters(cfg.plant_parameters(rec[0, COL["y1_ref"] : COL["y1_ref"] + 2]))
+        plant.exit_initialization()
+        stops = None
+        if plant.has("end_stop1") and plant.has("end_stop2"):
+            stops = tuple(plant.get_reals(["end_stop1", "end_stop2"]))
+        ctrl.start(0.0, cfg.stop_time)
+        ctrl.set_parameters(cfg.controller_parameters())
+        u_max = ctrl.get_reals(["u_max"])[0] if ctrl.has("u_max") else 10.0
+        ctrl.exit_initialization()
+        setup = time.perf_counter() - t_setup
+
+        tc, tp, total = self._loop(rec, t, h, cfg)
+        if self._call_floor is None:
+            self._call_floor = call_floor(ctrl)
+        timing = Timing(steps=len(t) - 1, total=total, controller=tc, plant=tp, setup=setup, call_floor=self._call_floor)
+        ctrl.terminate()
+        plant.terminate()
+        return Result(cfg, t, rec, timing, u_max, ctrl.messages + plant.messages, stops)
+
+    def _loop(self, rec: np.ndarray, t: np.ndarray, h: float, cfg: RunConfig) -> tuple[float, float, float]:
+        ctrl, plant = self.ctrl, self.plant
+        (_, p_po, n_po), (_, p_pi, n_pi), (_, p_ci, n_ci), (_, p_co, n_co) = self._vrs
+        n = len(t) - 1
+        base, row = rec.ctypes.data, rec.strides[0]
+        off_po, off_pi, off_ci, off_co = (8 * s.start for s in (_P_OUT, _P_IN, _C_IN, _C_OUT))
+        c, p = ctrl.component, plant.component
+        c_set, c_get, c_step = ctrl.set_real, ctrl.get_real, ctrl.do_step
+        p_set, p_get, p_step = plant.set_real, plant.get_real, plant.do_step
+        clock = time.perf_counter_ns
+
+        # With non-ideal sensing the controller reads its own buffer (sensed measurement, then the
+        # demand); the record keeps the true signals.
+        sense = None
+        if not cfg.sensing.ideal:
+            sense, cin = _sensor(cfg, rec)
+            cbase, crow = cin.ctypes.data, cin.strides[0]
+        deadline = math.inf if cfg.timeout is None else clock() + cfg.timeout * 1e9
+
+        # Plant outputs at t_0 (after initialisation) into row 0.
+        st = p_get(p, p_po, n_po, base + off_po)
+        if st > 1:
+            raise plant.error("fmi2GetReal(outputs) at t = 0", st)
+
+        times = t.tolist()
+        tc = tp = 0
+        start = clock()
+        for k in range(n):
+            tk = times[k]
+            addr = base + k * row
+            if sense is None:
+                cin_addr = addr + off_ci
+            else:
+                sense(k)
+                cin_addr = cbase + k * crow
+            c0 = clock()
+            s1 = c_set(c, p_ci, n_ci, cin_addr)
+            s2 = c_step(c, tk, h, 1)
+            s3 = c_get(c, p_co, n_co, addr + off_co)
+            c1 = clock()
+            s4 = p_set(p, p_pi, n_pi, addr + off_pi)
+            s5 = p_step(p, tk, h, 1)
+            s6 = p_get(p, p_po, n_po, addr + row + off_po)
+            c2 = clock()
+            tc += c1 - c0
+            tp += c2 - c1
+            if s1 | s2 | s3 | s4 | s5 | s6 > 1:
+                _raise_step_error(ctrl, plant, tk, (s1, s2, s3, s4, s5, s6))
+            if k & 1023 == 0 and c2 > deadline:
+                raise RunTimeout(f"wall-clock limit of {cfg.timeout:g} s reached at t = {tk:.6g} s")
+        total = clock() - start
+        return tc * 1e-9, tp * 1e-9, total * 1e-9
 
 
-CALL_NAMES = [
-    "controller fmi2SetReal (14)",
-    "controller fmi2DoStep",
-    "controller fmi2GetReal (6)",
-    "plant fmi2SetReal (8)",
-    "plant fmi2DoStep",
-    "plant fmi2GetReal (16)",
-]
+def _sensor(cfg: RunConfig, rec: np.ndarray):
+    """(sense(k), buffer): sense(k) writes the controller's inputs of step k into the buffer."""
+    s = cfg.sensing
+    n1 = rec.shape[0]
+    nm = len(MEASURED)
+    rng = np.random.default_rng(cfg.sensing_seed)
+    noise = np.zeros((n1, nm))
+    noise[:, 0:2] = s.position_noise_rms * rng.standard_normal((n1, 2))
+    noise[:, 4:6] = s.pressure_noise_rms * rng.standard_normal((n1, 2))
+    gain = np.ones(nm)
+    if not s.velocity_measured:
+        gain[2:4] = 0.0  # no velocity sensor: the inputs carry nothing
+    cin = np.zeros((n1, _C_IN.stop - _C_IN.start))
+    cin[:, nm:] = rec[:, COL["y1_ref"] : COL["y1_ref"] + len(DEMAND)]
+    meas = rec[:, _C_IN.start : _C_IN.start + nm]
+    cmeas = cin[:, :nm]
+    cpos = cin[:, 0:2]
+    q = s.position_quantum
+    mul, add, rint, div = np.multiply, np.add, np.rint, np.divide
+
+    def sense(k: int) -> None:
+        out = cmeas[k]
+        mul(meas[k], gain, out=out)
+        add(out, noise[k], out=out)
+        if q > 0.0:
+            pos = cpos[k]
+            div(pos, q, out=pos)
+            rint(pos, out=pos)
+            mul(pos, q, out=pos)
+
+    return sense, cin
 
 
-def _loop_profiled(ctrl, plant, rec, t, h, vr_p_out, vr_p_in, vr_c_in, vr_c_out) -> dict:
-    """The loop of :func:`_loop` with a clock read between every call: mean seconds per call."""
-    n = len(t) - 1
-    a_po, p_po, n_po = _vr_array(vr_p_out)
-    a_pi, p_pi, n_pi = _vr_array(vr_p_in)
-    a_ci, p_ci, n_ci = _vr_array(vr_c_in)
-    a_co, p_co, n_co = _vr_array(vr_c_out)
-    base = rec.ctypes.data
-    row = rec.strides[0]
-    c, p = ctrl.component, plant.component
-    clock = time.perf_counter_ns
-    if plant.get_real(p, p_po, n_po, base + 8 * _P_OUT.start) > 1:
-        raise plant.error("fmi2GetReal(outputs) at t = 0")
-    acc = [0] * 6
-    times = t.tolist()
-    for k in range(n):
-        addr = base + k * row
-        t0 = clock()
-        s1 = ctrl.set_real(c, p_ci, n_ci, addr + 8 * _C_IN.start)
-        t1 = clock()
-        s2 = ctrl.do_step(c, times[k], h, 1)
-        t2 = clock()
-        s3 = ctrl.get_real(c, p_co, n_co, addr + 8 * _C_OUT.start)
-        t3 = clock()
-        s4 = plant.set_real(p, p_pi, n_pi, addr + 8 * _P_IN.start)
-        t4 = clock()
-        s5 = plant.do_step(p, times[k], h, 1)
-        t5 = clock()
-        s6 = plant.get_real(p, p_po, n_po, addr + row + 8 * _P_OUT.start)
-        t6 = clock()
-        acc[0] += t1 - t0
-        acc[1] += t2 - t1
-        acc[2] += t3 - t2
-        acc[3] += t4 - t3
-        acc[4] += t5 - t4
-        acc[5] += t6 - t5
-        if s1 | s2 | s3 | s4 | s5 | s6 > 1:
-            _raise_step_error(ctrl, plant, times[k], (s1, s2, s3, s4, s5, s6))
-    del a_po, a_pi, a_ci, a_co
-    return {name: a * 1e-9 / max(n, 1) for name, a in zip(CALL_NAMES, acc, strict=True)}
+def run(cfg: RunConfig, controller_fmu: ExtractedFmu, plant_fmu: ExtractedFmu) -> Result:
+    """Run one closed loop on fresh instances of the two FMUs."""
+    with LoopPair(controller_fmu, plant_fmu) as pair:
+        return pair.run(cfg)
 
 
-def _call_floor(slave: Slave, batches: int = 7, calls: int = 3000) -> float:
+def call_floor(slave: Slave, batches: int = 7, calls: int = 3000) -> float:
     """Wall time of one fmi2GetReal of zero variables through the same ctypes prototype (s).
 
     The native side of such a call is only the FMU's state and pointer checks, so this is the
@@ -488,26 +481,14 @@ def _raise_step_error(ctrl, plant, tk, statuses):
 
 
 def make_config(
-    controller: str | int,
+    controller: str,
     case: int | None = 1,
     csv: str | None = None,
-    load_model: str | int = "coupled",
+    load_model: str = "coupled",
     **kw,
 ) -> RunConfig:
-    """Convenience constructor taking names ("cdob_backstepping", "paper", ...) or codes."""
+    """Convenience constructor: a paper case (or a CSV demand) and names for the rest."""
     demand: Demand = CsvDemand(csv) if csv else SineCase(int(case or 1))
-    if "preset" in kw and kw["preset"] is not None:
-        kw["preset"] = code_of(PRESETS, kw["preset"])
-    for k, table in (
-        ("reference_source", REFERENCE_SOURCES),
-        ("velocity_source", VELOCITY_SOURCES),
-        ("derivative_method", DERIVATIVE_METHODS),
-    ):
-        if k in kw and kw[k] is not None:
-            kw[k] = code_of(table, kw[k])
-    return RunConfig(
-        controller=code_of(CONTROLLERS, controller),
-        demand=demand,
-        load_model=code_of(LOAD_MODELS, load_model),
-        **kw,
-    )
+    if isinstance(kw.get("sensing"), str):
+        kw["sensing"] = SENSINGS[kw["sensing"]]
+    return RunConfig(controller=controller, demand=demand, load_model=load_model, **kw)

@@ -6,6 +6,9 @@ run) :class:`Slave` binds its own ctypes prototypes of the same symbols with ``c
 arguments, so that the master can pass raw addresses into preallocated NumPy buffers: no ctypes
 array is built, no list is converted and no Python wrapper runs per call. Status codes are checked
 by the master (anything above fmi2Warning aborts the run with the FMU's logged messages).
+
+Enumeration parameters are set by item name (``controller = "robust_hinf"``): the codes come from
+the FMU's own modelDescription, never from a copy in this package.
 """
 
 from __future__ import annotations
@@ -22,35 +25,70 @@ import fmpy
 from fmpy import fmi2
 from fmpy.model_description import ModelDescription
 
-#: modelIdentifiers fixed by the FMU interface contract (issue 3).
+#: modelIdentifiers fixed by the FMU interface contract.
 CONTROLLER_ID = "EhaController"
 PLANT_ID = "EhaArmPlant"
 
-REPO_ROOT = Path(__file__).resolve().parents[3]
+#: Where the packaged FMUs are looked for when neither an option nor $EHA_FMU_DIR says otherwise
+#: (relative to the working directory: the repository root for build/main.sh and build/test.sh).
+DEFAULT_FMU_DIR = Path("target") / "fmu"
 
 
 class FmuError(RuntimeError):
-    """An FMU is missing, cannot be loaded, or answered an FMI call with an error."""
+    """An FMU is missing, cannot be loaded, or answered an FMI call with an error.
+
+    `status` is the FMI status of the failing call (2 Discard, 3 Error, 4 Fatal) when there was one.
+    """
+
+    def __init__(self, message: str, status: int | None = None):
+        super().__init__(message)
+        self.status = status
 
 
-def fmu_dir() -> Path:
-    """Folder holding the packaged FMUs: ``$EHA_FMU_DIR`` if set, else ``<repo>/target/fmu``."""
+def fmu_dir(directory: str | Path | None = None) -> Path:
+    """Folder holding the packaged FMUs: `directory`, else ``$EHA_FMU_DIR``, else ``target/fmu``."""
+    if directory is not None:
+        return Path(directory).resolve()
     env = os.environ.get("EHA_FMU_DIR")
-    return Path(env).resolve() if env else REPO_ROOT / "target" / "fmu"
+    return Path(env).resolve() if env else DEFAULT_FMU_DIR.resolve()
 
 
-def fmu_paths(directory: Path | None = None) -> tuple[Path, Path]:
+def fmu_paths(directory: str | Path | None = None) -> tuple[Path, Path]:
     """Paths of (EhaController.fmu, EhaArmPlant.fmu); raise :class:`FmuError` if either is missing."""
-    d = directory if directory is not None else fmu_dir()
+    d = fmu_dir(directory)
     paths = (d / f"{CONTROLLER_ID}.fmu", d / f"{PLANT_ID}.fmu")
     missing = [str(p) for p in paths if not p.is_file()]
     if missing:
         raise FmuError(
             "FMU(s) not found: " + ", ".join(missing) + ". Build them with "
             "`cargo run --release -p eha-packager` (writes target/fmu/), "
-            "or point EHA_FMU_DIR at the folder that holds them."
+            "or point --fmu-dir / EHA_FMU_DIR at the folder that holds them."
         )
     return paths
+
+
+def enumeration_items(md: ModelDescription, variable: str) -> dict[str, int]:
+    """{item name: code} of an Enumeration variable, as its modelDescription declares them."""
+    v = next((v for v in md.modelVariables if v.name == variable), None)
+    if v is None:
+        raise FmuError(f"{md.modelName}: no variable named {variable!r}")
+    if v.type != "Enumeration" or v.declaredType is None:
+        raise FmuError(f"{md.modelName}: {variable!r} is a {v.type}, not an Enumeration")
+    return {item.name: int(item.value) for item in v.declaredType.items}
+
+
+def enumeration_code(md: ModelDescription, variable: str, item: str | int) -> int:
+    """The code of `item` (a name, or a code that is checked) of an Enumeration variable."""
+    items = enumeration_items(md, variable)
+    if isinstance(item, bool) or not isinstance(item, (str, int)):
+        raise FmuError(f"{md.modelName}: {variable} takes one of {list(items)}, got {item!r}")
+    if isinstance(item, int):
+        if item not in items.values():
+            raise FmuError(f"{md.modelName}: {variable} has no code {item}; codes {sorted(items.values())}")
+        return item
+    if item not in items:
+        raise FmuError(f"{md.modelName}: {variable} has no item {item!r}; one of {list(items)}")
+    return items[item]
 
 
 # Prototypes with void* arguments so that raw buffer addresses can be passed.
@@ -58,6 +96,10 @@ _SET_GET_REAL = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)
 _DO_STEP = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
 
 STATUS_NAMES = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+
+
+def status_name(status: int) -> str:
+    return STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
 
 
 @dataclass
@@ -70,6 +112,7 @@ class ExtractedFmu:
 
     @classmethod
     def open(cls, path: Path) -> ExtractedFmu:
+        path = Path(path)
         unzipdir = Path(tempfile.mkdtemp(prefix=path.stem + "-"))
         fmpy.extract(str(path), unzipdir=str(unzipdir))
         md = fmpy.read_model_description(str(unzipdir / "modelDescription.xml"))
@@ -77,12 +120,20 @@ class ExtractedFmu:
             raise FmuError(f"{path}: not a Co-Simulation FMU")
         return cls(path=path, unzipdir=unzipdir, md=md)
 
+    def enumeration_items(self, variable: str) -> dict[str, int]:
+        return enumeration_items(self.md, variable)
+
     def close(self) -> None:
         shutil.rmtree(self.unzipdir, ignore_errors=True)
 
 
 class Slave:
-    """One instance of an extracted FMU: fmpy for setup, raw ctypes calls for the hot loop."""
+    """One instance of an extracted FMU: fmpy for setup, raw ctypes calls for the hot loop.
+
+    Life cycle: :meth:`instantiate` once, then per run :meth:`start` (setupExperiment,
+    enterInitializationMode), :meth:`set_parameters`, :meth:`exit_initialization`, the stepping,
+    and :meth:`reset` before the next run; :meth:`unload` at the end.
+    """
 
     def __init__(self, fmu: ExtractedFmu, instance_name: str):
         self.fmu = fmu
@@ -115,14 +166,13 @@ class Slave:
     def _log(self, env, instance, status, category, message) -> None:
         text = message.decode("utf-8", "replace") if message else ""
         cat = category.decode("utf-8", "replace") if category else ""
-        label = STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else str(status)
-        self.messages.append(f"[{label}] {cat}: {text}")
+        self.messages.append(f"[{status_name(status)}] {cat}: {text}")
 
     def error(self, what: str, status: int | None = None) -> FmuError:
         """An :class:`FmuError` naming the call, the status and the FMU's last messages."""
-        st = "" if status is None else f" -> {STATUS_NAMES[status] if 0 <= status < 6 else status}"
+        st = "" if status is None else f" -> {status_name(status)}"
         tail = "\n  ".join(self.messages[-8:])
-        return FmuError(f"{self.md.modelName}: {what}{st}" + (f"\n  {tail}" if tail else ""))
+        return FmuError(f"{self.md.modelName}: {what}{st}" + (f"\n  {tail}" if tail else ""), status)
 
     def vr(self, name: str) -> int:
         """Value reference of variable `name`; :class:`FmuError` if the FMU has none."""
@@ -134,24 +184,41 @@ class Slave:
     def has(self, name: str) -> bool:
         return name in self.vars
 
-    def instantiate(self, start_time: float, stop_time: float) -> None:
+    def instantiate(self) -> None:
         try:
             self._slave.instantiate(callbacks=self._callbacks)
-            self._instantiated = True
+        except Exception as exc:  # noqa: BLE001 - rethrown with the FMU's log
+            raise self.error(f"fmi2Instantiate failed ({exc})") from None
+        self._instantiated = True
+        self.component = self._slave.component
+
+    def start(self, start_time: float, stop_time: float) -> None:
+        """setupExperiment and enterInitializationMode (after instantiate or reset)."""
+        try:
             self._slave.setupExperiment(startTime=start_time, stopTime=stop_time)
             self._slave.enterInitializationMode()
         except Exception as exc:  # noqa: BLE001 - rethrown with the FMU's log
-            raise self.error(f"instantiate/setup/enterInitializationMode failed ({exc})") from None
-        self.component = self._slave.component
+            raise self.error(f"setupExperiment/enterInitializationMode failed ({exc})") from None
 
-    def set_parameters(self, values: dict[str, float | int]) -> None:
-        """Set parameters by name: Enumeration/Integer through fmi2SetInteger, Real through fmi2SetReal."""
+    def reset(self) -> None:
+        """fmi2Reset: back to the state right after instantiation (legal also after an error)."""
+        try:
+            self._slave.reset()
+        except Exception as exc:  # noqa: BLE001
+            raise self.error(f"fmi2Reset failed ({exc})") from None
+        self.messages.clear()
+
+    def set_parameters(self, values: dict[str, float | int | str]) -> None:
+        """Set parameters by name: an Enumeration by item name (or code), Integer through
+        fmi2SetInteger, Real through fmi2SetReal, Boolean through fmi2SetBoolean."""
         for name, value in values.items():
             v = self.vars.get(name)
             if v is None:
                 raise self.error(f"no variable named {name!r}")
             try:
-                if v.type in ("Enumeration", "Integer"):
+                if v.type == "Enumeration":
+                    self._slave.setInteger([v.valueReference], [enumeration_code(self.md, name, value)])
+                elif v.type == "Integer":
                     self._slave.setInteger([v.valueReference], [int(value)])
                 elif v.type == "Real":
                     self._slave.setReal([v.valueReference], [float(value)])
@@ -174,15 +241,14 @@ class Slave:
             raise self.error(f"exitInitializationMode failed ({exc})") from None
 
     def terminate(self) -> None:
+        """fmi2Terminate, ignoring a refusal (the instance may be in the error state)."""
         if self._instantiated:
             try:
                 self._slave.terminate()
-            finally:
-                self._slave.freeInstance()
-                self._instantiated = False
+            except Exception:  # noqa: BLE001 - a reset or free follows
+                pass
 
     def free(self) -> None:
-        """Free the instance without terminating (after an error)."""
         if self._instantiated:
             try:
                 self._slave.freeInstance()

@@ -1,7 +1,7 @@
 """Run metrics, per actuator, over the window t ∈ [t_from, t_to] (default [1, 10] s).
 
 The samples are the communication points t_k at which the controller ran (the last record row,
-t_n, has no control output and is excluded). Definitions (issue 2):
+t_n, has no control output and is excluded). Definitions (:class:`ActuatorMetrics`):
 
 * ``max_e_mm``, ``rms_e_mm`` — tracking error e = y − y_ref of the plant's output against the demand
   at the same instant (mm);
@@ -15,13 +15,30 @@ t_n, has no control output and is excluded). Definitions (issue 2):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
 from .cosim import COL
 
-METRICS = ["max_e_mm", "rms_e_mm", "max_u_V", "sat_pct", "max_d", "rms_obs", "max_pL_bar"]
+
+@dataclass(frozen=True)
+class ActuatorMetrics:
+    """The metrics of one actuator over the metric window (units in the field names)."""
+
+    max_e_mm: float
+    rms_e_mm: float
+    max_u_V: float
+    sat_pct: float
+    max_d: float
+    rms_obs: float
+    max_pL_bar: float
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+METRICS = [f.name for f in fields(ActuatorMetrics)]
 METRIC_HEADERS = {
     "max_e_mm": "max|e| (mm)",
     "rms_e_mm": "RMS e (mm)",
@@ -39,7 +56,7 @@ class Window:
     t_to: float = 10.0
 
 
-#: The issue-2 window, t ∈ [1, 10] s.
+#: The validation's window, t ∈ [1, 10] s.
 DEFAULT_WINDOW = Window()
 
 
@@ -57,8 +74,8 @@ def compute(
     u_max: float,
     has_observer: bool = True,
     window: Window | None = None,
-) -> list[dict[str, float]]:
-    """Metrics for actuators 1 and 2 (a list of two dicts keyed by :data:`METRICS`)."""
+) -> tuple[ActuatorMetrics, ActuatorMetrics]:
+    """Metrics for actuators 1 and 2."""
     window = window or DEFAULT_WINDOW
     rows = np.arange(len(t) - 1)  # rows with a control output
     tt = t[rows]
@@ -73,18 +90,14 @@ def compute(
         dh = rec[sel, COL[f"d{i}_hat"]]
         pl = rec[sel, COL[f"pL{i}"]]
         out.append(
-            {
-                "max_e_mm": 1e3 * _max_abs(e),
-                "rms_e_mm": 1e3 * _rms(e),
-                "max_u_V": _max_abs(u),
-                "sat_pct": 100.0 * float(np.mean(np.abs(u) >= u_max * (1.0 - 1e-9))),
-                "max_d": _max_abs(d),
-                "rms_obs": _rms(dh - d) if has_observer else _rms(d),
-                "max_pL_bar": 1e-5 * _max_abs(pl),
-            }
+            ActuatorMetrics(
+                max_e_mm=1e3 * _max_abs(e),
+                rms_e_mm=1e3 * _rms(e),
+                max_u_V=_max_abs(u),
+                sat_pct=100.0 * float(np.mean(np.abs(u) >= u_max * (1.0 - 1e-9))),
+                max_d=_max_abs(d),
+                rms_obs=_rms(dh - d) if has_observer else _rms(d),
+                max_pL_bar=1e-5 * _max_abs(pl),
+            )
         )
-    return out
-
-
-def finite(x: float) -> bool:
-    return x is not None and math.isfinite(x)
+    return out[0], out[1]

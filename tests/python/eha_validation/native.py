@@ -31,19 +31,24 @@ import math
 import re
 import subprocess
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .cosim import COL, LOAD_MODELS, PRESETS, VELOCITY_SOURCES
-from .fmu import REPO_ROOT
+from .cosim import COL
 
 BIN = "eha-closed-loop"
 TRAJ_TOL = 1e-9
 METRIC_REL_TOL = 1e-9
 
-#: Native table names → our codes.
-NATIVE_CONTROLLER = {"CDOB": 1, "HDOB": 2, "flatness+PIDOB": 3, "Hinf": 4}
+#: Native table names → the controller enumeration's item names.
+NATIVE_CONTROLLER = {
+    "CDOB": "cdob_backstepping",
+    "HDOB": "hdob_backstepping",
+    "flatness+PIDOB": "flatness_pidob",
+    "Hinf": "robust_hinf",
+}
 #: Native results.csv header → our metric keys.
 NATIVE_METRIC = {
     "max|e|_mm": "max_e_mm",
@@ -70,16 +75,57 @@ SERIES_COLUMNS = {
     "y2d_m": "y2_ref",
 }
 
+#: One actuator's row of the native table: metric → (value, printed decimals); or the failure text.
+NativeActuator = dict[str, tuple[float, int]] | str
+
+
+@dataclass(frozen=True)
+class NativeRun:
+    """The native closed loop's run of one configuration."""
+
+    actuators: tuple[NativeActuator, NativeActuator]
+    series: Path | None = None  #: its 1 kHz series CSV, if written.
+
+
+@dataclass(frozen=True)
+class MetricAgreement:
+    max_rel: float
+    ok: bool
+    metric: str  #: the metric out of tolerance (or the largest relative difference).
+
+
+@dataclass(frozen=True)
+class TrajectoryAgreement:
+    max_rel: float
+    signal: str
+    samples: int
+    ok: bool
+    per_signal: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class NativeComparison:
+    """An FMU run against its native counterpart."""
+
+    native_max_e_mm: tuple[float, float] | None  #: None if the native run failed.
+    metrics: MetricAgreement
+    trajectory: TrajectoryAgreement | None
+
+    @property
+    def ok(self) -> bool:
+        return self.metrics.ok and (self.trajectory is None or self.trajectory.ok)
+
 
 class NativeUnavailable(RuntimeError):
     """The native closed-loop binary cannot be built or run, or its output cannot be read."""
 
 
-def build() -> Path:
-    """Build the native binary (release) and return its path."""
+def build(cargo_dir: Path | None = None) -> Path:
+    """Build the native binary (release) in the cargo workspace at or above `cargo_dir` (default:
+    the working directory) and return its path."""
     cmd = ["cargo", "build", "--release", "--bin", BIN, "--message-format=json-render-diagnostics"]
     try:
-        p = subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True, check=False)
+        p = subprocess.run(cmd, cwd=cargo_dir, capture_output=True, text=True, check=False)
     except FileNotFoundError as exc:
         raise NativeUnavailable(f"cargo not found ({exc})") from None
     if p.returncode != 0:
@@ -96,12 +142,12 @@ def build() -> Path:
     raise NativeUnavailable(f"cargo built no executable named {BIN}")
 
 
-def series_name(case: str, controller: int, preset: int, load_model: int, rate_hz: float) -> str:
+def series_name(case: str, controller: str, preset: str, load_model: str, rate_hz: float) -> str:
     ctrl = next(k for k, v in NATIVE_CONTROLLER.items() if v == controller).replace("+", "_")
-    return f"series_{case}_{ctrl}_{PRESETS[preset]}_{LOAD_MODELS[load_model]}_{rate_hz:g}Hz.csv"
+    return f"series_{case}_{ctrl}_{preset}_{load_model}_{rate_hz:g}Hz.csv"
 
 
-def run(exe: Path, step: float, velocity_source: int, out_dir: Path, threads: int, stop_time: float) -> Path:
+def run(exe: Path, step: float, velocity_source: str, out_dir: Path, threads: int, stop_time: float) -> Path:
     """Run the native table for one communication step (control rate 1/step); returns out_dir."""
     rate = 1.0 / step
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -117,7 +163,7 @@ def run(exe: Path, step: float, velocity_source: int, out_dir: Path, threads: in
         "--threads",
         str(max(1, threads)),
         "--velocity",
-        VELOCITY_SOURCES[velocity_source],
+        velocity_source,
         "--duration",
         f"{stop_time:g}",
     ]
@@ -136,18 +182,17 @@ def _decimals(s: str) -> int:
     return len(s.split(".", 1)[1]) if "." in s else 0
 
 
-def read_table(path: Path) -> dict:
-    """Native results.csv → {(case, controller, preset, load_model, rate_hz): [act1, act2]}, each
-    a dict of metric → (value, printed decimals), or the string of the failure."""
+def read_table(path: Path) -> dict[tuple[str, str, str, str, float], list[NativeActuator | None]]:
+    """Native results.csv → {(case, controller, preset, load_model, rate_hz): [act1, act2]}."""
     out: dict = {}
     with open(path, newline="") as fh:
         for row in csv.DictReader(fh):
             try:
                 key = (
                     row["case"],
-                    NATIVE_CONTROLLER[row["controller"]],
-                    {v: k for k, v in PRESETS.items()}[row["preset"]],
-                    {v: k for k, v in LOAD_MODELS.items()}[row["load"]],
+                    NATIVE_CONTROLLER.get(row["controller"], row["controller"]),
+                    row["preset"],
+                    row["load"],
                     float(row["rate_Hz"]),
                 )
                 act = int(row["act"])
@@ -171,7 +216,7 @@ def read_series(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     return cols["t_s"], {SERIES_COLUMNS[h]: v for h, v in cols.items() if h in SERIES_COLUMNS}
 
 
-def compare_trajectories(t: np.ndarray, rec: np.ndarray, series_path: Path, step: float) -> dict:
+def compare_trajectories(t: np.ndarray, rec: np.ndarray, series_path: Path, step: float) -> TrajectoryAgreement:
     """Discrepancy of the FMU record against a native series (see the module docstring)."""
     ts, sig = read_series(series_path)
     idx = np.rint(ts / step).astype(np.int64)
@@ -187,23 +232,17 @@ def compare_trajectories(t: np.ndarray, rec: np.ndarray, series_path: Path, step
         per[name] = rel
         if rel > worst:
             worst, worst_name = rel, name
-    return {
-        "max_rel": worst,
-        "signal": worst_name,
-        "per_signal": per,
-        "samples": int(len(ts)),
-        "ok": worst <= TRAJ_TOL,
-    }
+    return TrajectoryAgreement(max_rel=worst, signal=worst_name, samples=int(len(ts)), ok=worst <= TRAJ_TOL, per_signal=per)
 
 
-def compare_metrics(fmu: list[dict], native: list) -> dict:
-    """Per-metric agreement within the native table's printed precision."""
+def compare_metrics(fmu, native: list) -> MetricAgreement:
+    """Per-metric agreement within the native table's printed precision (`fmu`: ActuatorMetrics ×2)."""
     worst, worst_name, ok = 0.0, "", True
     for a, n in zip(fmu, native, strict=True):
         if not isinstance(n, dict):
-            return {"max_rel": math.inf, "ok": False, "metric": f"native run failed: {n}"}
+            return MetricAgreement(max_rel=math.inf, ok=False, metric=f"native run failed: {n}")
         for k, (b, dec) in n.items():
-            x = a[k]
+            x = getattr(a, k)
             tol = 0.5 * 10.0 ** (-dec) + METRIC_REL_TOL * abs(b)
             diff = abs(x - b)
             if diff > tol:
@@ -214,13 +253,19 @@ def compare_metrics(fmu: list[dict], native: list) -> dict:
                 worst = rel
                 if ok:
                     worst_name = k
-    return {"max_rel": worst, "ok": ok, "metric": worst_name}
+    return MetricAgreement(max_rel=worst, ok=ok, metric=worst_name)
 
 
-def native_metrics_plain(native: list) -> list[dict] | None:
-    if not all(isinstance(n, dict) for n in native):
-        return None
-    return [{k: v for k, (v, _) in n.items()} for n in native]
+def compare(res, fmu_metrics, entry: NativeRun) -> NativeComparison:
+    """The FMU run `res` (a cosim.Result with its metrics) against the native run `entry`."""
+    nat = entry.actuators
+    plain = None
+    if all(isinstance(n, dict) for n in nat):
+        plain = tuple(n["max_e_mm"][0] for n in nat)  # type: ignore[index]
+    traj = None
+    if entry.series is not None and plain is not None:
+        traj = compare_trajectories(res.t, res.rec, entry.series, res.config.step)
+    return NativeComparison(native_max_e_mm=plain, metrics=compare_metrics(fmu_metrics, list(nat)), trajectory=traj)
 
 
 def per_step_us(stdout: str) -> float | None:
@@ -234,24 +279,31 @@ def per_step_us(stdout: str) -> float | None:
     return 1e6 * summed / steps if steps else None
 
 
-def prepare(configs, out_dir: Path, jobs: int, log=print) -> tuple[dict, dict]:
+def comparable(cfg) -> bool:
+    """Whether the native table runs `cfg` as it is: a paper case, the preset unchanged, ideal sensors."""
+    return (
+        cfg.demand.name in ("case1", "case2")
+        and not cfg.controller_params
+        and not cfg.plant_params
+        and cfg.derivative_method is None
+        and cfg.sensing.ideal
+        and cfg.controller in NATIVE_CONTROLLER.values()
+    )
+
+
+def prepare(configs, out_dir: Path, jobs: int, log=print) -> tuple[dict[str, NativeRun], dict[float, float]]:
     """Build and run the native loop for every (step, velocity source, stop time) the FMU configs use.
 
-    Returns ({config.key: (native metrics [act1, act2] or None, series path or None)},
-    {step: native µs per control step}).
+    Returns ({config.key: NativeRun}, {step: native µs per control step}).
     """
     exe = build()
-    groups = sorted(
-        {(c.step, c.velocity_source, c.stop_time) for c in configs if c.demand.name in ("case1", "case2")}
-    )
-    found: dict = {}
-    timing: dict = {}
+    todo = [c for c in configs if comparable(c)]
+    groups = sorted({(c.step, c.effective_velocity_source, c.stop_time) for c in todo})
+    found: dict[str, NativeRun] = {}
+    timing: dict[float, float] = {}
     for step, vs, stop in groups:
-        d = out_dir / f"native_h{step:g}_{VELOCITY_SOURCES[vs]}"
-        log(
-            f"native closed loop: {exe.name} --rate {1 / step:g} --velocity {VELOCITY_SOURCES[vs]} ...",
-            flush=True,
-        )
+        d = out_dir / f"native_h{step:g}_{vs}"
+        log(f"native closed loop: {exe.name} --rate {1 / step:g} --velocity {vs} ...", flush=True)
         t0 = time.perf_counter()
         run(exe, step, vs, d, jobs, stop)
         table = read_table(d / "results.csv")
@@ -259,18 +311,15 @@ def prepare(configs, out_dir: Path, jobs: int, log=print) -> tuple[dict, dict]:
         if us is not None:
             timing[step] = us
         log(f"native closed loop: {len(table)} runs in {time.perf_counter() - t0:.1f} s -> {d}", flush=True)
-        for c in configs:
-            if (c.step, c.velocity_source, c.stop_time) != (step, vs, stop) or c.demand.name not in (
-                "case1",
-                "case2",
-            ):
+        for c in todo:
+            if (c.step, c.effective_velocity_source, c.stop_time) != (step, vs, stop):
                 continue
-            if c.controller_params or c.plant_params or c.derivative_method is not None or c.noise:
-                continue  # the native table runs the presets as they are
             key = (c.demand.name, c.controller, c.effective_preset, c.load_model, 1.0 / step)
             nat = table.get(key) or next(
                 (v for k, v in table.items() if k[:4] == key[:4] and abs(k[4] - key[4]) < 1e-6 * key[4]), None
             )
+            if nat is None or None in nat:
+                continue
             sp = d / series_name(*key)
-            found[c.key] = (nat, sp if sp.is_file() else None)
+            found[c.key] = NativeRun(actuators=(nat[0], nat[1]), series=sp if sp.is_file() else None)
     return found, timing

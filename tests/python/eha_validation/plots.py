@@ -18,20 +18,27 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .cosim import COL, CONTROLLER_LABEL, LOAD_MODELS, PRESETS
+from .cosim import COL, controller_label
 
 ACT_NAMES = {1: "shoulder (actuator 1)", 2: "elbow (actuator 2)"}
 ACT_COLOR = {1: "tab:blue", 2: "tab:red"}
-CTRL_COLOR = {1: "tab:green", 2: "tab:olive", 3: "tab:orange", 4: "tab:purple"}
-CTRL_STYLE = {1: "-", 2: "--", 3: "-", 4: "-"}
+CTRL_COLOR = {
+    "cdob_backstepping": "tab:green",
+    "hdob_backstepping": "tab:olive",
+    "flatness_pidob": "tab:orange",
+    "robust_hinf": "tab:purple",
+}
+CTRL_STYLE = {"hdob_backstepping": "--"}
 ENVELOPE_BLOCK_S = 0.05
 
 
 def run_title(cfg, extra: str = "") -> str:
     case = cfg.demand.name.replace("case", "case ")
     return (
-        f"{CONTROLLER_LABEL[cfg.controller]} — {case}, {LOAD_MODELS[cfg.load_model]} load model, "
-        f"preset {PRESETS[cfg.effective_preset]}, h = {cfg.step * 1e3:g} ms{extra}"
+        f"{controller_label(cfg.controller)} — {case}, {cfg.load_model} load model, "
+        f"preset {cfg.effective_preset}, h = {cfg.step * 1e3:g} ms"
+        + ("" if cfg.sensing.ideal else f", {cfg.sensing.name} sensing")
+        + extra
     )
 
 
@@ -102,7 +109,7 @@ def run_figure(result, path: Path) -> Path:
     ax[1].legend(loc="center left", bbox_to_anchor=(1.005, 0.5), fontsize=8)
 
     # (c) disturbance: true load thick and pale, estimate thin and dashed.
-    observer = cfg.controller != 4
+    observer = cfg.has_observer
     shown = []
     for i in (1, 2):
         d = rec[:, COL[f"d{i}"]]
@@ -190,12 +197,12 @@ def error_envelope(result) -> tuple[np.ndarray, np.ndarray]:
     return tc, env
 
 
-def summary_figure(entries: list[dict], load_model: int, path: Path, step: float) -> Path:
+def summary_figure(entries: list, load_model: str, path: Path, step: float) -> Path:
     """Compare the controllers' tracking errors per case.
 
-    `entries`: dicts with keys config, envelope_t, envelope (blocks × 2, m), metrics (2 dicts).
+    `entries`: :class:`runner.RunSummary` of successful runs (envelope, metrics).
     """
-    cases = sorted({e["config"].demand.name for e in entries})
+    cases = sorted({e.config.demand.name for e in entries})
     fig, axes = plt.subplots(
         len(cases),
         3,
@@ -204,27 +211,27 @@ def summary_figure(entries: list[dict], load_model: int, path: Path, step: float
         constrained_layout=True,
         gridspec_kw={"width_ratios": [2, 2, 1.2]},
     )
-    presets = sorted({PRESETS[e["config"].effective_preset] for e in entries})
+    presets = sorted({e.config.effective_preset for e in entries})
     fig.suptitle(
-        f"Tracking error by controller — {LOAD_MODELS[load_model]} load model, preset "
+        f"Tracking error by controller — {load_model} load model, preset "
         f"{'/'.join(presets)}, h = {step * 1e3:g} ms (envelope: max |e| over {ENVELOPE_BLOCK_S * 1e3:g} ms blocks)",
         fontsize=12,
     )
     for r, case in enumerate(cases):
         rows = sorted(
-            (e for e in entries if e["config"].demand.name == case), key=lambda e: e["config"].controller
+            (e for e in entries if e.config.demand.name == case), key=lambda e: e.config.controller
         )
         for i in (1, 2):
             a = axes[r][i - 1]
             for e in rows:
-                k = e["config"].controller
+                k = e.config.controller
                 a.semilogy(
-                    e["envelope_t"],
-                    1e3 * np.maximum(e["envelope"][:, i - 1], 1e-9),
-                    color=CTRL_COLOR[k],
+                    e.envelope_t,
+                    1e3 * np.maximum(e.envelope[:, i - 1], 1e-9),
+                    color=CTRL_COLOR.get(k),
                     lw=1.2,
-                    ls=CTRL_STYLE[k],
-                    label=CONTROLLER_LABEL[k],
+                    ls=CTRL_STYLE.get(k, "-"),
+                    label=controller_label(k),
                 )
             a.axvspan(0, 1.0, color="0.9", zorder=0)
             a.set_title(f"{case.replace('case', 'case ')}: |e{i}|, {ACT_NAMES[i]}", fontsize=10)
@@ -232,10 +239,10 @@ def summary_figure(entries: list[dict], load_model: int, path: Path, step: float
             a.set_ylabel("|tracking error| (mm)")
             a.grid(True, which="both", lw=0.4, alpha=0.5)
         a = axes[r][2]
-        labels = [CONTROLLER_LABEL[e["config"].controller] for e in rows]
+        labels = [controller_label(e.config.controller) for e in rows]
         x = np.arange(len(rows))
         for i, off in ((1, -0.2), (2, 0.2)):
-            vals = [e["metrics"][i - 1]["max_e_mm"] for e in rows]
+            vals = [e.metrics[i - 1].max_e_mm for e in rows]
             bars = a.bar(x + off, vals, width=0.38, color=ACT_COLOR[i], label=f"actuator {i}")
             for b, v in zip(bars, vals, strict=True):
                 a.text(b.get_x() + b.get_width() / 2, v, f"{v:.3g}", ha="center", va="bottom", fontsize=7)

@@ -1,5 +1,8 @@
-"""The results table (terminal, Markdown, CSV), the paper's claims beside it, the checks against
-the paper and issue 2's targets, the native-vs-FMU agreement and the per-step timing split."""
+"""The results table (terminal, Markdown, CSV), the paper's claims beside it, the comparison
+with the paper's reported levels, the native-vs-FMU agreement and the per-step timing split.
+
+Acceptance targets are not here: they are asserted by the tests (tests/python).
+"""
 
 from __future__ import annotations
 
@@ -8,25 +11,32 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from .cosim import CONTROLLER_LABEL, CONTROLLERS, LOAD_MODELS, PRESETS
+from .cosim import controller_label
 from .metrics import METRIC_HEADERS, METRICS
 from .native import TRAJ_TOL
+from .runner import RunSummary
 
 #: What the paper reports (Section 4.2, Figs. 4–9; experiment Section 5.2 for d and pL), by
-#: (case, controller code). Shown beside the rows they concern.
+#: (case, controller). Shown beside the rows they concern.
 CLAIMS = {
-    ("case1", 1): "~0.1 mm (Fig. 6)",
-    ("case1", 3): "d̂ visibly biased (Fig. 5b)",
-    ("case1", 4): "~1 mm (Fig. 4)",
-    ("case2", 1): "smallest error; u → 10 V (Fig. 9)",
-    ("case2", 4): "~5 mm, asymmetric bias (Fig. 7)",
+    ("case1", "cdob_backstepping"): "~0.1 mm (Fig. 6)",
+    ("case1", "flatness_pidob"): "d̂ visibly biased (Fig. 5b)",
+    ("case1", "robust_hinf"): "~1 mm (Fig. 4)",
+    ("case2", "cdob_backstepping"): "smallest error; u → 10 V (Fig. 9)",
+    ("case2", "robust_hinf"): "~5 mm, asymmetric bias (Fig. 7)",
 }
 CASE_CLAIMS = {"case1": "d ≲ 200 m/s², pL < 14 bar"}
 
 
-def claim_for(case: str, controller: int) -> str:
+def claim_for(case: str, controller: str) -> str:
     parts = [p for p in (CLAIMS.get((case, controller)), CASE_CLAIMS.get(case)) if p]
     return "; ".join(parts)
+
+
+def paper_row(result: RunSummary) -> bool:
+    """The paper's simulation is the exogenous-load (`paper`) model with ideal sensors: its claims
+    go beside those rows only."""
+    return result.config.load_model == "paper" and result.config.sensing.ideal
 
 
 def _fmt(x, digits=4) -> str:
@@ -44,42 +54,41 @@ def _fmt(x, digits=4) -> str:
 
 @dataclass
 class Row:
-    result: dict
+    result: RunSummary
     act: int
 
     @property
     def cfg(self):
-        return self.result["config"]
+        return self.result.config
 
     @property
-    def metrics(self) -> dict | None:
-        return None if "error" in self.result else self.result["metrics"][self.act - 1]
+    def metrics(self):
+        return None if self.result.metrics is None else self.result.metrics[self.act - 1]
 
     @property
-    def native(self) -> dict | None:
-        nat = self.result.get("native")
-        return None if nat is None else nat[self.act - 1]
+    def native_max_e_mm(self) -> float | None:
+        nat = self.result.native
+        return None if nat is None or nat.native_max_e_mm is None else nat.native_max_e_mm[self.act - 1]
 
 
-def rows_of(results: list[dict]) -> list[Row]:
+def rows_of(results: list[RunSummary]) -> list[Row]:
     return [Row(r, a) for r in results for a in (1, 2)]
 
 
-def agreement_cell(result: dict) -> str:
-    """'✓ 1.2e-16' (trajectory discrepancy, metrics within the native table's precision) or '✗ …'."""
-    ag = result.get("agreement")
-    if not ag:
+def agreement_cell(result: RunSummary) -> str:
+    """'✓ traj 1.2e-16' (trajectory discrepancy, metrics within the native table's precision) or '✗ …'."""
+    ag = result.native
+    if ag is None:
         return "—"
-    m, tr = ag["metrics"], ag["trajectory"]
-    ok = m["ok"] and (tr is None or tr["ok"])
-    txt = f"traj {tr['max_rel']:.1e}" if tr else "metrics only"
-    if not m["ok"]:
-        txt += f", {m['metric']} off"
-    return ("✓ " if ok else "✗ ") + txt
+    m, tr = ag.metrics, ag.trajectory
+    txt = f"traj {tr.max_rel:.1e}" if tr else "metrics only"
+    if not m.ok:
+        txt += f", {m.metric} off"
+    return ("✓ " if ag.ok else "✗ ") + txt
 
 
 # --------------------------------------------------------------------------------------------
-# Checks against the paper and the issue-2 targets
+# Comparison with the paper's reported levels
 
 
 @dataclass
@@ -89,141 +98,69 @@ class Check:
     ok: bool | None  #: None: informative, no pass/fail
 
 
-def _max_e(r: dict) -> float:
-    return max(m["max_e_mm"] for m in r["metrics"])
-
-
-def checks(results: list[dict]) -> list[Check]:
-    ok_runs = [r for r in results if "error" not in r]
+def checks(results: list[RunSummary]) -> list[Check]:
+    ok_runs = [r for r in results if r.ok and r.config.sensing.ideal]
     out: list[Check] = []
 
-    def find(lm, case, ctrl, step=None, preset=None):
+    def find(lm, case, ctrl, step):
         for r in ok_runs:
-            c = r["config"]
-            if (
-                c.load_model == lm
-                and c.demand.name == case
-                and c.controller == ctrl
-                and (step is None or abs(c.step - step) < 1e-15)
-                and (preset is None or c.effective_preset == preset)
-            ):
+            c = r.config
+            if c.load_model == lm and c.demand.name == case and c.controller == ctrl and abs(c.step - step) < 1e-15:
                 return r
         return None
 
-    steps = sorted({r["config"].step for r in ok_runs})
+    steps = sorted({r.config.step for r in ok_runs})
     for step in steps:
         hs = f"h = {step * 1e3:g} ms"
-        for lm in (2, 1):
+        for lm in ("paper", "coupled"):
             for case in ("case1", "case2"):
-                cd, fl, hi = (find(lm, case, k, step) for k in (1, 3, 4))
+                cd, fl, hi = (find(lm, case, k, step) for k in ("cdob_backstepping", "flatness_pidob", "robust_hinf"))
                 if cd and fl and hi:
-                    a, b, c = _max_e(cd), _max_e(fl), _max_e(hi)
+                    a, b, c = cd.max_e_mm, fl.max_e_mm, hi.max_e_mm
                     out.append(
                         Check(
-                            f"{LOAD_MODELS[lm]} load model, {case}, {hs}: ranking CDOB ≤ Flatness+PIDOB < H∞ (max|e|)",
+                            f"{lm} load model, {case}, {hs}: ranking CDOB ≤ Flatness+PIDOB < H∞ (max|e|)",
                             f"{_fmt(a)} ≤ {_fmt(b)} < {_fmt(c)} mm",
                             a <= b < c,
                         )
                     )
-        # Issue 2 targets for CDOB (true velocity).
-        # Issue 2 sets the paper-preset targets at 10 kHz only; the coupled_arm ones at both rates.
-        targets = []
-        if abs(step - 1e-4) < 1e-12:
-            targets += [
-                (2, "case1", 0.1, 2),
-                (2, "case2", 0.5, 2),
-                (1, "case1", 0.02, 1),
-                (1, "case2", 0.05, 1),
-            ]
-        if abs(step - 1e-3) < 1e-12:
-            targets += [(1, "case1", 0.05, 1), (1, "case2", 0.1, 1)]
-        for lm, case, lim, preset in targets:
-            r = find(lm, case, 1, step, preset)
-            if r is None:
-                continue
-            e = _max_e(r)
-            umax = max(m["max_u_V"] for m in r["metrics"])
-            sat = max(m["sat_pct"] for m in r["metrics"])
-            out.append(
-                Check(
-                    f"issue 2 target: CDOB, {LOAD_MODELS[lm]} load model, preset "
-                    f"{PRESETS[r['config'].effective_preset]}, {case}, {hs}: max|e| ≤ {lim} mm, |u| ≤ 10 V, sat < 1 %",
-                    f"max|e| = {_fmt(e)} mm, max|u| = {_fmt(umax)} V, sat = {_fmt(sat)} %",
-                    e <= lim and umax <= 10.0 + 1e-9 and sat < 1.0,
-                )
-            )
-        # The paper's levels.
-        for lm in (2, 1):
-            rs = [
-                r
-                for r in ok_runs
-                if r["config"].load_model == lm
-                and r["config"].demand.name == "case1"
-                and abs(r["config"].step - step) < 1e-15
-            ]
+        for lm in ("paper", "coupled"):
+            rs = [r for r in ok_runs if r.config.load_model == lm and r.config.demand.name == "case1" and abs(r.config.step - step) < 1e-15]
             if rs:
-                d = max(m["max_d"] for r in rs for m in r["metrics"])
-                p = max(m["max_pL_bar"] for r in rs for m in r["metrics"])
-                out.append(
-                    Check(
-                        f"paper: case 1 loads, {LOAD_MODELS[lm]} load model, {hs}: max|d| ≲ 200 m/s²",
-                        f"{_fmt(d)} m/s²",
-                        d <= 250.0,
-                    )
-                )
-                out.append(
-                    Check(
-                        f"paper: case 1 pressures, {LOAD_MODELS[lm]} load model, {hs}: max|pL| < 14 bar",
-                        f"{_fmt(p)} bar",
-                        p < 14.0,
-                    )
-                )
-            r = find(lm, "case2", 1, step)
+                d = max(m.max_d for r in rs for m in r.metrics)
+                p = max(m.max_pL_bar for r in rs for m in r.metrics)
+                out.append(Check(f"paper: case 1 loads, {lm} load model, {hs}: max|d| ≲ 200 m/s²", f"{_fmt(d)} m/s²", d <= 250.0))
+                out.append(Check(f"paper: case 1 pressures, {lm} load model, {hs}: max|pL| < 14 bar", f"{_fmt(p)} bar", p < 14.0))
+            r = find(lm, "case2", "cdob_backstepping", step)
             if r:
-                u = max(m["max_u_V"] for m in r["metrics"])
-                out.append(
-                    Check(
-                        f"paper: case 2 CDOB voltage approaches 10 V, {LOAD_MODELS[lm]} load model, {hs}",
-                        f"max|u| = {_fmt(u)} V",
-                        u >= 8.0,
-                    )
-                )
+                u = max(m.max_u_V for m in r.metrics)
+                out.append(Check(f"paper: case 2 CDOB voltage approaches 10 V, {lm} load model, {hs}", f"max|u| = {_fmt(u)} V", u >= 8.0))
             for case, ref in (("case1", 1.0), ("case2", 5.0)):
-                r = find(lm, case, 4, step)
+                r = find(lm, case, "robust_hinf", step)
                 if r:
-                    e = _max_e(r)
+                    e = r.max_e_mm
                     out.append(
-                        Check(
-                            f"paper: H∞ {case} ~{ref:g} mm, {LOAD_MODELS[lm]} load model, {hs} (within ×2)",
-                            f"{_fmt(e)} mm",
-                            ref / 2 <= e <= 2 * ref,
-                        )
+                        Check(f"paper: H∞ {case} ~{ref:g} mm, {lm} load model, {hs} (within ×2)", f"{_fmt(e)} mm", ref / 2 <= e <= 2 * ref)
                     )
-            # The coupled vs the decoupled observer (issue 2's question).
+            # Does the coupled observer beat the decoupled one?
             for case in ("case1", "case2"):
-                cd, hd = find(lm, case, 1, step), find(lm, case, 2, step)
+                cd, hd = find(lm, case, "cdob_backstepping", step), find(lm, case, "hdob_backstepping", step)
                 if cd and hd:
-                    oc = max(m["rms_obs"] for m in cd["metrics"])
-                    oh = max(m["rms_obs"] for m in hd["metrics"])
+                    oc = max(m.rms_obs for m in cd.metrics)
+                    oh = max(m.rms_obs for m in hd.metrics)
                     out.append(
                         Check(
-                            f"CDOB vs HDOB, {LOAD_MODELS[lm]} load model, {case}, {hs}: max|e| and RMS(d̂−d)",
-                            f"CDOB {_fmt(_max_e(cd))} mm / {_fmt(oc)} m/s² "
-                            f"vs HDOB {_fmt(_max_e(hd))} mm / {_fmt(oh)} m/s²",
+                            f"CDOB vs HDOB, {lm} load model, {case}, {hs}: max|e| and RMS(d̂−d)",
+                            f"CDOB {_fmt(cd.max_e_mm)} mm / {_fmt(oc)} m/s² vs HDOB {_fmt(hd.max_e_mm)} mm / {_fmt(oh)} m/s²",
                             None,
                         )
                     )
-    compared = [r for r in ok_runs if r.get("agreement")]
+    compared = [r for r in ok_runs if r.native is not None]
     if compared:
-        trs = [r["agreement"]["trajectory"] for r in compared if r["agreement"]["trajectory"]]
-        worst = max((t["max_rel"] for t in trs), default=math.nan)
-        worst_sig = max(trs, key=lambda t: t["max_rel"])["signal"] if trs else ""
-        bad = [
-            r["config"].key
-            for r in compared
-            if not r["agreement"]["metrics"]["ok"]
-            or (r["agreement"]["trajectory"] and not r["agreement"]["trajectory"]["ok"])
-        ]
+        trs = [r.native.trajectory for r in compared if r.native.trajectory is not None]
+        worst = max((t.max_rel for t in trs), default=math.nan)
+        worst_sig = max(trs, key=lambda t: t.max_rel).signal if trs else ""
+        bad = [r.config.key for r in compared if not r.native.ok]
         out.append(
             Check(
                 "native (non-FMI) closed loop agrees with the FMU co-simulation (metrics within the "
@@ -242,22 +179,26 @@ def checks(results: list[dict]) -> list[Check]:
 
 
 def table_header(native: bool) -> list[str]:
-    h = ["load", "case", "controller", "preset", "h (ms)", "act"] + [METRIC_HEADERS[k] for k in METRICS]
+    h = ["load", "case", "controller", "preset", "sensing", "h (ms)", "act"] + [METRIC_HEADERS[k] for k in METRICS]
     if native:
         h += ["native max|e| (mm)", "FMU vs native"]
     h += ["paper"]
     return h
 
 
-def table_rows(results: list[dict], native: bool) -> list[list[str]]:
+_LEFT = 7  # the identifying columns, left-aligned in the terminal
+
+
+def table_rows(results: list[RunSummary], native: bool) -> list[list[str]]:
     out = []
     for row in rows_of(results):
         c = row.cfg
         base = [
-            LOAD_MODELS[c.load_model],
+            c.load_model,
             c.demand.name,
-            CONTROLLER_LABEL[c.controller],
-            PRESETS[c.effective_preset],
+            controller_label(c.controller),
+            c.effective_preset,
+            c.sensing.name,
             f"{c.step * 1e3:g}",
             str(row.act),
         ]
@@ -265,23 +206,18 @@ def table_rows(results: list[dict], native: bool) -> list[list[str]]:
         if m is None:
             cells = ["FAILED"] + [""] * (len(METRICS) - 1)
         else:
-            cells = [_fmt(m[k]) for k in METRICS]
-            if c.controller == 4:  # no observer: the figure is RMS(d) itself
+            cells = [_fmt(getattr(m, k)) for k in METRICS]
+            if not c.has_observer:  # no observer: the figure is RMS(d) itself
                 cells[METRICS.index("rms_obs")] = f"({cells[METRICS.index('rms_obs')]})"
         if native:
-            n = row.native
-            cells += [
-                _fmt(n["max_e_mm"]) if n else "—",
-                agreement_cell(row.result) if row.act == 1 else "",
-            ]
-        # The paper's simulation is the exogenous-load (`paper`) model: its claims go beside those rows.
-        claim = claim_for(c.demand.name, c.controller) if (row.act == 1 and c.load_model == 2) else ""
+            cells += [_fmt(row.native_max_e_mm), agreement_cell(row.result) if row.act == 1 else ""]
+        claim = claim_for(c.demand.name, c.controller) if (row.act == 1 and paper_row(row.result)) else ""
         out.append(base + cells + [claim])
     return out
 
 
-def terminal_table(results: list[dict]) -> str:
-    native = any(r.get("native") for r in results)
+def terminal_table(results: list[RunSummary]) -> str:
+    native = any(r.native is not None for r in results)
     head = table_header(native)
     rows = table_rows(results, native)
     widths = [max(len(head[j]), *(len(r[j]) for r in rows)) for j in range(len(head))]
@@ -289,7 +225,7 @@ def terminal_table(results: list[dict]) -> str:
 
     def line(cells):
         return "  ".join(
-            c.ljust(widths[j]) if j < 6 or j == len(cells) - 1 else c.rjust(widths[j])
+            c.ljust(widths[j]) if j < _LEFT or j == len(cells) - 1 else c.rjust(widths[j])
             for j, c in enumerate(cells)
         ).rstrip()
 
@@ -297,7 +233,7 @@ def terminal_table(results: list[dict]) -> str:
     out = [line(head), sep]
     prev = None
     for r in rows:
-        key = (r[0], r[1])
+        key = (r[0], r[1], r[4])
         if prev is not None and key != prev:
             out.append("")
         prev = key
@@ -305,8 +241,8 @@ def terminal_table(results: list[dict]) -> str:
     return "\n".join(out)
 
 
-def markdown_table(results: list[dict]) -> str:
-    native = any(r.get("native") for r in results)
+def markdown_table(results: list[RunSummary]) -> str:
+    native = any(r.native is not None for r in results)
     head = table_header(native)
     rows = table_rows(results, native)
     out = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
@@ -314,25 +250,16 @@ def markdown_table(results: list[dict]) -> str:
     return "\n".join(out)
 
 
-def timing_lines(results: list[dict], markdown: bool = False) -> list[str]:
-    ok = [r for r in results if "error" not in r]
-    head = [
-        "run",
-        "wall (s)",
-        "µs/step",
-        "controller FMU",
-        "plant FMU",
-        "Python master",
-        "ctypes dispatch (6 calls)",
-    ]
+def timing_lines(results: list[RunSummary], markdown: bool = False) -> list[str]:
+    ok = [r for r in results if r.ok]
+    head = ["run", "wall (s)", "µs/step", "controller FMU", "plant FMU", "Python master", "ctypes dispatch (6 calls)"]
     rows = []
     for r in ok:
-        t = r["timing"]
-        us = t.per_step_us()
+        us = r.timing.per_step_us()
         rows.append(
             [
-                r["config"].key,
-                f"{r['wall']:.1f}",
+                r.config.key,
+                f"{r.wall:.1f}",
                 f"{us['total']:.1f}",
                 f"{us['controller']:.1f}",
                 f"{us['plant']:.1f}",
@@ -342,21 +269,14 @@ def timing_lines(results: list[dict], markdown: bool = False) -> list[str]:
         )
     if ok:
         tot = [
-            sum(r["timing"].per_step_us()[k] for r in ok) / len(ok)
-            for k in ("total", "controller", "plant", "python", "dispatch")
+            sum(r.timing.per_step_us()[k] for r in ok) / len(ok) for k in ("total", "controller", "plant", "python", "dispatch")
         ]
-        rows.append(
-            ["mean", f"{sum(r['wall'] for r in ok) / len(ok):.1f}"]
-            + [f"{x:.1f}" for x in tot[:4]]
-            + [_fmt(tot[4], 2)]
-        )
+        rows.append(["mean", f"{sum(r.wall for r in ok) / len(ok):.1f}"] + [f"{x:.1f}" for x in tot[:4]] + [_fmt(tot[4], 2)])
     if markdown:
         return ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"] + [
             "| " + " | ".join(r) + " |" for r in rows
         ]
-    widths = [
-        max(len(head[j]), *(len(r[j]) for r in rows)) if rows else len(head[j]) for j in range(len(head))
-    ]
+    widths = [max(len(head[j]), *(len(r[j]) for r in rows)) if rows else len(head[j]) for j in range(len(head))]
 
     def fmt(cells):
         return "  ".join(c.ljust(widths[0]) if j == 0 else c.rjust(widths[j]) for j, c in enumerate(cells))
@@ -380,51 +300,31 @@ TIMING_NOTE = (
 )
 
 
-def write_csv(results: list[dict], path: Path) -> None:
-    native = any(r.get("native") for r in results)
-    head = ["load_model", "case", "controller", "preset", "step_s", "actuator"] + METRICS
+def write_csv(results: list[RunSummary], path: Path) -> None:
+    native = any(r.native is not None for r in results)
+    head = ["load_model", "case", "controller", "preset", "sensing", "step_s", "actuator"] + METRICS
     if native:
-        head += ["native_" + k for k in METRICS] + ["native_trajectory_max_rel_discrepancy", "native_agrees"]
+        head += ["native_max_e_mm", "native_trajectory_max_rel_discrepancy", "native_agrees"]
     head += ["wall_s", "us_per_step", "us_controller", "us_plant", "us_python", "paper_claim", "error"]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(head)
         for row in rows_of(results):
             c = row.cfg
-            rec = [
-                LOAD_MODELS[c.load_model],
-                c.demand.name,
-                CONTROLLERS[c.controller],
-                PRESETS[c.effective_preset],
-                f"{c.step:g}",
-                row.act,
-            ]
+            rec = [c.load_model, c.demand.name, c.controller, c.effective_preset, c.sensing.name, f"{c.step:g}", row.act]
             m = row.metrics
-            rec += [repr(m[k]) if m else "" for k in METRICS]
+            rec += [repr(getattr(m, k)) if m else "" for k in METRICS]
             if native:
-                n = row.native
-                rec += [repr(n[k]) if n else "" for k in METRICS]
-                ag = row.result.get("agreement")
-                tr = ag["trajectory"] if ag else None
-                rec += [
-                    repr(tr["max_rel"]) if tr else "",
-                    str(ag["metrics"]["ok"] and (tr is None or tr["ok"])) if ag else "",
-                ]
-            if "timing" in row.result:
-                us = row.result["timing"].per_step_us()
-                rec += [
-                    f"{row.result['wall']:.3f}",
-                    f"{us['total']:.3f}",
-                    f"{us['controller']:.3f}",
-                    f"{us['plant']:.3f}",
-                    f"{us['python']:.3f}",
-                ]
+                ag = row.result.native
+                tr = ag.trajectory if ag else None
+                nm = row.native_max_e_mm
+                rec += [repr(nm) if nm is not None else "", repr(tr.max_rel) if tr else "", str(ag.ok) if ag else ""]
+            if row.result.timing is not None:
+                us = row.result.timing.per_step_us()
+                rec += [f"{row.result.wall:.3f}"] + [f"{us[k]:.3f}" for k in ("total", "controller", "plant", "python")]
             else:
                 rec += [""] * 5
-            rec += [
-                claim_for(c.demand.name, c.controller) if c.load_model == 2 else "",
-                row.result.get("error", ""),
-            ]
+            rec += [claim_for(c.demand.name, c.controller) if paper_row(row.result) else "", row.result.error or ""]
             w.writerow(rec)
 
 
@@ -440,43 +340,21 @@ def native_timing_line(native_us: dict) -> str:
     )
 
 
-def profile_lines(profile: dict, markdown: bool = False) -> list[str]:
-    """Mean wall time of each FMI call of a step, against the floor of a call that does no work."""
-    cfg = profile["config"]
-    floor = profile["call_floor"] * 1e6
-    head = (
-        f"Per FMI call ({cfg.key}, {cfg.stop_time:g} s, each call timed on its own; a call that does "
-        f"no work costs {floor:.2f} µs through ctypes):"
-    )
-    rows = [(name, 1e6 * v) for name, v in profile["calls"].items()]
-    total = sum(v for _, v in rows)
-    if markdown:
-        out = [head, "", "| call | µs | above the no-op floor (µs) |", "|---|---|---|"]
-        out += [f"| {n} | {v:.2f} | {v - floor:.2f} |" for n, v in rows]
-        out += [f"| all six | {total:.2f} | {total - 6 * floor:.2f} |"]
-        return out
-    w = max(len(n) for n, _ in rows)
-    out = [head]
-    out += [f"  {n.ljust(w)}  {v:7.2f} µs  ({v - floor:+.2f} above the floor)" for n, v in rows]
-    out += [f"  {'all six'.ljust(w)}  {total:7.2f} µs  ({total - 6 * floor:+.2f} above 6 × the floor)"]
-    return out
-
-
 def write_markdown(
-    results: list[dict],
+    results: list[RunSummary],
     cs: list[Check],
     path: Path,
     preamble: list[str],
     native_timing: str = "",
-    profile: dict | None = None,
+    window_text: str = "t ∈ [1, 10] s",
 ) -> None:
     lines = ["# EHA closed loop through the FMUs (fmpy co-simulation)", ""] + preamble + [""]
-    lines += ["## Metrics (t ∈ [1, 10] s)", "", markdown_table(results), ""]
-    lines += ["## Checks against the paper and issue 2", ""] + checks_lines(cs, markdown=True) + [""]
-    lines += ["## Time per communication step (µs)", "", TIMING_NOTE, ""] + timing_lines(
-        results, markdown=True
-    )
-    errs = [r for r in results if "error" in r]
+    lines += [f"## Metrics ({window_text})", "", markdown_table(results), ""]
+    lines += ["## Comparison with the paper", ""] + checks_lines(cs, markdown=True) + [""]
+    lines += ["## Time per communication step (µs)", "", TIMING_NOTE, ""] + timing_lines(results, markdown=True)
+    if native_timing:
+        lines += ["", native_timing]
+    errs = [r for r in results if not r.ok]
     if errs:
-        lines += ["", "## Failed runs", ""] + [f"- `{r['config'].key}`: {r['error']}" for r in errs]
+        lines += ["", "## Failed runs", ""] + [f"- `{r.config.key}`: {r.error}" for r in errs]
     path.write_text("\n".join(lines) + "\n")
