@@ -4,5 +4,5 @@ Modules: :mod:`.demands` (the paper's cases, user CSV), :mod:`.fmu` (loading, fa
 enumeration codes from the modelDescription), :mod:`.cosim` (the Gauss-Seidel master and its run
 configuration), :mod:`.metrics`, :mod:`.plots`, :mod:`.report`, :mod:`.native` (the core library's
 native closed loop for comparison), :mod:`.runner` (parallel runs), :mod:`.cli` (the
-``eha-validation`` command), :mod:`.study` (robustness studies on Dask).
+``eha-validation`` command).
 """
