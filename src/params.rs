@@ -94,6 +94,21 @@ impl HydraulicParams {
     pub fn compliance_factor(&self) -> f64 {
         4.0 * self.bulk_modulus / self.half_volume
     }
+
+    /// The hydraulic force on the rod, F = A_p·p_L − K·y − b·v (N), eq. (2) without the load, at
+    /// position `y` (m), velocity `v` (m/s) and load pressure `load_pressure` (Pa).
+    #[inline]
+    pub fn net_force(&self, y: f64, v: f64, load_pressure: f64) -> f64 {
+        self.piston_area * load_pressure - self.load_stiffness * y - self.viscous_damping * v
+    }
+
+    /// The model acceleration (A_p·p_L − K·y − b·v)/m (m/s²) of eq. (2) without the load, on a
+    /// moving mass `mass` (kg): what the observers of eq. (47) and (51) and the model-aided
+    /// velocity estimator predict, the load being what they estimate.
+    #[inline]
+    pub fn model_acceleration(&self, y: f64, v: f64, load_pressure: f64, mass: f64) -> f64 {
+        self.net_force(y, v, load_pressure) / mass
+    }
 }
 
 /// Legal ranges (inclusive, SI) of the hydraulic parameters: one set for the plant and for the

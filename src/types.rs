@@ -194,9 +194,9 @@ mod tests {
         let h = 1e-6;
         for case in [DemandCase::Case1, DemandCase::Case2] {
             for &t in &[0.1, 0.77, 3.3] {
-                let d0 = case.demand(t - h, 0.058);
-                let d1 = case.demand(t, 0.058);
-                let d2 = case.demand(t + h, 0.058);
+                let d0 = case.demand(t - h, crate::params::table1::STROKE);
+                let d1 = case.demand(t, crate::params::table1::STROKE);
+                let d2 = case.demand(t + h, crate::params::table1::STROKE);
                 let v = (d2.position - d0.position) / (2.0 * h);
                 let a = (d2.velocity - d0.velocity) / (2.0 * h);
                 assert!((v - d1.velocity).norm() < 1e-6);

@@ -953,7 +953,7 @@ mod plant_fmu {
             for i in 0..100 {
                 let t = i as f64 * h;
                 let u = Vec2::new(3.0 * (10.0 * t).sin(), -2.0 * (7.0 * t).cos());
-                let d = eha::types::DemandCase::Case1.demand(t, 0.058);
+                let d = eha::types::DemandCase::Case1.demand(t, eha::params::table1::STROKE);
                 let inputs = [
                     u[0],
                     u[1],
@@ -1021,7 +1021,7 @@ mod closed_loop {
     /// reproduce the native loop bit for bit: the sampling convention adds no delay.
     #[test]
     fn gauss_seidel_coupling_equals_the_native_loop_bit_for_bit() {
-        let (h, n, l_max) = (1e-4, 3000, 0.058);
+        let (h, n, l_max) = (1e-4, 3000, eha::params::table1::STROKE);
         let mut plant = Plant::new(PlantConfig::default()).unwrap();
         let mut ctrl = AnyController::new(&ControllerConfig::default()).unwrap();
         let c = Fmu::<C>::new("ctrl", false);

@@ -157,7 +157,7 @@ fn closed_loop(gains: HinfGains, load: eha::plant::LoadModel, t_end: f64) -> (f6
     let (mut worst, mut sat, mut n) = (0.0f64, 0usize, 0usize);
     for k in 0..(t_end / dt).round() as usize {
         let t = k as f64 * dt;
-        let d = DemandCase::Case1.demand(t, 0.058);
+        let d = DemandCase::Case1.demand(t, eha::params::table1::STROKE);
         let m = plant.outputs().measurement;
         let out = c.step(dt, &m, &d);
         assert!(out.voltage.iter().all(|u| u.is_finite()));

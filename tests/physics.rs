@@ -293,7 +293,8 @@ fn run_for_convergence(model: LoadModel, dt: f64) -> State {
             3.0 + 2.0 * (2.0 * std::f64::consts::PI * 7.0 * t).sin(),
             2.0 + 1.5 * (40.0 * t).cos(),
         );
-        p.step(u, &case.demand(t, 0.058), H).unwrap();
+        p.step(u, &case.demand(t, eha::params::table1::STROKE), H)
+            .unwrap();
     }
     *p.state()
 }
@@ -361,7 +362,7 @@ fn paper_model_loads_near_papers_levels_case1() {
     let m = Vec2::new(cfg.arm.upper_arm_mass, cfg.arm.forearm_mass);
     let (mut dmax, mut pmax) = (Vec2::zeros(), 0.0f64);
     for k in 0..40_000 {
-        let d = DemandCase::Case1.demand(k as f64 * H, 0.058);
+        let d = DemandCase::Case1.demand(k as f64 * H, eha::params::table1::STROKE);
         p.step(Vec2::zeros(), &d, H).unwrap();
         let o = p.outputs();
         dmax = dmax.sup(&o.disturbance.abs());
@@ -416,7 +417,7 @@ fn reset_and_state_round_trip() {
     for k in 0..500 {
         p.step(
             Vec2::new(2.0, -3.0),
-            &DemandCase::Case2.demand(k as f64 * H, 0.058),
+            &DemandCase::Case2.demand(k as f64 * H, eha::params::table1::STROKE),
             H,
         )
         .unwrap();

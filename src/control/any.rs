@@ -170,15 +170,15 @@ impl Controller for AnyController {
                 f.set_mass(mass);
                 let mut out = f.step(dt, &m, &d);
                 for i in 0..2 {
-                    let h = &nominal[i].hydraulics;
-                    let a_model = (h.piston_area * m.load_pressure[i]
-                        - h.load_stiffness * m.position[i]
-                        - h.viscous_damping * m.velocity[i])
-                        / mass[i];
+                    let a_model = nominal[i].hydraulics.model_acceleration(
+                        m.position[i],
+                        m.velocity[i],
+                        m.load_pressure[i],
+                        mass[i],
+                    );
                     let d_raw = out.disturbance_estimate[i];
-                    let lumped = nominal[i].mass;
                     out.disturbance_estimate[i] =
-                        (mass[i] * d_raw + (mass[i] - lumped) * (a_model - d_raw)) / lumped;
+                        nominal[i].lumped_disturbance(mass[i], d_raw, a_model - d_raw);
                 }
                 out
             }

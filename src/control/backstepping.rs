@@ -252,9 +252,7 @@ impl Controller for Backstepping {
         for i in 0..2 {
             let hy = &self.nominal[i].hydraulics;
             let (y, v, pl) = (meas.position[i], meas.velocity[i], meas.load_pressure[i]);
-            model_acc[i] = (hy.piston_area * pl - hy.load_stiffness * y - hy.viscous_damping * v)
-                / mass[i]
-                - coupling[i];
+            model_acc[i] = hy.model_acceleration(y, v, pl, mass[i]) - coupling[i];
         }
         let d_hat = self.observer.update(elapsed, &meas.velocity, &model_acc);
 
@@ -322,9 +320,8 @@ impl Controller for Backstepping {
 
             // the estimate in the plant's convention d_i = F_L,i / m_lumped,i
             let a_hat = model_acc[i] - d_hat[i];
-            let m_lumped = self.nominal[i].mass;
             out.disturbance_estimate[i] =
-                (m * (d_hat[i] + coupling[i]) + (m - m_lumped) * a_hat) / m_lumped;
+                self.nominal[i].lumped_disturbance(m, d_hat[i] + coupling[i], a_hat);
 
             self.diag.pressure_demand[i] = a2_used * sp;
             self.diag.spool_demand[i] = a3_used * hy.valve_gain;

@@ -406,8 +406,7 @@ impl Controller for FlatnessPidob {
             ch.z3 = x3_track;
             ch.z4 = x4_track;
             if dt_ok {
-                let model =
-                    (-h.load_stiffness * x1 - h.viscous_damping * x2 + h.piston_area * x3) / n.mass;
+                let model = h.model_acceleration(x1, x2, x3, n.mass);
                 ch.obs_int += dt * (c.v_hat - x2);
                 ch.v_hat += dt * (model - d_hat);
                 ch.e0 += dt * (x1 - demand.position[i]);
@@ -467,7 +466,7 @@ mod tests {
                 let x3 =
                     (m * ya + b * yv + k * y - m * g.k0 * s[2] + c1 * e1 + c2 * e2 + m * dist(t))
                         / ap;
-                [s[1], (-k * s[0] - b * s[1] + ap * x3) / m - dist(t), e1]
+                [s[1], h.model_acceleration(s[0], s[1], x3, m) - dist(t), e1]
             };
             let fl = |e: [f64; 3]| -> [f64; 3] {
                 [
@@ -565,8 +564,7 @@ mod tests {
             let q = p.flow_coefficient() * x[3] * drop.sqrt();
             [
                 x[1],
-                (-p.load_stiffness * x[0] - p.viscous_damping * x[1] + p.piston_area * x[2] - fl)
-                    / self.m,
+                (p.net_force(x[0], x[1], x[2]) - fl) / self.m,
                 p.compliance_factor() * (-p.piston_area * x[1] - p.leakage_coefficient * x[2] + q),
                 (-x[3] + p.valve_gain * u) / p.valve_time_constant,
             ]
@@ -614,7 +612,7 @@ mod tests {
                 let n = (4.0 / dt) as usize;
                 for k in 0..n {
                     let t = k as f64 * dt;
-                    let d = DemandCase::Case1.demand(t, 0.058);
+                    let d = DemandCase::Case1.demand(t, crate::params::table1::STROKE);
                     let fl = [
                         300.0 + 200.0 * (0.5 * std::f64::consts::PI * t).sin(),
                         -100.0,
@@ -700,7 +698,7 @@ mod tests {
         let (mut worst, mut sat, mut n) = (0.0f64, 0usize, 0usize);
         for k in 0..(t_end / dt).round() as usize {
             let t = k as f64 * dt;
-            let d = case.demand(t, 0.058);
+            let d = case.demand(t, crate::params::table1::STROKE);
             let truth = plant.outputs().measurement;
             let mut m = truth;
             if est.is_some() {

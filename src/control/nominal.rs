@@ -13,6 +13,16 @@ pub struct NominalActuator {
 }
 
 impl NominalActuator {
+    /// The disturbance in the plant's convention d_i = F_L,i/m_i (m/s², m_i = [`Self::mass`], the
+    /// lumped mass of eq. 2) from an observer that designs with another mass `model_mass` (kg):
+    /// its estimate `d_model` (m/s², load per model mass) and its model acceleration `a_hat`
+    /// (m/s², x̂̇_i2 of eq. 47). The load force is F̂_L = A_p·p_L − K·y − b·v − m_i·â =
+    /// m'·d' + (m' − m_i)·â, so d = (m'·d' + (m' − m_i)·â)/m_i; with m' = m_i it is d' itself.
+    #[inline]
+    pub fn lumped_disturbance(&self, model_mass: f64, d_model: f64, a_hat: f64) -> f64 {
+        (model_mass * d_model + (model_mass - self.mass) * a_hat) / self.mass
+    }
+
     /// The paper's nominal actuator `i` (0: shoulder, 1: elbow): Table 1 hydraulics, Table 2 mass.
     pub fn paper(i: usize) -> Self {
         let arm = crate::params::ArmParams::default();

@@ -289,7 +289,7 @@ mod tests {
                 let n = (4.0_f64 / dt).round() as usize;
                 for k in 0..=n {
                     let t = k as f64 * dt;
-                    let exact = case.demand(t, 0.058);
+                    let exact = case.demand(t, crate::params::table1::STROKE);
                     let est = f.step(dt, exact.position);
                     if t >= 1.0 {
                         for i in 0..2 {

@@ -152,10 +152,7 @@ impl VelocityEstimator {
         for (i, n) in nominal.iter().enumerate() {
             let h = &n.hydraulics;
             let a_model = if n.mass > 0.0 {
-                (h.piston_area * meas.load_pressure[i]
-                    - h.viscous_damping * self.vel[i]
-                    - h.load_stiffness * meas.position[i])
-                    / n.mass
+                h.model_acceleration(meas.position[i], self.vel[i], meas.load_pressure[i], n.mass)
             } else {
                 0.0
             };
@@ -225,7 +222,7 @@ mod tests {
         let steps = (5.0 / dt).round() as usize;
         for k in 0..=steps {
             let t = k as f64 * dt;
-            let d = DemandCase::Case2.demand(t, 0.058);
+            let d = DemandCase::Case2.demand(t, crate::params::table1::STROKE);
             let noisy = d.position + Vec2::new(sigma * g.next(), sigma * g.next());
             let v = est.step(dt, noisy);
             let vc = clean.step(dt, d.position);

@@ -54,32 +54,26 @@ pub fn end_stop_force(y: f64, v: f64, limit: f64, stiffness: f64, damping: f64) 
     }
 }
 
-/// Constants of one actuator used on every right-hand-side evaluation.
+/// One actuator's parameters with the constants derived from them once, for every
+/// right-hand-side evaluation.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct ActuatorKernel {
+    /// Table 1 parameters.
+    pub h: HydraulicParams,
+    /// Flow coefficient k_q (m³/s per m of spool per √Pa).
     pub kq: f64,
-    pub ps: f64,
-    pub ap: f64,
     /// 4β_e/V_t (Pa/m³).
     pub ce: f64,
-    pub ctl: f64,
-    pub b: f64,
-    pub k: f64,
-    pub ksv: f64,
+    /// 1/T_sv (1/s).
     pub inv_tsv: f64,
 }
 
 impl ActuatorKernel {
     pub(crate) fn new(h: &HydraulicParams) -> Self {
         Self {
+            h: *h,
             kq: h.flow_coefficient(),
-            ps: h.supply_pressure,
-            ap: h.piston_area,
             ce: h.compliance_factor(),
-            ctl: h.leakage_coefficient,
-            b: h.viscous_damping,
-            k: h.load_stiffness,
-            ksv: h.valve_gain,
             inv_tsv: 1.0 / h.valve_time_constant,
         }
     }

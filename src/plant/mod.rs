@@ -185,8 +185,8 @@ impl Plant {
         let mut x = State::zeros();
         for i in 0..2 {
             let a = &plant.act[i];
-            let p = (f_static[i] + a.k * y0[i]) / a.ap;
-            let dp = a.ps - p.abs();
+            let p = (f_static[i] + a.h.load_stiffness * y0[i]) / a.h.piston_area;
+            let dp = a.h.supply_pressure - p.abs();
             if dp <= cfg.valve_transition_pressure {
                 return Err(format!(
                     "actuator {}: holding the arm at y{}_start = {} m needs {:.1} bar, beyond the supply pressure {:.1} bar",
@@ -194,14 +194,14 @@ impl Plant {
                     i + 1,
                     y0[i],
                     p * 1e-5,
-                    a.ps * 1e-5
+                    a.h.supply_pressure * 1e-5
                 ));
             }
-            let xv = a.ctl * p / (a.kq * dp.sqrt());
+            let xv = a.h.leakage_coefficient * p / (a.kq * dp.sqrt());
             x[Y + i] = y0[i];
             x[P + i] = p;
             x[XV + i] = xv;
-            plant.hold_u[i] = xv / a.ksv;
+            plant.hold_u[i] = xv / a.h.valve_gain;
         }
         if plant.hold_u.amax() > cfg.voltage_limit {
             return Err(format!(
@@ -347,11 +347,17 @@ impl Plant {
             let (y, v, p, xv) = (x[Y + i], x[V + i], x[P + i], x[XV + i]);
             let s = &self.cfg.end_stops[i];
             stop[i] = end_stop_force(y, v, s.limit, s.stiffness, s.damping);
-            net[i] = a.ap * p - a.k * y - a.b * v + stop[i];
-            let q = valve_flow(a.kq, a.ps, xv, p, self.cfg.valve_transition_pressure);
+            net[i] = a.h.net_force(y, v, p) + stop[i];
+            let q = valve_flow(
+                a.kq,
+                a.h.supply_pressure,
+                xv,
+                p,
+                self.cfg.valve_transition_pressure,
+            );
             dx[Y + i] = v;
-            dx[P + i] = a.ce * (q - a.ap * v - a.ctl * p);
-            dx[XV + i] = (a.ksv * u[i] - xv) * a.inv_tsv;
+            dx[P + i] = a.ce * (q - a.h.piston_area * v - a.h.leakage_coefficient * p);
+            dx[XV + i] = (a.h.valve_gain * u[i] - xv) * a.inv_tsv;
         }
         let acc = match self.cfg.load_model {
             LoadModel::Paper => (net - load).component_div(&self.lumped),
