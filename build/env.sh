@@ -48,20 +48,27 @@ ensure_python() {
     fi
 }
 
+# A venv at $1 with exactly the pinned requirements file $2; rebuilt when the file changes.
+ensure_pinned_venv() {
+    local venv=$1 req=$2
+    if [ -x "$venv/bin/python" ] && cmp -s "$req" "$venv/.eha-requirements"; then
+        return 0
+    fi
+    ensure_python
+    echo "creating $venv from $req"
+    rm -rf "$venv"
+    python3 -m venv "$venv"
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$req"
+    cp "$req" "$venv/.eha-requirements"
+}
+
 # target/venv with exactly build/requirements.txt (rebuilt when the requirements change) and the
 # validation package tests/python (pyproject.toml) installed editable into it, which gives the
 # `eha-validation` command; reinstalled when the checkout's path or the pyproject changes.
 ensure_venv() {
     local root=$1
-    local venv=$root/target/venv req=$root/build/requirements.txt
-    if ! { [ -x "$venv/bin/python" ] && cmp -s "$req" "$venv/.eha-requirements"; }; then
-        ensure_python
-        echo "creating $venv from build/requirements.txt"
-        rm -rf "$venv"
-        python3 -m venv "$venv"
-        "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$req"
-        cp "$req" "$venv/.eha-requirements"
-    fi
+    local venv=$root/target/venv
+    ensure_pinned_venv "$venv" "$root/build/requirements.txt"
     local pkg=$root/tests/python stamp
     stamp="$pkg $(sha256sum <"$pkg/pyproject.toml" | cut -c1-16)"
     if [ -x "$venv/bin/eha-validation" ] && [ "$(cat "$venv/.eha-package" 2>/dev/null)" = "$stamp" ]; then
@@ -72,9 +79,18 @@ ensure_venv() {
     printf '%s\n' "$stamp" >"$venv/.eha-package"
 }
 
+# What the packager needs beyond cargo: target/tools, a venv with cargo-zigbuild and the zig
+# toolchain (the ziglang package), pinned by build/tools-requirements.txt, which link the
+# linux64 libraries against glibc 2.17's symbol versions.
+ensure_packaging_tools() {
+    local root=$1
+    ensure_pinned_venv "$root/target/tools" "$root/build/tools-requirements.txt"
+}
+
 # The one packaging command: builds both shared libraries reproducibly and writes
 # target/fmu/EhaController.fmu and target/fmu/EhaArmPlant.fmu.
 package_fmus() {
     local root=$1
+    ensure_packaging_tools "$root"
     cargo run --quiet --release --locked -p eha-packager -- --out "$root/target/fmu"
 }

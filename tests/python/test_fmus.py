@@ -60,9 +60,10 @@ FMI2_CS_FUNCTIONS = {
     "fmi2GetStringStatus",
 }
 
-#: What a Rust cdylib may link against on linux-gnu: the C library, libm, the dynamic loader,
-#: and libgcc_s (the unwinder Rust's std uses for panics, which every GCC-based system ships).
-ALLOWED_NEEDED = {"libc.so.6", "libm.so.6", "libgcc_s.so.1", "ld-linux-x86-64.so.2"}
+#: What the linux64 libraries may link against: glibc's libraries as of glibc 2.17 (the C
+#: library, libm, libpthread and libdl, separate libraries before glibc 2.34) and the dynamic
+#: loader. The unwinder is linked in by zig's linker (no libgcc_s).
+ALLOWED_NEEDED = {"libc.so.6", "libm.so.6", "libpthread.so.0", "libdl.so.2", "ld-linux-x86-64.so.2"}
 
 
 def expected_entries(model_identifier: str) -> list[str]:
@@ -279,4 +280,5 @@ def test_documentation_states_the_glibc_the_library_needs(shared_libraries):
         need = max(versions)[:2]
         with zipfile.ZipFile(packaged_fmu(mid)) as z:
             doc = z.read("documentation/index.html").decode()
-        assert f"glibc {need[0]}.{need[1]} or newer" in doc, f"{mid}: needs glibc {need}"
+        assert f"needs is GLIBC_{need[0]}.{need[1]})" in doc, f"{mid}: needs glibc {need}"
+        assert need <= (2, 17) and "glibc 2.17 or newer" in doc, f"{mid}: needs glibc {need}"

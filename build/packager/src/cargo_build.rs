@@ -1,22 +1,120 @@
-//! Builds the FMU shared libraries as a child `cargo build`, reproducibly.
+//! Builds the FMU shared libraries as child `cargo` builds, one per FMI platform, reproducibly.
 //!
-//! The child gets a target directory of its own (so its flags never invalidate the developer's
-//! build cache, and theirs never leak into the FMUs) and `--remap-path-prefix` for every absolute
-//! path that could otherwise end up in the binary through panic locations and `file!()`: the
-//! workspace (where the repository was cloned), the child's target directory (build-script
-//! output) and `$CARGO_HOME` (the registry sources of the dependencies). The standard library
-//! ships already remapped to `/rustc/<commit>`. With `--locked` and symbols stripped, the same
-//! sources, lock file and toolchain give byte-identical libraries wherever they are built.
+//! Each platform's child gets a target directory of its own (so its flags never invalidate the
+//! developer's build cache, and theirs never leak into the FMUs) and `--remap-path-prefix` for
+//! every absolute path that could otherwise end up in the binary through panic locations and
+//! `file!()`: the workspace (where the repository was cloned), the child's target directory
+//! (build-script output) and `$CARGO_HOME` (the registry sources of the dependencies). The
+//! standard library ships already remapped to `/rustc/<commit>`. With `--locked` and symbols
+//! stripped, the same sources, lock file and toolchain give byte-identical libraries wherever
+//! they are built.
+//!
+//! * `linux64` is linked by `cargo zigbuild` against glibc 2.17's symbol versions
+//!   (target `x86_64-unknown-linux-gnu.2.17`), so the library loads on RHEL/CentOS 7 and every
+//!   later glibc; a plain `cargo build` would bind to the build machine's newest versions
+//!   (glibc 2.35 on Debian 12: `hypot`, `pthread_key_create`). `cargo-zigbuild` and the
+//!   `ziglang` package it calls are installed by `build/env.sh` into `target/tools`.
 
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+/// The oldest glibc (major, minor) the linux64 libraries are linked for: RHEL/CentOS 7's, also
+/// the oldest that Rust's standard library supports.
+pub const OLDEST_GLIBC: (u32, u32) = (2, 17);
+
+/// An FMI 2.0 platform the FMUs carry a binary for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Platform {
+    /// x86-64 Linux, glibc ≥ [`OLDEST_GLIBC`].
+    Linux64,
+}
+
+impl Platform {
+    /// Every platform, in the order the archive and the documentation list them.
+    pub const ALL: [Platform; 1] = [Platform::Linux64];
+
+    /// The FMI platform folder name under `binaries/`.
+    pub fn fmi_name(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "linux64",
+        }
+    }
+
+    /// The Rust target triple (the folder cargo builds into).
+    pub fn rust_target(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-unknown-linux-gnu",
+        }
+    }
+
+    /// The file name of the shared library of `model_identifier` inside the FMU.
+    pub fn fmu_library_name(self, model_identifier: &str) -> String {
+        match self {
+            Platform::Linux64 => format!("{model_identifier}.so"),
+        }
+    }
+
+    /// The path of that library inside the FMU archive.
+    pub fn fmu_library_path(self, model_identifier: &str) -> String {
+        format!(
+            "binaries/{}/{}",
+            self.fmi_name(),
+            self.fmu_library_name(model_identifier)
+        )
+    }
+
+    /// The file name cargo gives the cdylib `lib_name` on this platform.
+    fn cargo_library_name(self, lib_name: &str) -> String {
+        match self {
+            Platform::Linux64 => format!("lib{lib_name}.so"),
+        }
+    }
+}
+
+/// The project-local tools the child builds use (`build/env.sh` installs them).
+#[derive(Clone, Debug)]
+pub struct Tools {
+    /// `cargo-zigbuild`; the `python3` beside it runs the `ziglang` package (zig's toolchain).
+    pub cargo_zigbuild: PathBuf,
+}
+
+impl Tools {
+    /// The tools in `dir` (`target/tools/bin` of the packager's workspace), else on `PATH`.
+    pub fn find(dir: &Path) -> Result<Tools, String> {
+        let local = dir.join("cargo-zigbuild");
+        if local.is_file() {
+            return Ok(Tools {
+                cargo_zigbuild: local,
+            });
+        }
+        let on_path = std::env::var_os("PATH")
+            .map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
+            .unwrap_or_default()
+            .into_iter()
+            .map(|d| d.join("cargo-zigbuild"))
+            .find(|p| p.is_file());
+        on_path
+            .map(|cargo_zigbuild| Tools { cargo_zigbuild })
+            .ok_or_else(|| {
+                format!(
+                    "cargo-zigbuild not found in {} nor on PATH: the linux64 libraries are \
+                     linked for glibc {}.{} by it. Install the packaging tools with \
+                     `source build/env.sh && ensure_packaging_tools .` (build/main.sh and \
+                     build/test.sh do it)",
+                    dir.display(),
+                    OLDEST_GLIBC.0,
+                    OLDEST_GLIBC.1
+                )
+            })
+    }
+}
+
 /// What a child build needs to know.
 pub struct BuildPlan<'a> {
     /// The workspace root (holds Cargo.lock).
     pub workspace: &'a Path,
-    /// The child's `CARGO_TARGET_DIR`.
+    /// The children's `CARGO_TARGET_DIR`.
     pub target_dir: &'a Path,
     /// Packages to build (`-p`).
     pub packages: &'a [&'a str],
@@ -53,15 +151,44 @@ pub fn rustflags(plan: &BuildPlan) -> Vec<String> {
     flags
 }
 
-/// Runs the child build and returns nothing but success: the caller knows where the libraries
-/// are ([`library_path`]).
-pub fn build(plan: &BuildPlan) -> Result<(), String> {
+/// The child command for `platform`, without the packages.
+fn platform_command(platform: Platform, tools: &Tools) -> Command {
+    match platform {
+        Platform::Linux64 => {
+            let mut cmd = Command::new(&tools.cargo_zigbuild);
+            // cargo-zigbuild runs zig as `python3 -m ziglang` when no `zig` is on PATH: the
+            // venv's python3 beside it is the one that has the package.
+            if let Some(bin) = tools.cargo_zigbuild.parent() {
+                let path = std::env::var_os("PATH").unwrap_or_default();
+                let dirs = std::iter::once(bin.to_path_buf()).chain(std::env::split_paths(&path));
+                if let Ok(joined) = std::env::join_paths(dirs) {
+                    cmd.env("PATH", joined);
+                }
+            }
+            cmd.arg("zigbuild").args([
+                "--target",
+                &format!(
+                    "{}.{}.{}",
+                    platform.rust_target(),
+                    OLDEST_GLIBC.0,
+                    OLDEST_GLIBC.1
+                ),
+            ]);
+            cmd
+        }
+    }
+}
+
+/// Runs the child build of `platform` and returns nothing but success: the caller knows where
+/// the libraries are ([`library_path`]).
+pub fn build(plan: &BuildPlan, platform: Platform, tools: &Tools) -> Result<(), String> {
     std::fs::create_dir_all(plan.target_dir)
         .map_err(|e| format!("cannot create {}: {e}", plan.target_dir.display()))?;
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| OsString::from("cargo"));
-    let mut cmd = Command::new(&cargo);
+    let mut cmd = platform_command(platform, tools);
     cmd.current_dir(plan.workspace)
-        .args(["build", "--release", "--locked"])
+        .env("CARGO", &cargo)
+        .args(["--release", "--locked"])
         // Local symbols carry nothing an importer needs; dropping them shrinks the library and
         // removes the last place where build-specific names could hide.
         .args(["--config", "profile.release.strip=\"symbols\""]);
@@ -77,28 +204,34 @@ pub fn build(plan: &BuildPlan) -> Result<(), String> {
         // A source-date for any build script that stamps times.
         .env("SOURCE_DATE_EPOCH", "315532800");
     eprintln!(
-        "eha-packager: cargo build --release --locked -p {} (target dir {})",
+        "eha-packager: {}: {} --release --locked -p {} (target dir {})",
+        platform.fmi_name(),
+        cmd.get_args()
+            .take_while(|a| *a != "--release")
+            .fold(cmd.get_program().to_string_lossy().into_owned(), |s, a| {
+                s + " " + &a.to_string_lossy()
+            }),
         plan.packages.join(" -p "),
         plan.target_dir.display()
     );
     let status = cmd
         .status()
-        .map_err(|e| format!("cannot run {}: {e}", cargo.to_string_lossy()))?;
+        .map_err(|e| format!("cannot run {}: {e}", cmd.get_program().to_string_lossy()))?;
     if !status.success() {
         return Err(format!(
-            "cargo build of the FMU libraries failed ({status})"
+            "the {} build of the FMU libraries failed ({status})",
+            platform.fmi_name()
         ));
     }
     Ok(())
 }
 
-/// Where cargo puts the cdylib `lib_name` of a release build for this (linux) host.
-pub fn library_path(target_dir: &Path, lib_name: &str) -> PathBuf {
-    target_dir.join("release").join(format!(
-        "{}{lib_name}{}",
-        std::env::consts::DLL_PREFIX,
-        std::env::consts::DLL_SUFFIX
-    ))
+/// Where cargo puts the cdylib `lib_name` of a release build for `platform`.
+pub fn library_path(target_dir: &Path, platform: Platform, lib_name: &str) -> PathBuf {
+    target_dir
+        .join(platform.rust_target())
+        .join("release")
+        .join(platform.cargo_library_name(lib_name))
 }
 
 #[cfg(test)]
@@ -121,8 +254,28 @@ mod tests {
     }
 
     #[test]
-    fn library_file_name_follows_cargo() {
-        let p = library_path(Path::new("/t"), "EhaController");
-        assert_eq!(p, Path::new("/t/release/libEhaController.so"));
+    fn library_file_names_follow_cargo_and_fmi() {
+        let p = library_path(Path::new("/t"), Platform::Linux64, "EhaController");
+        assert_eq!(
+            p,
+            Path::new("/t/x86_64-unknown-linux-gnu/release/libEhaController.so")
+        );
+        assert_eq!(
+            Platform::Linux64.fmu_library_path("EhaController"),
+            "binaries/linux64/EhaController.so"
+        );
+    }
+
+    #[test]
+    fn linux_build_targets_the_oldest_glibc() {
+        let tools = Tools {
+            cargo_zigbuild: PathBuf::from("/nonexistent/bin/cargo-zigbuild"),
+        };
+        let cmd = platform_command(Platform::Linux64, &tools);
+        let args: Vec<_> = cmd.get_args().map(|a| a.to_string_lossy()).collect();
+        assert_eq!(
+            args,
+            ["zigbuild", "--target", "x86_64-unknown-linux-gnu.2.17"]
+        );
     }
 }

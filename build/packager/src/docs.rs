@@ -8,6 +8,8 @@ use std::fmt::Write as _;
 use eha::fmi2::xml::{fmt_real, LOG_CATEGORIES};
 use eha::fmi2::{Causality, Model, TypeDefinition, VarType, Variable};
 
+use crate::cargo_build::{Platform, OLDEST_GLIBC};
+
 /// HTML text escaping (element content and attribute values).
 pub fn esc(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
@@ -214,9 +216,77 @@ for k in range(10000):                   # 1 s
 print("e1, e2 =", ctl.getReal([cv["e1"], cv["e2"]]))
 for f in (ctl, plant): f.terminate(); f.freeInstance()"#;
 
+/// Linux distributions and the glibc (major, minor) they ship, oldest first: where a glibc
+/// requirement stops loading.
+const GLIBC_OF_DISTRIBUTIONS: [((u32, u32), &str); 7] = [
+    ((2, 17), "RHEL/CentOS 7"),
+    ((2, 19), "Debian 8, Ubuntu 14.04, SLES 12"),
+    ((2, 28), "RHEL 8, Debian 10"),
+    ((2, 31), "Ubuntu 20.04, Debian 11"),
+    ((2, 34), "RHEL 9"),
+    ((2, 35), "Ubuntu 22.04"),
+    ((2, 36), "Debian 12"),
+];
+
+/// The oldest distributions a library needing `glibc` loads on.
+pub fn oldest_linux(glibc: (u32, u32)) -> &'static str {
+    GLIBC_OF_DISTRIBUTIONS
+        .iter()
+        .find(|(g, _)| *g >= glibc)
+        .map_or("a distribution with that glibc", |(_, names)| names)
+}
+
+/// The "binaries and platforms" section: each platform's binary, what it depends on, the
+/// oldest system it loads on.
+fn binaries_section(out: &mut String, model_identifier: &str, glibc: (u32, u32)) {
+    out.push_str(
+        "<h2 id=\"binaries\">Binaries and platforms</h2>\n<table>\n\
+         <tr><th>platform</th><th>binary</th><th>depends on</th><th>oldest system</th></tr>\n",
+    );
+    for platform in Platform::ALL {
+        let (depends, oldest) = match platform {
+            Platform::Linux64 => (
+                "libc, libm, libpthread, libdl and the dynamic loader (the unwinder is linked in)"
+                    .to_owned(),
+                {
+                    // Loading needs `glibc`; Rust's standard library supports nothing older
+                    // than OLDEST_GLIBC, which the library is linked for.
+                    let supported = glibc.max(OLDEST_GLIBC);
+                    format!(
+                        "x86-64 Linux with glibc {}.{} or newer: {} and every later \
+                         distribution (linked for glibc {}.{}; the newest symbol version it \
+                         needs is GLIBC_{}.{})",
+                        supported.0,
+                        supported.1,
+                        oldest_linux(supported),
+                        OLDEST_GLIBC.0,
+                        OLDEST_GLIBC.1,
+                        glibc.0,
+                        glibc.1
+                    )
+                },
+            ),
+        };
+        let _ = writeln!(
+            out,
+            "<tr><td><code>{}</code></td><td><code>{}</code></td><td>{}</td><td>{}</td></tr>",
+            platform.fmi_name(),
+            esc(&platform.fmu_library_path(model_identifier)),
+            esc(&depends),
+            esc(&oldest)
+        );
+    }
+    out.push_str(
+        "</table>\n<p>Each binary exports only the <code>fmi2*</code> functions. The linux64 \
+         library is linked against glibc's oldest symbol versions that still provide what it \
+         calls (checked by the packager, which refuses a library that needs more), so it loads on \
+         RHEL 7-era systems and on every newer one.</p>\n",
+    );
+}
+
 /// The whole `documentation/index.html`. `model_prose` is the hand-written HTML fragment of
 /// the model (sections with `<h2>` headings); `xml` the modelDescription packaged with it.
-/// `glibc` is the oldest glibc (major, minor) the shared library loads on.
+/// `glibc` is the newest glibc symbol version (major, minor) the linux64 library needs.
 pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> String {
     let info = M::info();
     let m = M::new();
@@ -229,7 +299,7 @@ pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> 
          <h1>{name}</h1>\n<p><strong>{desc}</strong></p>\n\
          <table>\n<tr><th>modelIdentifier</th><td><code>{id}</code></td></tr>\n\
          <tr><th>FMI version</th><td>2.0, Co-Simulation</td></tr>\n\
-         <tr><th>platform</th><td>linux64 (x86-64 Linux with glibc {g0}.{g1} or newer)</td></tr>\n\
+         <tr><th>platforms</th><td>{platforms} (see <a href=\"#binaries\">binaries</a>)</td></tr>\n\
          <tr><th>GUID</th><td><code>{guid}</code> (derived from the modelDescription content)</td></tr>\n\
          <tr><th>version</th><td>{ver}</td></tr>\n<tr><th>author</th><td>{author}</td></tr>\n\
          <tr><th>license</th><td>{lic} (see <a href=\"licenses/license.txt\">licenses/</a>)</td></tr>\n\
@@ -245,13 +315,12 @@ pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> 
         t0 = fmt_real(de.start_time),
         t1 = fmt_real(de.stop_time),
         dt = fmt_real(de.step_size),
-        g0 = glibc.0,
-        g1 = glibc.1,
+        platforms = Platform::ALL.map(Platform::fmi_name).join(", "),
     );
     out.push_str(
         "<p>Contents: <a href=\"#model\">the model</a> · <a href=\"#sampling\">sampling convention</a> · \
          <a href=\"#variables\">variables</a> · <a href=\"#fmpy\">use from fmpy</a> · \
-         <a href=\"#fmi\">FMI capabilities</a></p>\n<div id=\"model\">\n",
+         <a href=\"#fmi\">FMI capabilities</a> · <a href=\"#binaries\">binaries and platforms</a></p>\n<div id=\"model\">\n",
     );
     out.push_str(model_prose.trim());
     out.push_str(
@@ -320,18 +389,9 @@ pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> 
             esc(desc)
         );
     }
-    let _ = writeln!(
-        out,
-        "</table>\n<p>The shared library <code>binaries/linux64/{id}.so</code> exports only \
-         <code>fmi2*</code> symbols and depends on nothing but the C runtime: libc, libm, the dynamic \
-         loader and libgcc_s (the unwinder of Rust's standard library, part of every GCC-based Linux \
-         system). It needs glibc {g0}.{g1} or newer (the newest glibc symbol version it links, set by \
-         the build machine).</p>\n\
-         </body>\n</html>",
-        id = esc(info.model_identifier),
-        g0 = glibc.0,
-        g1 = glibc.1,
-    );
+    out.push_str("</table>\n");
+    binaries_section(&mut out, info.model_identifier, glibc);
+    out.push_str("</body>\n</html>\n");
     out
 }
 

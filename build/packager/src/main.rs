@@ -6,16 +6,18 @@
 //! ```
 //!
 //! Packaging writes `DIR/EhaController.fmu` and `DIR/EhaArmPlant.fmu` (default DIR:
-//! `<workspace>/target/fmu`), each holding exactly
-//! `binaries/linux64/<modelIdentifier>.so`, `modelDescription.xml`, `documentation/index.html`
-//! and `documentation/licenses/`. The modelDescription is generated from the model's variable
+//! `<workspace>/target/fmu`), each holding exactly one binary per platform of
+//! [`cargo_build::Platform`] (`binaries/linux64/<modelIdentifier>.so`, linked for glibc 2.17),
+//! `modelDescription.xml`, `documentation/index.html` and `documentation/licenses/`. The modelDescription is generated from the model's variable
 //! table by the same code that the library uses to check the GUID in `fmi2Instantiate`, and it
 //! must equal the checked-in `modelDescription/<modelIdentifier>.xml` (regenerated after a change
 //! of a table with `EHA_REGENERATE=1 cargo test --test model_description`).
 //!
-//! The libraries are built by a child `cargo build` with a target directory of its own
+//! The libraries are built by child cargo builds with a target directory of their own
 //! (`<workspace>/target/fmu-build`, or `--build-dir`), see [`cargo_build`]; `--no-build` packs
-//! the libraries already there.
+//! the libraries already there. Before a library is packed, its binary is checked: a linux64
+//! library that needs a glibc symbol version newer than [`cargo_build::OLDEST_GLIBC`] is an
+//! error, not an FMU.
 
 mod archive;
 mod cargo_build;
@@ -26,6 +28,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use archive::Archive;
+use cargo_build::Platform;
 use eha::fmi2::Model;
 
 /// The workspace root, two levels above this crate's manifest (`build/packager`).
@@ -45,8 +48,8 @@ struct FmuSpec {
     model_identifier: &'static str,
     /// The generated modelDescription.xml.
     model_description: fn() -> Result<String, String>,
-    /// The generated documentation/index.html, given the modelDescription and the oldest glibc
-    /// the binary loads on.
+    /// The generated documentation/index.html, given the modelDescription and the newest glibc
+    /// symbol version the linux64 binary needs.
     documentation: fn(&str, (u32, u32)) -> String,
 }
 
@@ -93,12 +96,13 @@ struct Options {
     workspace: PathBuf,
     out: PathBuf,
     build_dir: PathBuf,
+    tools: PathBuf,
     build: bool,
 }
 
 const USAGE: &str = "\
 usage: cargo run --release -p eha-packager -- [--out DIR] [--build-dir DIR] [--no-build]
-                                              [--workspace DIR]
+                                              [--workspace DIR] [--tools DIR]
 
   --out DIR                    where to write EhaController.fmu and EhaArmPlant.fmu
                                (default <workspace>/target/fmu)
@@ -107,12 +111,16 @@ usage: cargo run --release -p eha-packager -- [--out DIR] [--build-dir DIR] [--n
   --no-build                   pack the libraries already in the build directory
   --workspace DIR              build the libraries from this copy of the workspace
                                (default: the one this packager was built from); with the
-                               defaults of --out and --build-dir relative to it";
+                               defaults of --out and --build-dir relative to it
+  --tools DIR                  where cargo-zigbuild is (default target/tools/bin of the
+                               packager's own workspace, as build/env.sh installs it;
+                               else PATH)";
 
 fn parse_args() -> Result<Option<Options>, String> {
     let mut workspace = None;
     let mut out = None;
     let mut build_dir = None;
+    let mut tools = None;
     let mut build = true;
     let mut args = std::env::args_os().skip(1);
     while let Some(a) = args.next() {
@@ -125,6 +133,7 @@ fn parse_args() -> Result<Option<Options>, String> {
             Some("--workspace") => workspace = Some(value("--workspace")?),
             Some("--out") => out = Some(value("--out")?),
             Some("--build-dir") => build_dir = Some(value("--build-dir")?),
+            Some("--tools") => tools = Some(value("--tools")?),
             Some("--no-build") => build = false,
             Some("-h" | "--help") => {
                 println!("{USAGE}");
@@ -145,6 +154,9 @@ fn parse_args() -> Result<Option<Options>, String> {
         out: absolute(out.unwrap_or_else(|| workspace.join("target").join("fmu"))),
         build_dir: absolute(
             build_dir.unwrap_or_else(|| workspace.join("target").join("fmu-build")),
+        ),
+        tools: absolute(
+            tools.unwrap_or_else(|| workspace_root().join("target").join("tools").join("bin")),
         ),
         workspace,
         build,
@@ -191,18 +203,20 @@ fn write_atomically(path: &Path, data: &[u8]) -> Result<(), String> {
     })
 }
 
-/// The FMU's archive: exactly the binary, the modelDescription, the documentation and the
-/// licenses.
+/// The FMU's archive: exactly the binaries (one per platform), the modelDescription, the
+/// documentation and the licenses.
 fn fmu_archive(
     f: &FmuSpec,
     xml: &str,
-    library: Vec<u8>,
+    libraries: Vec<(Platform, Vec<u8>)>,
     glibc: (u32, u32),
 ) -> Result<Archive, String> {
     let id = f.model_identifier;
     let html = (f.documentation)(xml, glibc);
     let mut a = Archive::new();
-    a.add_executable(&format!("binaries/linux64/{id}.so"), library)?;
+    for (platform, library) in libraries {
+        a.add_executable(&platform.fmu_library_path(id), library)?;
+    }
     a.add_file("modelDescription.xml", xml.as_bytes().to_vec())?;
     a.add_file("documentation/index.html", html.into_bytes())?;
     a.add_file(
@@ -220,6 +234,31 @@ fn fmu_archive(
     Ok(a)
 }
 
+/// The newest glibc symbol version the linux64 library needs; an error when that is newer than
+/// [`cargo_build::OLDEST_GLIBC`] (a library linked against the build machine's glibc).
+fn linux_glibc_requirement(library: &[u8]) -> Result<(u32, u32), String> {
+    let versions = elf::needed_versions(library)?;
+    let glibc =
+        elf::glibc_requirement(&versions).ok_or("links no versioned glibc symbol".to_owned())?;
+    if glibc > cargo_build::OLDEST_GLIBC {
+        let newer: Vec<&String> = versions
+            .iter()
+            .filter(|v| {
+                elf::glibc_requirement(std::slice::from_ref(v))
+                    .is_some_and(|g| g > cargo_build::OLDEST_GLIBC)
+            })
+            .collect();
+        return Err(format!(
+            "needs glibc {}.{} ({newer:?}), newer than the {}.{} the FMUs promise",
+            glibc.0,
+            glibc.1,
+            cargo_build::OLDEST_GLIBC.0,
+            cargo_build::OLDEST_GLIBC.1
+        ));
+    }
+    Ok(glibc)
+}
+
 fn package(o: &Options) -> Result<(), String> {
     let ws = o.workspace.as_path();
     let specs = fmus();
@@ -229,26 +268,37 @@ fn package(o: &Options) -> Result<(), String> {
         .map(|f| model_description(ws, f))
         .collect::<Result<Vec<_>, _>>()?;
     if o.build {
+        let tools = cargo_build::Tools::find(&o.tools)?;
         let packages: Vec<&str> = specs.iter().map(|f| f.package).collect();
-        cargo_build::build(&cargo_build::BuildPlan {
+        let plan = cargo_build::BuildPlan {
             workspace: ws,
             target_dir: &o.build_dir,
             packages: &packages,
-        })?;
+        };
+        for platform in Platform::ALL {
+            cargo_build::build(&plan, platform, &tools)?;
+        }
     }
     for (f, xml) in specs.iter().zip(&xmls) {
-        let lib = cargo_build::library_path(&o.build_dir, f.model_identifier);
-        let library = std::fs::read(&lib).map_err(|e| {
-            format!(
-                "cannot read {} ({e}); build it (omit --no-build)",
-                lib.display()
-            )
-        })?;
-        let versions =
-            elf::needed_versions(&library).map_err(|e| format!("{}: {e}", lib.display()))?;
-        let glibc = elf::glibc_requirement(&versions)
-            .ok_or_else(|| format!("{}: links no versioned glibc symbol", lib.display()))?;
-        let bytes = fmu_archive(f, xml, library, glibc)?.to_zip()?;
+        let mut libraries = Vec::new();
+        let mut glibc = cargo_build::OLDEST_GLIBC;
+        for platform in Platform::ALL {
+            let lib = cargo_build::library_path(&o.build_dir, platform, f.model_identifier);
+            let library = std::fs::read(&lib).map_err(|e| {
+                format!(
+                    "cannot read {} ({e}); build it (omit --no-build)",
+                    lib.display()
+                )
+            })?;
+            match platform {
+                Platform::Linux64 => {
+                    glibc = linux_glibc_requirement(&library)
+                        .map_err(|e| format!("{}: {e}", lib.display()))?;
+                }
+            }
+            libraries.push((platform, library));
+        }
+        let bytes = fmu_archive(f, xml, libraries, glibc)?.to_zip()?;
         let path = o.out.join(format!("{}.fmu", f.model_identifier));
         write_atomically(&path, &bytes)?;
         println!(
@@ -284,7 +334,8 @@ mod tests {
     fn archive_holds_exactly_the_fmu_layout() {
         for f in fmus() {
             let xml = (f.model_description)().unwrap();
-            let a = fmu_archive(&f, &xml, b"\x7fELF".to_vec(), (2, 35)).unwrap();
+            let libraries = Platform::ALL.map(|p| (p, b"\x7fELF".to_vec())).to_vec();
+            let a = fmu_archive(&f, &xml, libraries, (2, 17)).unwrap();
             let id = f.model_identifier;
             let expected = [
                 format!("binaries/linux64/{id}.so"),
@@ -303,8 +354,10 @@ mod tests {
     fn documentation_names_every_variable() {
         for f in fmus() {
             let xml = (f.model_description)().unwrap();
-            let html = (f.documentation)(&xml, (2, 35));
-            assert!(html.contains("glibc 2.35 or newer"));
+            let html = (f.documentation)(&xml, (2, 14));
+            assert!(html.contains("glibc 2.17 or newer"));
+            assert!(html.contains("needs is GLIBC_2.14"));
+            assert!(html.contains("RHEL/CentOS 7"), "oldest OS not named");
             assert!(html.contains(docs::guid_of(&xml).unwrap()));
             let vars = match f.model_identifier {
                 "EhaController" => <eha::fmu::EhaController as Model>::variables(),
@@ -369,6 +422,16 @@ mod tests {
             }
             assert!(checked > 5, "{id}: only {checked} names checked");
         }
+    }
+
+    #[test]
+    fn a_library_linked_against_a_newer_glibc_is_refused() {
+        // This test binary is linked by the host's toolchain against the host glibc (2.36 on
+        // Debian 12), so it binds pthread and friends to versions newer than 2.17.
+        let exe = std::fs::read(std::env::current_exe().unwrap()).unwrap();
+        let e = linux_glibc_requirement(&exe).unwrap_err();
+        assert!(e.contains("newer than the 2.17"), "{e}");
+        assert!(linux_glibc_requirement(b"not an elf").is_err());
     }
 
     #[test]

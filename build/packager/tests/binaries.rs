@@ -1,0 +1,80 @@
+//! The binaries inside the packaged FMUs (`target/fmu`, or `$EHA_FMU_DIR`) load where the FMU
+//! documentation says they do: the linux64 libraries need no glibc symbol version newer than
+//! 2.17 (RHEL/CentOS 7). Reads the archives the packager wrote; a missing FMU fails the test
+//! with the command that builds it.
+
+#[allow(dead_code)]
+#[path = "../src/elf.rs"]
+mod elf;
+
+use std::io::Read;
+use std::path::PathBuf;
+
+const MODEL_IDENTIFIERS: [&str; 2] = ["EhaController", "EhaArmPlant"];
+
+fn fmu_path(model_identifier: &str) -> PathBuf {
+    let dir = std::env::var_os("EHA_FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"));
+    let path = dir.join(format!("{model_identifier}.fmu"));
+    assert!(
+        path.is_file(),
+        "{} not found: package the FMUs first with `cargo run --release -p eha-packager` \
+         (or point EHA_FMU_DIR at the folder that holds them)",
+        path.display()
+    );
+    path
+}
+
+/// One file of a packaged FMU.
+fn fmu_entry(model_identifier: &str, name: &str) -> Vec<u8> {
+    let file = std::fs::File::open(fmu_path(model_identifier)).unwrap();
+    let mut zip = zip::ZipArchive::new(file).unwrap();
+    let mut entry = zip
+        .by_name(name)
+        .unwrap_or_else(|e| panic!("{model_identifier}.fmu has no {name}: {e}"));
+    let mut data = Vec::new();
+    entry.read_to_end(&mut data).unwrap();
+    data
+}
+
+/// `GLIBC_2.2.5` → (2, 2): the (major, minor) a version name stands for.
+fn glibc_version(name: &str) -> Option<(u32, u32)> {
+    elf::glibc_requirement(&[name.to_owned()])
+}
+
+#[test]
+fn linux64_libraries_need_no_glibc_newer_than_2_17() {
+    for id in MODEL_IDENTIFIERS {
+        let so = fmu_entry(id, &format!("binaries/linux64/{id}.so"));
+        let versions = elf::needed_versions(&so).unwrap();
+        assert!(
+            versions.iter().any(|v| v.starts_with("GLIBC_")),
+            "{id}: no glibc version needs read ({versions:?})"
+        );
+        let too_new: Vec<&String> = versions
+            .iter()
+            .filter(|v| glibc_version(v).is_some_and(|g| g > (2, 17)))
+            .collect();
+        assert!(
+            too_new.is_empty(),
+            "{id}.so needs {too_new:?}: it would not load on glibc 2.17 (RHEL/CentOS 7)"
+        );
+        // Nothing but glibc's own version names (no GCC_x, no GLIBCXX: libgcc_s/libstdc++
+        // are not on every minimal system).
+        assert!(
+            versions.iter().all(|v| v.starts_with("GLIBC_")),
+            "{id}: {versions:?}"
+        );
+    }
+}
+
+#[test]
+fn documentation_names_the_oldest_systems() {
+    for id in MODEL_IDENTIFIERS {
+        let html = String::from_utf8(fmu_entry(id, "documentation/index.html")).unwrap();
+        assert!(html.contains("glibc 2.17 or newer"), "{id}");
+        assert!(html.contains("RHEL/CentOS 7"), "{id}");
+        assert!(html.contains(&format!("binaries/linux64/{id}.so")), "{id}");
+    }
+}
