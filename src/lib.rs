@@ -32,5 +32,6 @@ pub mod fmi2;
 pub mod fmu;
 pub mod params;
 pub mod plant;
+pub mod rng;
 pub mod sim;
 pub mod types;

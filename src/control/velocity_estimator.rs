@@ -16,13 +16,13 @@
 //!
 //! | ω_v (rad/s) | noise part (mm/s RMS) | lag error (mm/s max) |
 //! |---|---|---|
-//! | 300 | 0.069 | 0.24 |
+//! | 300 | 0.068 | 0.24 |
 //! | 500 (default) | 0.15 | 0.084 |
 //! | 1000 | 0.41 | 0.021 |
 //!
 //! The default 500 rad/s was chosen in closed loop: with the flatness controller on the coupled
 //! arm, 300 rad/s saturated the valve 2.7–4.9 % of the time (lag inside the velocity loop),
-//! 500 rad/s under 1 %. At 1 kHz the same noise gives 0.43 mm/s RMS.
+//! 500 rad/s under 1 %. At 1 kHz the same noise gives 0.42 mm/s RMS.
 //!
 //! [`VelocityModel::Hydraulic`] adds the model acceleration (A_p·p_L − b·v̂ − K·y)/m from the
 //! measured load pressure as a known input (the same observer, same poles, which then only
@@ -191,22 +191,8 @@ impl VisitState for VelocityEstimator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::NormalRng;
     use crate::types::DemandCase;
-
-    /// Standard normal samples (xorshift64* + Box–Muller), deterministic.
-    struct Gauss(u64);
-    impl Gauss {
-        fn uniform(&mut self) -> f64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        }
-        fn next(&mut self) -> f64 {
-            let (u1, u2) = (self.uniform(), self.uniform());
-            (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-        }
-    }
 
     /// RMS velocity error and max noise-free error on the paper's case-2 demand (1 Hz on
     /// actuator 2) with `sigma` RMS white position noise.
@@ -217,13 +203,13 @@ mod tests {
         })
         .unwrap();
         let mut clean = est;
-        let mut g = Gauss(0x9E37_79B9_7F4A_7C15);
+        let mut g = NormalRng::new(0x9E37_79B9_7F4A_7C15);
         let (mut sq, mut worst_clean, mut n) = (Vec2::zeros(), Vec2::zeros(), 0.0);
         let steps = (5.0 / dt).round() as usize;
         for k in 0..=steps {
             let t = k as f64 * dt;
             let d = DemandCase::Case2.demand(t, crate::params::table1::STROKE);
-            let noisy = d.position + Vec2::new(sigma * g.next(), sigma * g.next());
+            let noisy = d.position + Vec2::new(sigma * g.normal(), sigma * g.normal());
             let v = est.step(dt, noisy);
             let vc = clean.step(dt, d.position);
             if t >= 1.0 {
