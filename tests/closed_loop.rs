@@ -49,10 +49,16 @@ fn every_controller_stays_bounded_on_both_load_models() {
         for load in [LoadModel::Paper, LoadModel::Coupled] {
             for preset in [Preset::Paper, Preset::CoupledArm] {
                 for kind in KINDS {
-                    let cfg = short(case, load, kind, preset, 2.0);
+                    let mut cfg = short(case, load, kind, preset, 2.0);
+                    cfg.record_every = 1;
                     let tag = format!("{case:?} {load:?} {preset:?} {kind:?}");
                     let r = sim::run(&cfg).unwrap_or_else(|e| panic!("{tag}: {e}"));
                     assert!(finite(&r), "{tag}: non-finite metrics {:?}", r.metrics);
+                    // Over the whole run, start-up included: within the 32 mm end stops plus
+                    // their contact compression.
+                    let series = r.series.as_ref().expect("recorded");
+                    let y_max = series.position.iter().map(|y| y.amax()).fold(0.0, f64::max);
+                    assert!(y_max < 0.034, "{tag}: max|y| {y_max} m");
                     for m in &r.metrics {
                         assert!(
                             m.max_voltage <= 10.0 + 1e-9,

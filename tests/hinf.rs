@@ -142,35 +142,20 @@ fn printed_reading_differs() {
     assert!((p.continuous_response(1e-9).re - 3500.0 / 37.8).abs() < 1e-6);
 }
 
-/// Closed loop with the crate's plant (paper load model, case 1, 10 kHz) over `t_end`:
-/// returns (max|e| over t ≥ 1 s (m), saturated fraction).
+/// Closed loop with the crate's plant (case 1, 10 kHz) over `t_end` through `eha::sim::run_with`:
+/// returns (max|e| over t ≥ 1 s (m), saturated fraction over both actuators).
 fn closed_loop(gains: HinfGains, load: eha::plant::LoadModel, t_end: f64) -> (f64, f64) {
-    use eha::plant::{Plant, PlantConfig};
+    use eha::control::ControllerConfig;
+    use eha::sim::{run_with, ClosedLoopConfig};
     use eha::types::DemandCase;
-    let cfg = PlantConfig {
-        load_model: load,
-        ..PlantConfig::default()
-    };
-    let mut plant = Plant::new(cfg).unwrap();
+    let mut cfg = ClosedLoopConfig::new(DemandCase::Case1, load, ControllerConfig::default());
+    cfg.duration = t_end;
     let mut c = RobustHinf::new(gains, 10.0).unwrap();
-    let dt = 1e-4;
-    let (mut worst, mut sat, mut n) = (0.0f64, 0usize, 0usize);
-    for k in 0..(t_end / dt).round() as usize {
-        let t = k as f64 * dt;
-        let d = DemandCase::Case1.demand(t, eha::params::table1::STROKE);
-        let m = plant.outputs().measurement;
-        let out = c.step(dt, &m, &d);
-        assert!(out.voltage.iter().all(|u| u.is_finite()));
-        if t >= 1.0 {
-            for i in 0..2 {
-                worst = worst.max((m.position[i] - d.position[i]).abs());
-                sat += out.saturated[i] as usize;
-                n += 1;
-            }
-        }
-        plant.step(out.voltage, &d, dt).unwrap();
-    }
-    (worst, sat as f64 / n as f64)
+    let m = run_with(&cfg, &mut c).unwrap().metrics;
+    (
+        m[0].max_error_mm.max(m[1].max_error_mm) * 1e-3,
+        0.5 * (m[0].saturated_pct + m[1].saturated_pct) * 1e-2,
+    )
 }
 
 /// The adopted reading tracks case 1 to a few millimetres (measured over 10 s: 5.05 mm on the
