@@ -96,6 +96,17 @@ impl VisitState for Vec2 {
     }
 }
 
+/// A flag of the dynamic state (such as "the first sample has been taken") is visited as one Real,
+/// 0 or 1; restoring reads anything above 0.5 as set. The one way every component stores and
+/// visits such a flag.
+impl VisitState for bool {
+    fn visit_state(&mut self, v: &mut dyn StateVisitor) {
+        let mut x = if *self { 1.0 } else { 0.0 };
+        v.real(&mut x);
+        *self = x > 0.5;
+    }
+}
+
 /// The dynamic state of `component` as a flat list, in visit order (tests, debugging, tools).
 pub fn save_state<T: VisitState + ?Sized>(component: &mut T) -> Vec<f64> {
     struct Save(Vec<f64>);
@@ -215,5 +226,17 @@ mod tests {
         assert_eq!(w, v);
         assert!(restore_state(&mut w, &[1.0]).is_err());
         assert!(restore_state(&mut w, &[1.0, 2.0, 3.0]).is_err());
+    }
+
+    #[test]
+    fn a_flag_is_one_real_zero_or_one() {
+        for flag in [false, true] {
+            let mut f = flag;
+            let saved = save_state(&mut f);
+            assert_eq!(saved, vec![if flag { 1.0 } else { 0.0 }]);
+            let mut g = !flag;
+            restore_state(&mut g, &saved).unwrap();
+            assert_eq!(g, flag);
+        }
     }
 }

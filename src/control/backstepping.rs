@@ -149,8 +149,8 @@ pub struct Backstepping {
     mass: MassModel,
     observer: CoupledDisturbanceObserver,
     alpha: [AlphaState; 2],
-    /// 1.0 once the derivative states hold values (f64 so that it is visited).
-    started: f64,
+    /// Whether the derivative states hold values.
+    started: bool,
     /// The sampling period passed at the previous sample (s): the interval the observer propagates over.
     last_period: f64,
     diag: BacksteppingDiagnostics,
@@ -174,7 +174,7 @@ impl Backstepping {
             mass: MassModel::new(mass),
             observer: CoupledDisturbanceObserver::new(gains.kd),
             alpha: [AlphaState::default(); 2],
-            started: 0.0,
+            started: false,
             last_period: 0.0,
             diag: BacksteppingDiagnostics::default(),
         }
@@ -236,7 +236,7 @@ impl Controller for Backstepping {
     fn step(&mut self, dt: f64, meas: &Measurement, demand: &Demand) -> ControlOutput {
         let g = &self.gains;
         let (sy, sp) = (g.position_scale, g.pressure_scale);
-        let first = self.started == 0.0;
+        let first = !self.started;
         let h = if dt > 0.0 && dt.is_finite() { dt } else { 0.0 };
         let elapsed = self.last_period;
         let (mass, n12) = self.mass.evaluate(&self.nominal, &meas.position);
@@ -329,14 +329,14 @@ impl Controller for Backstepping {
         self.diag.model_mass = mass;
         self.diag.raw_disturbance = d_hat;
         self.last_period = h;
-        self.started = 1.0;
+        self.started = true;
         out
     }
 
     fn reset(&mut self) {
         self.observer.reset();
         self.alpha = [AlphaState::default(); 2];
-        self.started = 0.0;
+        self.started = false;
         self.last_period = 0.0;
         self.diag = BacksteppingDiagnostics::default();
     }
@@ -349,7 +349,7 @@ impl VisitState for Backstepping {
             v.real(&mut a.a2);
             v.real(&mut a.a3);
         }
-        v.real(&mut self.started);
+        self.started.visit_state(v);
         v.real(&mut self.last_period);
     }
 }

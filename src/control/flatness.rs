@@ -427,9 +427,7 @@ impl VisitState for FlatnessPidob {
         for c in self.ch.iter_mut() {
             c.visit_state(v);
         }
-        let mut s = if self.started { 1.0 } else { 0.0 };
-        v.real(&mut s);
-        self.started = s > 0.5;
+        self.started.visit_state(v);
     }
 }
 

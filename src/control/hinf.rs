@@ -467,9 +467,7 @@ impl VisitState for HinfFilter {
             v.real(&mut self.x[k]);
         }
         v.real(&mut self.e_prev);
-        let mut s = if self.started { 1.0 } else { 0.0 };
-        v.real(&mut s);
-        self.started = s > 0.5;
+        self.started.visit_state(v);
     }
 }
 

@@ -40,8 +40,8 @@ pub struct CoupledDisturbanceObserver {
     velocity_estimate: Vec2,
     /// The input u = a_model + Kd·x₂ (m/s²) at the last sample.
     last_input: Vec2,
-    /// 1.0 once a sample has been taken (kept as f64 so that it is part of the visited state).
-    started: f64,
+    /// Whether a sample has been taken.
+    started: bool,
     /// Discretisation cache: (h, Φ, Γ₀, Γ₁) for the last interval used.
     cache_h: f64,
     phi: Matrix2<f64>,
@@ -56,7 +56,7 @@ impl CoupledDisturbanceObserver {
             gain,
             velocity_estimate: Vec2::zeros(),
             last_input: Vec2::zeros(),
-            started: 0.0,
+            started: false,
             cache_h: f64::NAN,
             phi: Matrix2::identity(),
             gamma0: Matrix2::zeros(),
@@ -85,9 +85,9 @@ impl CoupledDisturbanceObserver {
     /// estimate starts at the measurement, so d̂ starts at zero.
     pub fn update(&mut self, h: f64, velocity: &Vec2, model_acceleration: &Vec2) -> Vec2 {
         let input = model_acceleration + self.gain * velocity;
-        if self.started == 0.0 {
+        if !self.started {
             self.velocity_estimate = *velocity;
-            self.started = 1.0;
+            self.started = true;
         } else if h > 0.0 && h.is_finite() {
             if h.to_bits() != self.cache_h.to_bits() {
                 self.discretise(h);
@@ -120,7 +120,7 @@ impl CoupledDisturbanceObserver {
     pub fn reset(&mut self) {
         self.velocity_estimate = Vec2::zeros();
         self.last_input = Vec2::zeros();
-        self.started = 0.0;
+        self.started = false;
     }
 }
 
@@ -128,7 +128,7 @@ impl VisitState for CoupledDisturbanceObserver {
     fn visit_state(&mut self, v: &mut dyn StateVisitor) {
         self.velocity_estimate.visit_state(v);
         self.last_input.visit_state(v);
-        v.real(&mut self.started);
+        self.started.visit_state(v);
     }
 }
 

@@ -174,9 +174,7 @@ impl<const N: usize> VisitState for ChainObserver<N> {
         }
         // The scaled state is only meaningful with the period it was scaled by.
         v.real(&mut self.dt_design);
-        let mut s = if self.started { 1.0 } else { 0.0 };
-        v.real(&mut s);
-        self.started = s > 0.5;
+        self.started.visit_state(v);
         if self.dt_design.is_finite() && self.dt_design > 0.0 {
             let dt = self.dt_design;
             self.design(dt);
