@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{b3b35516-0377-cf90-03af-a2fc48681fed}"
+  guid="{e6e6e132-159b-c70c-e037-795410d7d448}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -99,7 +99,7 @@
     <SimpleType name="VelocitySource" description="where the velocity comes from">
       <Enumeration>
         <Item name="measured" value="1" description="use the v1 v2 inputs"/>
-        <Item name="estimated" value="2" description="estimate it from the measured positions"/>
+        <Item name="estimated" value="2" description="estimate it from the measured positions and load pressures"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>
@@ -343,7 +343,7 @@
     <ScalarVariable
       name="velocity_source"
       valueReference="24"
-      description="Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions"
+      description="Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions and load pressures"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -1193,7 +1193,7 @@
     <ScalarVariable
       name="velocity_estimator_bandwidth"
       valueReference="109"
-      description="Bandwidth of the velocity estimator from the measured positions (velocity_source = estimated)"
+      description="Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated)"
       causality="parameter"
       variability="fixed"
       initial="exact">

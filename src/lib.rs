@@ -3,7 +3,8 @@
 //! Design source: Guo, Yin, Yu, Jiang, *Coupled-disturbance-observer-based position tracking control
 //! for a cascade electro-hydraulic system*, ISA Transactions (2017). Equation numbers in the docs
 //! refer to that paper; where the printed equations cannot be taken literally the reading adopted is
-//! stated next to the code and collected in the README ("Readings of the paper").
+//! stated next to the code and collected, numbered, in the README section "Readings of the paper
+//! adopted": "README reading N" in the docs is item N of that list.
 //!
 //! Layering (each layer only knows the ones above it):
 //!

@@ -1,6 +1,6 @@
 //! Cylinder-to-joint mount geometry: how a cylinder position y maps onto a joint angle θ.
 //!
-//! The paper gives no geometry (paper-notes item 5). The one adopted is a triangle mount: the
+//! The paper gives no geometry (README reading 5). The one adopted is a triangle mount: the
 //! cylinder's rod pin sits on one link at radius `a` from the joint, its barrel pin on the other
 //! link at radius `c`, and the pin-to-pin length is, by the law of cosines,
 //!
@@ -19,7 +19,7 @@
 //! is positive. A cylinder force F (N, positive extending) puts the torque τ = r·F on its joint.
 //!
 //! **Dead points.** r vanishes where the cylinder lines up with the rod-pin ray, at L = c ∓ a.
-//! The paper-notes suggestion (a ≈ 35 mm, c ≈ 250 mm, perpendicular at mid-stroke) puts the lower
+//! A first sketch (a ≈ 35 mm, c ≈ 250 mm, perpendicular at mid-stroke) puts the lower
 //! dead point only 32.5 mm below mid-stroke, i.e. *at* a ±32 mm end stop. The default therefore
 //! takes a = 40 mm, c = 250 mm and L_mid = c = 250 mm: the dead points sit at y = ±40 mm, which is
 //! the 80 mm stroke of the bench's UG1511R25/16-80 cylinders, 8 mm beyond the ±32 mm end stops.
@@ -165,7 +165,7 @@ impl CylinderMount {
 /// measured from the horizontal, positive lifting), index 1 the elbow (relative angle θ2 of the
 /// forearm to the upper arm, same sense).
 ///
-/// Default posture at mid-stroke (paper-notes item 5): upper arm horizontal (θ1 = 0), forearm
+/// Default posture at mid-stroke (README reading 5): upper arm horizontal (θ1 = 0), forearm
 /// hanging vertically (θ2 = −π/2, so the absolute forearm angle θ1 + θ2 = −π/2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MountGeometry {
@@ -322,7 +322,7 @@ mod tests {
         let sweep = (m.joint_angle(0.029) - m.joint_angle(-0.029)).to_degrees();
         assert!((sweep - 93.0).abs() < 1.0, "sweep {sweep}");
         assert!(m.validate_range(-0.032, 0.032, 0.5).is_ok());
-        // The paper-notes sketch (a = 35 mm, perpendicular at mid-stroke) is too close at −32 mm.
+        // The first sketch (a = 35 mm, perpendicular at mid-stroke) is too close at −32 mm.
         let narrow = CylinderMount {
             rod_pin_radius: 0.035,
             mid_length: (0.25f64 * 0.25 - 0.035 * 0.035).sqrt(),

@@ -11,7 +11,7 @@
 //!    when `velocity_estimator_model_weight` w > 0 (the default, w = 1), purely kinematic when
 //!    w = 0.
 //! 3. **Law**: CDOB/HDOB + backstepping ([`Backstepping`]), flatness + PIDOB ([`FlatnessPidob`]) or
-//!    H∞ ([`RobustHinf`]). The flatness law gets the design mass of the [`EquivalentMass`] model
+//!    H∞ ([`RobustHinf`]). The flatness law gets the design mass of the [`EquivalentMass`](super::equivalent_mass::EquivalentMass) model
 //!    every sample (the lumped m_i with the `paper` preset), and its PIDOB estimate, which is per
 //!    design mass, is converted to the plant's convention d_i = F_L,i/m_i exactly as the
 //!    backstepping law does (see [`super::backstepping`]).

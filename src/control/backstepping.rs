@@ -19,11 +19,11 @@
 //!   u_i  = (−k_i4·z_i4 − g_i2·z_i3 − f_i3 + α̇_i3)/g_i3,    saturated at ±u_max.
 //! ```
 //!
-//! `k_q = Q_N/(K_sv·u_N·sqrt(Δp_N))` is the valve's flow coefficient (paper-notes item 1, it equals the
+//! `k_q = Q_N/(K_sv·u_N·sqrt(Δp_N))` is the valve's flow coefficient (README reading 1, it equals the
 //! paper's `C_d·w/ρ`), and `K_sv` is counted once (item 2): it only converts the spool into the
 //! volt-equivalent coordinate below, hence `g_i3 = 1/T_sv`.
 //!
-//! # Units: the reading of eq. (17) (paper-notes item 8)
+//! # Units: the reading of eq. (17) (README reading 8)
 //!
 //! The Lyapunov function `V = Σ ½·z_ij² + ½·d̃_i²` adds squares of quantities in different units, so the
 //! design, and in particular the cross terms `z_i1`, `g_i1·z_i2` and `g_i2·z_i3` that cancel the
@@ -43,14 +43,14 @@
 //! rad/s and bar (σ_p = 0.1 MPa) the z3–z4 coupling to ~5600 rad/s, neither realisable at 10 kHz.
 //! Every gain k_ij is therefore in 1/s *in these coordinates*.
 //!
-//! # tanh(k·x_i4) (Remark 3, paper-notes item 9)
+//! # tanh(k·x_i4) (Remark 3, README reading 8)
 //!
 //! `k` multiplies the volt-equivalent spool, so it is in 1/V. The default 10 /V makes the switch of
 //! `sqrt(p_s ∓ p_L)` happen over about ±0.1 V (±1 % of the spool stroke, ±50 µm): narrow enough that
 //! g_i2 matches the plant's `sgn` for any spool opening that carries flow, wide enough that a spool
 //! crossing zero does not step g_i2 (up to ×1.4 at 14 bar) within one sample and kick α̇_i3.
 //!
-//! # Virtual-control derivatives (Remark 4, paper-notes item 10)
+//! # Virtual-control derivatives (Remark 4, README reading 11)
 //!
 //! `α̇_i1 = −k_i1·(x_i2 − ẏ_id) + ÿ_id` is exact (the demand's acceleration is an input). `α̇_i2`, `α̇_i3`:
 //! * [`DerivativeMethod::Difference`]: one-sample backward difference `(α[k] − α[k−1])/h` with h the
@@ -58,8 +58,10 @@
 //! * [`DerivativeMethod::Dsc`]: dynamic surface control: each α_ij passes a first-order filter
 //!   `τ·ᾱ̇ + ᾱ = α` (discretised exactly), the filtered ᾱ replaces α in the next error
 //!   (`z_i(j+1) = x_i(j+1) − ᾱ_ij`) and `ᾱ̇ = (α − ᾱ)/τ` is used as the derivative. Choose τ of at
-//!   least about two sampling periods: the `coupled_arm` preset's 2 ms works at 1 kHz and 10 kHz,
-//!   while τ = 0.5 ms at 1 kHz chatters.
+//!   least about two sampling periods (τ = 0.5 ms at 1 kHz chatters). The `coupled_arm` preset's
+//!   5 ms is its setting for noisy sensors at 10 kHz; at 1 kHz it saturates the shoulder valve 8.7 %
+//!   of the time in case 1 even with exact sensors (measured with `eha-closed-loop --rate 1000
+//!   --derivative dsc`), see [`super::config`] for a 1 kHz setting.
 //!
 //! # Mass and disturbance convention
 //!
@@ -82,7 +84,7 @@ use super::{saturate, ControlOutput, Controller, DerivativeMethod};
 use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
 
 /// Smallest radicand of g_i2 as a fraction of p_s: keeps α_i3 = …/g_i2 finite if the measured
-/// load pressure ever exceeds the supply pressure (paper-notes item 3).
+/// load pressure ever exceeds the supply pressure (README reading 3).
 const MIN_RADICAND_FRACTION: f64 = 1e-2;
 
 /// Gains and design settings of the backstepping controller with its disturbance observer.

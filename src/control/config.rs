@@ -53,7 +53,8 @@ pub struct ControllerConfig {
     pub hinf: HinfGains,
     /// Command filter deriving ẏ_ref, ÿ_ref from y_ref (`reference_source = filtered`).
     pub command_filter: CommandFilterParams,
-    /// Velocity estimator from the positions (`velocity_source = estimated`): its bandwidth.
+    /// Velocity estimator from the positions and load pressures (`velocity_source = estimated`):
+    /// its bandwidth.
     pub velocity_estimator: VelocityEstimatorParams,
     /// Weight w ∈ [0, 1] of the hydraulic model acceleration (A_p·p_L − K·y − b·v̂)/m (design mass m)
     /// in the velocity estimator: 0 kinematic (position only), 1 the full model.
@@ -309,7 +310,7 @@ const OTHERS: [ParamSpec<ControllerConfig>; 24] = [
     p!("hinf_d4", "", "H-infinity denominator coefficient d4 of eq. (50) (paper: 1; multiplies s^0 in the adopted reading)", -1e9, 1e9, hinf.d4),
     p!("hinf_error_unit", "m", "Unit of the tracking error fed to the H-infinity transfer function of eq. (50) (1e-3: millimetres)", 1e-9, 1e3, hinf.error_unit),
     p!("command_filter_bandwidth", "rad/s", "Bandwidth of the command filter deriving y_ref_der, y_ref_der2 from y_ref (reference_source = filtered)", 1e-3, 1e7, command_filter.bandwidth),
-    p!("velocity_estimator_bandwidth", "rad/s", "Bandwidth of the velocity estimator from the measured positions (velocity_source = estimated)", 1e-3, 1e7, velocity_estimator.bandwidth),
+    p!("velocity_estimator_bandwidth", "rad/s", "Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated)", 1e-3, 1e7, velocity_estimator.bandwidth),
     p!("velocity_estimator_model_weight", "1", "Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator: 0 kinematic from position only, 1 model-aided", 0.0, 1.0, velocity_estimator_model_weight),
 ];
 

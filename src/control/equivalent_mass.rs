@@ -1,4 +1,5 @@
-//! The controller's model of the mass each cylinder drives (paper-notes items 4 and 6).
+//! The controller's model of the mass each cylinder drives (README readings 4 and 6, and the
+//! `coupled_arm` preset there).
 //!
 //! On the physically coupled arm the rods see the arm's inertia through the mount geometry: with the
 //! moment arms `R = diag(r_1(θ_1), r_2(θ_2))` (θ̇ = R⁻¹·ẏ, τ = R·F) and the arm's mass matrix `M(θ)`,

@@ -4,7 +4,7 @@
 //! actuator, `u_i(s) = N(s)/D(s)·(y_id − y_i)` (eq. 50), and prints its coefficients as
 //! `n4…n0`, `d4…d0`.
 //!
-//! # Reading adopted (paper-notes item 12)
+//! # Reading adopted (README reading 10)
 //!
 //! Taken as printed (`n4`, `d4` multiplying s⁴ … `n0`, `d0` multiplying s⁰), the loop with the
 //! linearised actuator (valve lag, orifice flow gain at p_L = 0 and 14 bar, oil compliance,
@@ -55,7 +55,7 @@ type V4 = SVector<f64, 4>;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(i32)]
 pub enum HinfCoefficientOrder {
-    /// `n4`, `d4` multiply s⁰ … `n0`, `d0` multiply s⁴ (adopted; paper-notes item 12).
+    /// `n4`, `d4` multiply s⁰ … `n0`, `d0` multiply s⁴ (adopted; README reading 10).
     Ascending = 1,
     /// As printed: `n4`, `d4` multiply s⁴ … `n0`, `d0` multiply s⁰ (unstable loop in mm).
     AsPrinted = 2,
@@ -99,7 +99,7 @@ pub struct HinfGains {
     pub d3: f64,
     /// d4 of eq. (50): 1. Multiplies s⁰ in the adopted reading.
     pub d4: f64,
-    /// Which power of s each coefficient multiplies (paper-notes item 12).
+    /// Which power of s each coefficient multiplies (README reading 10).
     pub coefficient_order: HinfCoefficientOrder,
     /// Unit of the tracking error fed to N(s)/D(s), in metres (m): 1e-3, i.e. millimetres.
     pub error_unit: f64,

@@ -89,7 +89,7 @@ pub enum DerivativeMethod {
 pub enum VelocitySource {
     /// Use the measured velocity input.
     Measured = 1,
-    /// Estimate it from the measured positions.
+    /// Estimate it from the measured positions and (model-aided, the default) load pressures.
     Estimated = 2,
 }
 

@@ -1,6 +1,8 @@
-//! Velocity estimate from the measured cylinder position (paper-notes item 7).
+//! Velocity estimate from the measured cylinder positions and, model-aided, load pressures.
 //!
-//! The bench measures cylinder positions and pressures, not velocities. [`VelocityEstimator`]
+//! The bench measures cylinder positions and pressures, not velocities, and a design that assumes
+//! a perfect velocity degrades badly when the velocity is differentiated from a noisy position:
+//! a controller for the bench needs an estimate of its own and must be judged with sensor noise. [`VelocityEstimator`]
 //! runs one third-order tracking observer per actuator ([`ChainObserver`]`<3>`: position,
 //! velocity and acceleration, the acceleration modelled as locally constant), with all three
 //! poles at z = e^{−ω_v·dt}. It needs no model of the actuator or the load, so it stays right
@@ -29,7 +31,9 @@
 //! estimates the remainder F_L/m + model error). On the coupled arm with the equivalent mass the
 //! remainder varies far less than the acceleration itself, so a lower bandwidth gives both less
 //! noise and less lag ([`VelocityEstimatorParams::coupled_arm`]). On the paper's lumped 3.35 kg
-//! the remainder is the whole load (hundreds of m/s²), so the kinematic model stays the default.
+//! the remainder is the whole load (hundreds of m/s²), which is why
+//! [`VelocityEstimatorParams::default`] is kinematic; the controller chooses per configuration
+//! (`velocity_estimator_model_weight`, default 1: model-aided with the design mass).
 
 use super::nominal::NominalActuator;
 use super::reference_filter::ChainObserver;

@@ -99,7 +99,7 @@ static ENUMS: [TypeDefinition; 5] = [
         description: "where the velocity comes from",
         items: items!(
             "measured" = 1: "use the v1 v2 inputs",
-            "estimated" = 2: "estimate it from the measured positions",
+            "estimated" = 2: "estimate it from the measured positions and load pressures",
         ),
     },
 ];
@@ -142,7 +142,7 @@ fn table() -> &'static [Variable] {
         t.parameter("preset", VarType::Enumeration("Preset"), "Gain set: 1 coupled_arm (default), 2 paper; explicitly set gains override the preset's values");
         t.parameter("reference_source", VarType::Enumeration("ReferenceSource"), "Demand derivatives: 1 inputs, 2 filtered from y_ref");
         t.parameter("derivative_method", VarType::Enumeration("DerivativeMethod"), "Virtual-control derivatives: 1 difference, 2 dsc");
-        t.parameter("velocity_source", VarType::Enumeration("VelocitySource"), "Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions");
+        t.parameter("velocity_source", VarType::Enumeration("VelocitySource"), "Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions and load pressures");
         t.params(ControllerConfig::parameters());
         t.vars
     })
