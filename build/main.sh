@@ -2,8 +2,10 @@
 # The main job (README's first command): builds both FMUs, sets up the Python environment with
 # fmpy (target/venv, pinned by build/requirements.txt), then co-simulates the controller FMU
 # against the plant FMU for every controller, demand case and load model, prints the results
-# table and writes it with the plots to target/validation/. Extra arguments go to the validation
-# program, `eha-validation` (see `build/main.sh --help`).
+# table and writes it with the plots to target/validation/, then runs the small default robustness
+# study (tests/python/studies/default.toml, results in target/study/default/). Extra arguments go
+# to the validation program, `eha-validation` (see `build/main.sh --help`), and then the study is
+# not run; `build/main.sh study STUDY.toml [options]` runs only that study.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 root=$(pwd)
@@ -20,7 +22,16 @@ step "Python environment (target/venv)"
 ensure_venv "$root"
 
 export EHA_FMU_DIR="$root/target/fmu"
-step "validation: controller FMU x plant FMU in fmpy"
-"$root/target/venv/bin/eha-validation" "$@"
+if [ "${1:-}" = "study" ]; then
+    step "robustness study: ${*:2}"
+    "$root/target/venv/bin/eha-validation" "$@"
+else
+    step "validation: controller FMU x plant FMU in fmpy"
+    "$root/target/venv/bin/eha-validation" "$@"
+    if [ "$#" -eq 0 ]; then
+        step "robustness study tests/python/studies/default.toml (target/study/default)"
+        "$root/target/venv/bin/eha-validation" study tests/python/studies/default.toml
+    fi
+fi
 
 step "done in $((SECONDS - EHA_T0)) s"

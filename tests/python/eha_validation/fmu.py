@@ -13,7 +13,6 @@ the FMU's own modelDescription, never from a copy in this package.
 
 from __future__ import annotations
 
-import ctypes
 import os
 import shutil
 import tempfile
@@ -150,12 +149,9 @@ class Slave:
         self._callbacks.logger = fmi2.fmi2CallbackLoggerTYPE(self._log)
         self._callbacks.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
         self._callbacks.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmpy.free)
-        try:
-            from fmpy.logging import addLoggerProxy
-
-            addLoggerProxy(ctypes.byref(self._callbacks))
-        except Exception:  # noqa: BLE001 - the proxy only formats printf arguments
-            pass
+        # No fmpy.logging.addLoggerProxy: it keeps one logger per process, so with several instances
+        # the messages would reach the last one made. These FMUs format their messages themselves and
+        # pass no printf arguments (a literal '%' comes as '%%'), see _log.
         self._instantiated = False
         dll = self._slave.dll
         self.set_real = _SET_GET_REAL(("fmi2SetReal", dll))
@@ -164,7 +160,7 @@ class Slave:
         self.component: int = 0
 
     def _log(self, env, instance, status, category, message) -> None:
-        text = message.decode("utf-8", "replace") if message else ""
+        text = message.decode("utf-8", "replace").replace("%%", "%") if message else ""
         cat = category.decode("utf-8", "replace") if category else ""
         self.messages.append(f"[{status_name(status)}] {cat}: {text}")
 
@@ -248,16 +244,19 @@ class Slave:
             except Exception:  # noqa: BLE001 - a reset or free follows
                 pass
 
-    def free(self) -> None:
-        if self._instantiated:
-            try:
-                self._slave.freeInstance()
-            finally:
-                self._instantiated = False
-
     def unload(self) -> None:
-        self.free()
+        """Free the instance and unload the library: exactly one dlclose per load, since fmpy's
+        freeInstance already unloads (a second dlclose would unload the library under another
+        instance of the same FMU in this process)."""
+        if self._slave is None:
+            return
         try:
-            self._slave.freeLibrary()
+            if self._instantiated:
+                self._slave.freeInstance()
+            else:
+                self._slave.freeLibrary()
         except Exception:  # noqa: BLE001 - unloading is best effort
             pass
+        finally:
+            self._instantiated = False
+            self._slave = None

@@ -1,0 +1,434 @@
+"""The study file: a declarative TOML description of a robustness study, checked before anything runs.
+
+::
+
+    [study]
+    name = "envelope"            # results under target/study/<name>/
+    n = 200                      # plant/parameter samples
+    seed = 2017                  # sample i draws from numpy default_rng([seed, i])
+    stop_time = 10.0             # s
+    control_rates = [10000]      # Hz; communication step h = 1/rate
+    metric_window = [1.0, 10.0]  # s
+    timeout = 120.0              # s of wall clock per run
+    controllers = ["cdob_backstepping", "robust_hinf"]
+    presets = ["bench"]          # items of the controller FMU's `preset`
+    preset_if_missing = "coupled_arm"   # optional: stands in for a listed preset the FMU lacks
+    load_model = "coupled"
+    demands = ["case2", { csv = "my_demand.csv" }]
+    sensing = ["ideal", "realistic", { name = "noisy", position_noise_rms = 5e-6 }]
+
+    [plant.bulk_modulus1]                    # any parameter of EhaArmPlant, by name
+    distribution = "uniform"
+    relative = [0.7, 1.3]                    # × the FMU's start value; or  range = [lo, hi]
+    [plant.rod_pin_radius1]
+    distribution = "uniform"
+    offset = [-0.005, 0.005]                 # + the start value
+    [plant.valve_time_constant1]
+    distribution = "log-uniform"
+    relative = [0.5, 2.0]
+    [controller.k11]                         # any parameter of EhaController
+    distribution = "normal"
+    mean = 120.0
+    std = 10.0                               # or relative_std = 0.1 (× the mean)
+    [plant.load_model]
+    distribution = "choice"
+    values = ["coupled", "paper"]
+
+Every run of the study is one sample i under one combination of controller × preset × demand ×
+sensing × control rate, so the controllers meet the same plants. Checks (each a
+:class:`StudyError` naming the file and the key): unknown keys, names the modelDescriptions do not
+declare, parameters that are not tunable at initialisation, wrong types, values outside a
+variable's declared min/max (for a normal distribution: mean ± 6 std).
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..cosim import REALISTIC_SENSING, SENSINGS, Sensing
+from ..demands import CsvDemand, Demand, SineCase
+from ..fmu import enumeration_items
+
+DISTRIBUTIONS = ("uniform", "normal", "log-uniform", "choice")
+NORMAL_SIGMAS = 6.0  #: a normal distribution's mean ± this many std must lie within the range.
+
+
+class StudyError(ValueError):
+    """The study file is wrong; the message names the file, the key and what is expected."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One varied parameter: `fmu` is "plant" or "controller"; `args` the distribution's bounds.
+
+    uniform, log-uniform: args = (lo, hi) in the variable's unit; normal: (mean, std);
+    choice: `values` (numbers, or item names for an Enumeration).
+    """
+
+    fmu: str
+    name: str
+    distribution: str
+    args: tuple[float, float] = (0.0, 0.0)
+    values: tuple = ()
+
+    @property
+    def column(self) -> str:
+        return f"{self.fmu}.{self.name}"
+
+
+@dataclass(frozen=True)
+class Combo:
+    """The fixed part of a run: what every sample is run under."""
+
+    controller: str
+    preset: str
+    demand: str  #: "case1", "case2" or "csv:<path>"
+    sensing: Sensing
+    control_rate: float  #: Hz
+
+    @property
+    def key(self) -> str:
+        return f"{self.controller}/{self.preset}/{self.demand_name}/{self.sensing.name}/{self.control_rate:g}Hz"
+
+    @property
+    def demand_name(self) -> str:
+        return self.demand if not self.demand.startswith("csv:") else "csv-" + Path(self.demand[4:]).stem
+
+
+@dataclass(frozen=True)
+class StudySpec:
+    name: str
+    n: int
+    seed: int
+    stop_time: float
+    metric_window: tuple[float, float]
+    timeout: float | None
+    load_model: str
+    combos: tuple[Combo, ...]
+    parameters: tuple[Parameter, ...]
+    source: str = ""  #: the study file (for messages and the reproduce command)
+    notes: tuple[str, ...] = field(default_factory=tuple)  #: what the checks substituted
+
+    def fingerprint(self) -> str:
+        """A hash of everything that decides the results: a resumed study must match it."""
+        blob = json.dumps(
+            {
+                "n": self.n,
+                "seed": self.seed,
+                "stop_time": self.stop_time,
+                "window": self.metric_window,
+                "load_model": self.load_model,
+                "combos": [(c.key, repr(c.sensing)) for c in self.combos],
+                "parameters": [repr(p) for p in self.parameters],
+            },
+            sort_keys=True,
+        )
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    def demand(self, combo: Combo) -> Demand:
+        if combo.demand.startswith("csv:"):
+            return CsvDemand(combo.demand[4:])
+        return SineCase(int(combo.demand[4:]))
+
+
+_STUDY_KEYS = {
+    "name": str,
+    "n": int,
+    "seed": int,
+    "stop_time": (int, float),
+    "control_rates": list,
+    "metric_window": list,
+    "timeout": (int, float),
+    "controllers": list,
+    "presets": list,
+    "preset_if_missing": str,
+    "load_model": str,
+    "demands": list,
+    "sensing": list,
+}
+_REQUIRED = ("name", "n", "controllers")
+_SENSING_KEYS = {"name", "position_noise_rms", "pressure_noise_rms", "position_quantum", "velocity_measured"}
+#: Parameters the master sets from the study's own keys.
+_RESERVED = {
+    ("controller", "controller"),
+    ("controller", "preset"),
+    ("controller", "reference_source"),
+    ("controller", "velocity_source"),
+    ("plant", "y1_start"),
+    ("plant", "y2_start"),
+}
+_PARAM_KEYS = {
+    "uniform": {"range", "relative", "offset"},
+    "log-uniform": {"range", "relative"},
+    "normal": {"mean", "std", "relative_std"},
+    "choice": {"values"},
+}
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def load(path: str | Path, controller_md, plant_md) -> StudySpec:
+    """Read and check a study file against the two FMUs' modelDescriptions."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise StudyError(f"{path}: no such study file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise StudyError(f"{path}: not valid TOML ({exc})") from None
+    return parse(raw, controller_md, plant_md, str(path), base_dir=path.parent)
+
+
+def parse(raw: dict, controller_md, plant_md, source: str = "<study>", base_dir: Path | None = None) -> StudySpec:
+    def err(key: str, msg: str) -> StudyError:
+        return StudyError(f"{source}: {key}: {msg}")
+
+    unknown_tables = set(raw) - {"study", "plant", "controller"}
+    if unknown_tables:
+        raise err(", ".join(sorted(unknown_tables)), "unknown table; the file has [study], [plant.NAME], [controller.NAME]")
+    st = raw.get("study")
+    if not isinstance(st, dict):
+        raise err("[study]", "missing table")
+    for k, v in st.items():
+        if k not in _STUDY_KEYS:
+            raise err(f"study.{k}", f"unknown key; known: {', '.join(_STUDY_KEYS)}")
+        t = _STUDY_KEYS[k]
+        ok = isinstance(v, t) and not isinstance(v, bool)
+        if not ok:
+            names = t.__name__ if isinstance(t, type) else " or ".join(x.__name__ for x in t)
+            raise err(f"study.{k}", f"expected {names}, got {type(v).__name__} {v!r}")
+    for k in _REQUIRED:
+        if k not in st:
+            raise err(f"study.{k}", "required")
+    name = st["name"]
+    if not name or any(c in name for c in "/\\") or name.startswith("."):
+        raise err("study.name", f"must be a plain folder name, got {name!r}")
+    n = st["n"]
+    if n < 1:
+        raise err("study.n", f"must be ≥ 1, got {n}")
+    seed = st.get("seed", 0)
+    if seed < 0:
+        raise err("study.seed", f"must be ≥ 0, got {seed}")
+    stop = float(st.get("stop_time", 10.0))
+    if not (math.isfinite(stop) and stop > 0):
+        raise err("study.stop_time", f"must be > 0, got {stop}")
+    win = st.get("metric_window", [min(1.0, stop / 2), stop])
+    if len(win) != 2 or not all(_is_number(x) for x in win) or not (0 <= win[0] < win[1] <= stop):
+        raise err("study.metric_window", f"expected [from, to] with 0 ≤ from < to ≤ stop_time, got {win!r}")
+    timeout = st.get("timeout")
+    if timeout is not None and not timeout > 0:
+        raise err("study.timeout", f"must be > 0 s, got {timeout}")
+    rates = st.get("control_rates", [10000])
+    for r in rates:
+        if not _is_number(r) or r <= 0:
+            raise err("study.control_rates", f"rates in Hz must be positive numbers, got {r!r}")
+        steps = stop * r
+        if abs(steps - round(steps)) > 1e-9 * steps:
+            raise err("study.control_rates", f"stop_time {stop} s is not a whole number of steps at {r} Hz")
+    notes: list[str] = []
+
+    def items_of(md, variable, values, key):
+        items = enumeration_items(md, variable)
+        for v in values:
+            if not isinstance(v, str):
+                raise err(key, f"expected item names (strings), got {v!r}")
+            if v not in items:
+                raise err(key, f"{md.modelName} has no {variable} {v!r}; one of {', '.join(items)}")
+        return values
+
+    controllers = items_of(controller_md, "controller", st["controllers"], "study.controllers")
+    if not controllers:
+        raise err("study.controllers", "empty")
+    declared_presets = enumeration_items(controller_md, "preset")
+    presets = []
+    for p in st.get("presets", ["coupled_arm"]):
+        if not isinstance(p, str):
+            raise err("study.presets", f"expected item names (strings), got {p!r}")
+        if p in declared_presets:
+            presets.append(p)
+        elif "preset_if_missing" in st:
+            sub = items_of(controller_md, "preset", [st["preset_if_missing"]], "study.preset_if_missing")[0]
+            notes.append(f"{controller_md.modelName} declares no preset {p!r}: {sub!r} stands in for it")
+            presets.append(sub)
+        else:
+            raise err("study.presets", f"{controller_md.modelName} has no preset {p!r}; one of {', '.join(declared_presets)}")
+    load_model = items_of(plant_md, "load_model", [st.get("load_model", "coupled")], "study.load_model")[0]
+    demands = []
+    for d in st.get("demands", ["case1"]):
+        if isinstance(d, str) and d in ("case1", "case2"):
+            demands.append(d)
+        elif isinstance(d, dict) and set(d) == {"csv"} and isinstance(d["csv"], str):
+            p = Path(d["csv"])
+            if not p.is_absolute() and base_dir is not None and not p.is_file():
+                p = base_dir / p
+            try:
+                CsvDemand(p)
+            except (OSError, ValueError) as exc:
+                raise err("study.demands", f"CSV demand: {exc}") from None
+            demands.append(f"csv:{p.resolve()}")
+        else:
+            raise err("study.demands", f'expected "case1", "case2" or {{ csv = "file.csv" }}, got {d!r}')
+    sensings = []
+    for s in st.get("sensing", ["ideal"]):
+        if isinstance(s, str):
+            if s not in SENSINGS:
+                raise err("study.sensing", f"unknown sensing {s!r}; one of {', '.join(SENSINGS)} or a table")
+            sensings.append(SENSINGS[s])
+        elif isinstance(s, dict):
+            bad = set(s) - _SENSING_KEYS
+            if bad or "name" not in s or not isinstance(s["name"], str):
+                raise err("study.sensing", f"a table needs a name and takes {', '.join(sorted(_SENSING_KEYS))}; got {s!r}")
+            kw = {k: v for k, v in s.items() if k != "name"}
+            for k, v in kw.items():
+                if k == "velocity_measured":
+                    if not isinstance(v, bool):
+                        raise err(f"study.sensing.{k}", f"expected true/false, got {v!r}")
+                elif not _is_number(v) or v < 0:
+                    raise err(f"study.sensing.{k}", f"expected a number ≥ 0, got {v!r}")
+            base = REALISTIC_SENSING if s["name"] != "ideal" else Sensing()
+            sensings.append(
+                Sensing(
+                    name=s["name"],
+                    position_noise_rms=float(kw.get("position_noise_rms", base.position_noise_rms)),
+                    pressure_noise_rms=float(kw.get("pressure_noise_rms", base.pressure_noise_rms)),
+                    position_quantum=float(kw.get("position_quantum", base.position_quantum)),
+                    velocity_measured=kw.get("velocity_measured", base.velocity_measured),
+                )
+            )
+        else:
+            raise err("study.sensing", f"expected a name or a table, got {s!r}")
+    if len({s.name for s in sensings}) != len(sensings):
+        raise err("study.sensing", "two sensings with the same name")
+
+    parameters = []
+    for fmu_key, md in (("plant", plant_md), ("controller", controller_md)):
+        table = raw.get(fmu_key, {})
+        if not isinstance(table, dict):
+            raise err(f"[{fmu_key}]", "expected tables [plant.NAME] / [controller.NAME]")
+        variables = {v.name: v for v in md.modelVariables}
+        for pname, pdef in table.items():
+            key = f"{fmu_key}.{pname}"
+            if (fmu_key, pname) in _RESERVED:
+                raise err(key, "set by the study itself (controllers, presets, sensing, demand), not by a distribution")
+            parameters.append(_parameter(fmu_key, pname, pdef, variables, md, f"{source}: {key}"))
+
+    combos = tuple(
+        Combo(controller=c, preset=p, demand=d, sensing=s, control_rate=float(r))
+        for c in controllers
+        for p in dict.fromkeys(presets)
+        for d in demands
+        for s in sensings
+        for r in rates
+    )
+    return StudySpec(
+        name=name,
+        n=n,
+        seed=seed,
+        stop_time=stop,
+        metric_window=(float(win[0]), float(win[1])),
+        timeout=float(timeout) if timeout is not None else None,
+        load_model=load_model,
+        combos=combos,
+        parameters=tuple(parameters),
+        source=source,
+        notes=tuple(notes),
+    )
+
+
+def _parameter(fmu_key: str, pname: str, pdef, variables: dict, md, where: str) -> Parameter:
+    def err(msg: str) -> StudyError:
+        return StudyError(f"{where}: {msg}")
+
+    v = variables.get(pname)
+    if v is None:
+        near = difflib.get_close_matches(pname, [n for n, x in variables.items() if x.causality == "parameter"], 4)
+        hint = f" (did you mean {', '.join(near)}?)" if near else ""
+        raise err(f"{md.modelName} has no variable {pname!r}{hint}")
+    if v.causality != "parameter" or v.variability not in ("fixed", "tunable"):
+        raise err(f"{pname!r} is a {v.causality} ({v.variability}), not a parameter set at initialisation")
+    if not isinstance(pdef, dict):
+        raise err("expected a table with a distribution")
+    dist = pdef.get("distribution")
+    if dist not in DISTRIBUTIONS:
+        raise err(f"distribution must be one of {', '.join(DISTRIBUTIONS)}, got {dist!r}")
+    keys = set(pdef) - {"distribution"}
+    bad = keys - _PARAM_KEYS[dist]
+    if bad:
+        raise err(f"unknown key(s) {', '.join(sorted(bad))} for a {dist} distribution; it takes {', '.join(sorted(_PARAM_KEYS[dist]))}")
+    if dist == "choice":
+        values = pdef.get("values")
+        if not isinstance(values, list) or not values:
+            raise err("choice needs a non-empty list `values`")
+        if v.type == "Enumeration":
+            items = enumeration_items(md, pname)
+            for x in values:
+                if x not in items:
+                    raise err(f"{x!r} is not an item of {pname}; one of {', '.join(items)}")
+        elif v.type in ("Real", "Integer"):
+            for x in values:
+                if not _is_number(x) or (v.type == "Integer" and not isinstance(x, int)):
+                    raise err(f"{pname} is {v.type}: expected numbers, got {x!r}")
+                _check_range(v, float(x), err)
+        elif v.type == "Boolean":
+            if not all(isinstance(x, bool) for x in values):
+                raise err(f"{pname} is Boolean: expected true/false, got {values!r}")
+        return Parameter(fmu_key, pname, dist, values=tuple(values))
+    if v.type != "Real":
+        raise err(f"{pname} is {v.type}: only `choice` applies to it")
+    start = float(v.start) if v.start is not None else None
+
+    def pair(key: str) -> tuple[float, float]:
+        x = pdef[key]
+        if not (isinstance(x, list) and len(x) == 2 and all(_is_number(y) for y in x)):
+            raise err(f"{key} must be [lo, hi] (numbers), got {x!r}")
+        if not x[0] <= x[1]:
+            raise err(f"{key} must have lo ≤ hi, got {x!r}")
+        return float(x[0]), float(x[1])
+
+    if dist in ("uniform", "log-uniform"):
+        given = [k for k in ("range", "relative", "offset") if k in pdef]
+        if len(given) != 1:
+            raise err("give exactly one of range = [lo, hi], relative = [lo, hi] (× start), offset = [lo, hi] (+ start)")
+        lo, hi = pair(given[0])
+        if given[0] != "range" and start is None:
+            raise err(f"{pname} has no start value to be relative to; give range = [lo, hi]")
+        if given[0] == "relative":
+            lo, hi = sorted((lo * start, hi * start))
+        elif given[0] == "offset":
+            lo, hi = lo + start, hi + start
+        if dist == "log-uniform" and not lo > 0:
+            raise err(f"a log-uniform range must be positive, got [{lo:g}, {hi:g}]")
+        _check_range(v, lo, err)
+        _check_range(v, hi, err)
+        return Parameter(fmu_key, pname, dist, args=(lo, hi))
+    # normal
+    if "mean" in pdef and not _is_number(pdef["mean"]):
+        raise err(f"mean must be a number, got {pdef['mean']!r}")
+    mean = float(pdef.get("mean", start if start is not None else math.nan))
+    if not math.isfinite(mean):
+        raise err("normal needs a mean (the variable has no start value)")
+    if ("std" in pdef) == ("relative_std" in pdef):
+        raise err("give exactly one of std (in the variable's unit) or relative_std (× the mean)")
+    k = "std" if "std" in pdef else "relative_std"
+    if not _is_number(pdef[k]) or pdef[k] < 0:
+        raise err(f"{k} must be a number ≥ 0, got {pdef[k]!r}")
+    std = float(pdef[k]) if k == "std" else float(pdef[k]) * abs(mean)
+    _check_range(v, mean - NORMAL_SIGMAS * std, err, f"mean − {NORMAL_SIGMAS:g} std")
+    _check_range(v, mean + NORMAL_SIGMAS * std, err, f"mean + {NORMAL_SIGMAS:g} std")
+    return Parameter(fmu_key, pname, dist, args=(mean, std))
+
+
+def _check_range(v, x: float, err, what: str = "value") -> None:
+    lo = float(v.min) if v.min is not None else -math.inf
+    hi = float(v.max) if v.max is not None else math.inf
+    if not lo <= x <= hi:
+        unit = f" {v.unit}" if getattr(v, "unit", None) else ""
+        raise err(f"{what} {x:g}{unit} outside the declared range [{lo:g}, {hi:g}] of {v.name}")

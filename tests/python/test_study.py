@@ -1,0 +1,304 @@
+"""The robustness study: the study file's checks, reproducible draws, the worker's reused instances,
+and small studies (1 s horizon) on a Dask LocalCluster and on a TLS scheduler: failing runs are
+rows, a resumed study equals an uninterrupted one, the report and figures are written."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import shutil
+import subprocess
+import textwrap
+
+import fmpy
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from eha_validation import cli, cosim, metrics, study
+from eha_validation.study import sampling, worker
+from eha_validation.study.spec import StudyError
+
+from conftest import REPO_ROOT, packaged_fmu, packaged_fmu_dir
+
+MD_DIR = REPO_ROOT / "modelDescription"
+
+#: A small study: two controllers × six plants, 1 s. Samples 1, 2 and 4 (seed 3) draw a forearm
+#: inertia below the forearm's own, which the plant FMU refuses: those runs fail mid-study.
+SMALL = """
+[study]
+name = "small"
+n = 6
+seed = 3
+stop_time = 1.0
+control_rates = [10000]
+metric_window = [0.5, 1.0]
+controllers = ["cdob_backstepping", "robust_hinf"]
+presets = ["coupled_arm"]
+demands = ["case1"]
+sensing = ["ideal"]
+
+[plant.supply_pressure1]
+distribution = "uniform"
+relative = [0.9, 1.1]
+
+[plant.forearm_with_load_inertia]
+distribution = "choice"
+values = [0.045, 0.01]
+"""
+
+
+@pytest.fixture(scope="module")
+def mds():
+    return (
+        fmpy.read_model_description(str(MD_DIR / "EhaController.xml")),
+        fmpy.read_model_description(str(MD_DIR / "EhaArmPlant.xml")),
+    )
+
+
+def parse(text: str, mds):
+    import tomllib
+
+    return study.parse(tomllib.loads(textwrap.dedent(text)), *mds, source="test.toml")
+
+
+def write(tmp_path, text: str, name="study.toml"):
+    p = tmp_path / name
+    p.write_text(textwrap.dedent(text))
+    return p
+
+
+HEAD = """
+[study]
+name = "x"
+n = 2
+controllers = ["cdob_backstepping"]
+"""
+
+
+@pytest.mark.parametrize(
+    "extra,message",
+    [
+        ("[plant.bulk_modulus3]\ndistribution = 'uniform'\nrelative = [0.9, 1.1]", "no variable 'bulk_modulus3'.*bulk_modulus1"),
+        ("[plant.y1]\ndistribution = 'uniform'\nrange = [0, 0.01]", "'y1' is a output"),
+        ("[plant.supply_pressure1]\ndistribution = 'uniform'\nrelative = [0.9, 20.0]", "outside the declared range"),
+        ("[plant.supply_pressure1]\ndistribution = 'normal'\nstd = 2e6", "mean − 6 std .* outside the declared range"),
+        ("[plant.supply_pressure1]\ndistribution = 'gaussian'\nstd = 1.0", "distribution must be one of"),
+        ("[plant.supply_pressure1]\ndistribution = 'uniform'\nrelativ = [0.9, 1.1]", "unknown key.*relativ"),
+        ("[plant.supply_pressure1]\ndistribution = 'uniform'\nrelative = ['a', 'b']", r"relative must be \[lo, hi\] \(numbers\)"),
+        ("[plant.load_model]\ndistribution = 'choice'\nvalues = ['coupled', 'rigid']", "'rigid' is not an item of load_model"),
+        ("[plant.load_model]\ndistribution = 'uniform'\nrange = [1, 2]", "Enumeration: only `choice`"),
+        ("[controller.preset]\ndistribution = 'choice'\nvalues = ['paper']", "set by the study itself"),
+        ("[plant.valve_time_constant1]\ndistribution = 'log-uniform'\nrange = [0.0, 0.01]", "outside the declared range|must be positive"),
+    ],
+)
+def test_bad_parameters_are_refused_before_anything_runs(mds, extra, message):
+    with pytest.raises(StudyError, match=message):
+        parse(HEAD + extra, mds)
+
+
+@pytest.mark.parametrize(
+    "study_table,message",
+    [
+        ('name = "x"\nn = "ten"\ncontrollers = ["cdob_backstepping"]', r"study.n: expected int, got str"),
+        ('name = "x"\nn = 2\ncontrollers = ["pid"]', "no controller 'pid'.*cdob_backstepping"),
+        ('name = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]\npresets = ["best"]', "no preset 'best'"),
+        ('name = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]\nsamples = 3', "study.samples: unknown key"),
+        ('name = "x"\nn = 0\ncontrollers = ["cdob_backstepping"]', "study.n: must be ≥ 1"),
+        ('name = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]\ndemands = ["case3"]', "study.demands"),
+        ('name = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]\nsensing = ["perfect"]', "unknown sensing 'perfect'"),
+        ('name = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]\nstop_time = 1.0\ncontrol_rates = [2.5]', "not a whole number of steps"),
+        ('n = 2\ncontrollers = ["cdob_backstepping"]', "study.name: required"),
+    ],
+)
+def test_bad_study_tables_are_refused(mds, study_table, message):
+    with pytest.raises(StudyError, match=message):
+        parse("[study]\n" + study_table, mds)
+
+
+def test_bad_files_and_the_command_line_error(tmp_path, mds, capsys):
+    with pytest.raises(StudyError, match="not valid TOML"):
+        study.spec.load(write(tmp_path, "[study\nname = 1"), *mds)
+    with pytest.raises(StudyError, match="no such study file"):
+        study.spec.load(tmp_path / "missing.toml", *mds)
+    bad = write(tmp_path, HEAD + "[plant.bulk_modulus3]\ndistribution = 'uniform'\nrange = [1e8, 1e9]")
+    assert cli.main(["study", str(bad), "--fmu-dir", str(packaged_fmu_dir())]) == 2
+    assert "no variable 'bulk_modulus3'" in capsys.readouterr().err
+
+
+def test_the_default_study_names_the_envelope_the_fmus_declare():
+    spec = study.load(REPO_ROOT / "tests/python/studies/default.toml", packaged_fmu_dir())
+    names = {p.name for p in spec.parameters if p.fmu == "plant"}
+    for base in ("bulk_modulus", "viscous_damping", "leakage_coefficient", "valve_gain", "rated_flow",
+                 "valve_time_constant", "supply_pressure", "rod_pin_radius", "barrel_pin_radius", "cylinder_mid_length"):
+        assert {f"{base}1", f"{base}2"} <= names
+    assert {"disc_mass", "forearm_with_load_inertia"} <= names
+    assert spec.n == 32 and [c.demand for c in spec.combos] == ["case2"]
+
+
+def test_draws_are_reproducible_bounded_and_relative_to_the_start_values(mds):
+    spec = parse(
+        HEAD
+        + """
+[plant.bulk_modulus1]
+distribution = "uniform"
+relative = [0.7, 1.3]
+[plant.rod_pin_radius1]
+distribution = "uniform"
+offset = [-0.005, 0.005]
+[plant.valve_time_constant1]
+distribution = "log-uniform"
+relative = [0.5, 2.0]
+[controller.k11]
+distribution = "normal"
+relative_std = 0.1
+[plant.load_model]
+distribution = "choice"
+values = ["coupled", "paper"]
+""",
+        mds,
+    )
+    p = {q.name: q for q in spec.parameters}
+    assert p["bulk_modulus1"].args == pytest.approx((0.7 * 7e8, 1.3 * 7e8))
+    assert p["rod_pin_radius1"].args == pytest.approx((0.035, 0.045))
+    k11 = float(next(v.start for v in mds[0].modelVariables if v.name == "k11"))
+    assert p["k11"].args == pytest.approx((k11, 0.1 * k11))
+    draws = [sampling.draw(spec, i) for i in range(400)]
+    assert draws[7] == sampling.draw(spec, 7)  # a function of (seed, index) only
+    assert draws[7] != draws[8]
+    tau = np.array([d["plant.valve_time_constant1"] for d in draws])
+    assert tau.min() >= 0.005 and tau.max() <= 0.02
+    assert abs(np.median(np.log(tau)) - np.log(0.01)) < 0.1  # log-uniform: the median is the geometric mean
+    assert {d["plant.load_model"] for d in draws} == {"coupled", "paper"}
+    other = dataclasses.replace(spec, seed=spec.seed + 1)
+    assert sampling.draw(other, 7) != draws[7]
+
+
+def test_a_worker_reuses_its_instances_and_a_reset_run_equals_a_fresh_one(mds):
+    blobs = (packaged_fmu("EhaController").read_bytes(), packaged_fmu("EhaArmPlant").read_bytes())
+    st = worker.state(blobs)
+    assert st.reuse, st.reset_check
+    import tomllib
+
+    spec = study.parse(tomllib.loads(SMALL), *mds)
+    first, _ = worker.run_row(spec, 0, 0, blobs)
+    worker.run_row(spec, 1, 3, blobs)  # another controller and plant in between
+    again, _ = worker.run_row(spec, 0, 0, blobs)
+    assert first == again and first["status"] == "ok"
+    # The same run through a fresh pair of instances.
+    cfg = worker.run_config(spec, spec.combos[0], 0, sampling.draw(spec, 0), spec.demand(spec.combos[0]))
+    res = cosim.run(cfg, *st.fmus)
+    m = metrics.compute(res.t, res.rec, res.u_max, True, metrics.Window(*spec.metric_window))
+    assert first["max_e_mm_1"] == m[0].max_e_mm and first["rms_obs_2"] == m[1].rms_obs
+    # A refused parameter set is a row with the FMU's reason; the next run still works.
+    bad, _ = worker.run_row(spec, 0, 1, blobs)
+    assert bad["status"] == "fmu_error" and "forearm_inertia" in bad["message"] and math.isnan(bad["max_e_mm_1"])
+    assert worker.run_row(spec, 0, 0, blobs)[0] == first
+    # A run over its wall-clock limit is a timeout row.
+    slow, _ = worker.run_row(dataclasses.replace(spec, timeout=1e-4), 0, 0, blobs)
+    assert slow["status"] == "timeout" and "wall-clock limit" in slow["message"]
+
+
+@pytest.fixture(scope="module")
+def small_study(tmp_path_factory):
+    root = tmp_path_factory.mktemp("study")
+    path = root / "small.toml"
+    path.write_text(SMALL)
+    spec = study.load(path, packaged_fmu_dir())
+    result = study.run_study(spec, root / "out", packaged_fmu_dir(), workers=2, progress=False)
+    return spec, result, root
+
+
+def test_a_small_study_on_a_local_cluster_records_every_run(small_study):
+    spec, result, _ = small_study
+    rows = result.rows
+    assert result.workers == 2 and result.ran == 12 and len(rows) == 12
+    assert [r["index"] for r in rows] == [0, 1, 2, 3, 4, 5] * 2
+    assert [r["controller"] for r in rows] == ["cdob_backstepping"] * 6 + ["robust_hinf"] * 6
+    failed = [r for r in rows if r["status"] != "ok"]
+    assert {r["index"] for r in failed} == {1, 2, 4}  # mid-study failures are rows, the study went on
+    assert all(r["status"] == "fmu_error" and "forearm_inertia" in r["message"] for r in failed)
+    for r in rows:
+        if r["status"] == "ok":
+            assert all(math.isfinite(r[c]) for c in sampling.METRIC_COLUMNS)
+            assert r["max_u_V_1"] <= 10.0 + 1e-9
+    cd = [r for r in rows if r["status"] == "ok" and r["controller"] == "cdob_backstepping"]
+    hi = [r for r in rows if r["status"] == "ok" and r["controller"] == "robust_hinf"]
+    assert max(r["max_e_mm_1"] for r in cd) < min(r["max_e_mm_1"] for r in hi)  # CDOB ahead on every plant
+    assert any("reset instance equals a fresh one" in n for n in result.worker_notes)
+
+
+def test_the_study_writes_parquet_csv_report_and_figures(small_study):
+    spec, result, _ = small_study
+    folder = result.folder
+    table = _table(folder / "results.parquet")
+    assert len(table) == 12
+    for a, b in zip(table, result.rows, strict=True):
+        assert a == {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in b.items()}
+    report = (folder / "report.md").read_text()
+    assert "Percentiles per controller and case" in report and "median / p95 / worst" in report
+    assert "fmu_error 6" in report and "repeat: `eha-validation study" in report and "--sample 1" in report
+    for f in ("cdf_max_e.png", "tornado_max_e.png"):
+        assert (folder / "figures" / f).stat().st_size > 10000
+    timing = (folder / "timing.csv").read_text().splitlines()
+    assert len(timing) == 1 + 12
+
+
+def _table(path):
+    """A parquet file's rows, NaN as None (so that equal tables compare equal)."""
+    return [{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()} for r in pq.read_table(path).to_pylist()]
+
+
+def test_a_resumed_study_equals_the_uninterrupted_one(small_study, tmp_path):
+    spec, result, _ = small_study
+    whole = (result.folder / "results.csv").read_text()
+    # Interrupted after three rows and half of a fourth.
+    out = tmp_path / "out"
+    shutil.copytree(result.folder, out / spec.name)
+    lines = whole.splitlines(keepends=True)
+    (out / spec.name / "results.csv").write_text("".join(lines[:4]) + lines[4][: len(lines[4]) // 2])
+    resumed = study.run_study(spec, out, packaged_fmu_dir(), workers=1, progress=False)
+    assert resumed.ran == 9
+    assert (out / spec.name / "results.csv").read_text() == whole
+    assert _table(out / spec.name / "results.parquet") == _table(result.folder / "results.parquet")
+    # Nothing left to run: no cluster is started, the table is the same.
+    again = study.run_study(spec, out, packaged_fmu_dir(), progress=False)
+    assert again.ran == 0 and (out / spec.name / "results.csv").read_text() == whole
+    # A different study under the same name is refused, not mixed in.
+    changed = dataclasses.replace(spec, seed=4)
+    with pytest.raises(StudyError, match="different study"):
+        study.run_study(changed, out, packaged_fmu_dir(), progress=False)
+
+
+def test_a_study_runs_on_a_tls_scheduler(tmp_path, mds):
+    import dask
+    from distributed import LocalCluster, Security
+
+    key, cert = tmp_path / "key.pem", tmp_path / "cert.pem"
+    subprocess.run(
+        ["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", str(key), "-out", str(cert),
+         "-days", "1", "-subj", "/CN=localhost"],
+        check=True,
+        capture_output=True,
+    )
+    c, k = str(cert), str(key)
+    sec = Security(
+        tls_ca_file=c, tls_scheduler_cert=c, tls_scheduler_key=k, tls_worker_cert=c, tls_worker_key=k,
+        tls_client_cert=c, tls_client_key=k, require_encryption=True,
+    )
+    import tomllib
+
+    raw = tomllib.loads(SMALL)
+    raw["study"].update(name="tls", n=1, controllers=["cdob_backstepping"])
+    spec = study.parse(raw, *mds)
+    with LocalCluster(n_workers=1, threads_per_worker=1, protocol="tls", security=sec, dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tls://")
+        # The client's certificates through Dask's security configuration, as a user would set them.
+        tls = {
+            "distributed.comm.tls.ca-file": c,
+            "distributed.comm.tls.client.cert": c,
+            "distributed.comm.tls.client.key": k,
+            "distributed.comm.require-encryption": True,
+        }
+        with dask.config.set(tls):
+            result = study.run_study(spec, tmp_path / "out", packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
+    assert [r["status"] for r in result.rows] == ["ok"]
