@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaArmPlant"
-  guid="{19a0c1e2-892b-9229-8317-d6b22bd9ec91}"
+  guid="{7590b14c-fd71-d895-2a20-fd4b3f620bb6}"
   description="2-DOF arm driven by two electro-hydraulic servo actuators (Guo et al., ISA Transactions 2017, eq. 1-2, Tables 1-2), coupled or paper load model"
   author="eha contributors"
   version="0.1.0"
@@ -607,7 +607,7 @@
     <ScalarVariable
       name="forearm_inertia"
       valueReference="53"
-      description="Forearm inertia about the elbow without the disc I2 (Table 2: 0.030 kg.m2)"
+      description="Forearm inertia about the elbow without the disc I2 (Table 2: 0.030 kg.m2); with I2f it places the disc"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -747,7 +747,7 @@
     <ScalarVariable
       name="rod_mass1"
       valueReference="67"
-      description="Rod and piston mass of the cylinder (coupled load model) (actuator 1)"
+      description="Rod and piston mass of cylinder 1, moved with the arm (coupled load model); default 0.4 kg"
       causality="parameter"
       variability="fixed"
       initial="exact">
@@ -827,7 +827,7 @@
     <ScalarVariable
       name="rod_mass2"
       valueReference="75"
-      description="Rod and piston mass of the cylinder (coupled load model) (actuator 2)"
+      description="Rod and piston mass of cylinder 2, moved with the arm (coupled load model); default 0.4 kg"
       causality="parameter"
       variability="fixed"
       initial="exact">

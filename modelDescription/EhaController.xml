@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{e6e6e132-159b-c70c-e037-795410d7d448}"
+  guid="{fac40b48-54c9-afa2-be9e-8dbea576b93f}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -563,171 +563,171 @@
     <ScalarVariable
       name="rod_mass1"
       valueReference="46"
-      description="Moving mass of cylinder 1&apos;s rod and piston in the equivalent-mass model"
+      description="Rod and piston mass of cylinder 1, moved with the arm (coupled load model); default 0.4 kg; nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="kg" min="0" max="1e4" start="0.4"/>
+      <Real unit="kg" min="1e-3" max="100" start="0.4"/>
     </ScalarVariable>
     <!-- index="48" -->
     <ScalarVariable
       name="rod_mass2"
       valueReference="47"
-      description="Moving mass of cylinder 2&apos;s rod and piston in the equivalent-mass model"
+      description="Rod and piston mass of cylinder 2, moved with the arm (coupled load model); default 0.4 kg; nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="kg" min="0" max="1e4" start="0.4"/>
+      <Real unit="kg" min="1e-3" max="100" start="0.4"/>
     </ScalarVariable>
     <!-- index="49" -->
     <ScalarVariable
       name="forearm_mass"
       valueReference="48"
-      description="Nominal forearm mass (Table 2 m2) in the arm&apos;s mass matrix M(theta) of the equivalent-mass model"
+      description="Forearm mass m2 (Table 2: 1.498 kg); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="kg" min="0" max="1e4" start="1.498"/>
+      <Real unit="kg" min="1e-3" max="1e3" start="1.498"/>
     </ScalarVariable>
     <!-- index="50" -->
     <ScalarVariable
       name="disc_mass"
       valueReference="49"
-      description="Nominal disc-load mass m_f (Table 2) in M(theta) of the equivalent-mass model"
+      description="Disc load mass m_f at the forearm (Table 2: 1.068 kg); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="kg" min="0" max="1e4" start="1.068"/>
+      <Real unit="kg" min="0" max="1e3" start="1.068"/>
     </ScalarVariable>
     <!-- index="51" -->
     <ScalarVariable
       name="upper_arm_inertia"
       valueReference="50"
-      description="Nominal upper-arm inertia about the shoulder I1 (Table 2) in M(theta)"
+      description="Upper-arm inertia about the shoulder I1 (Table 2: 0.134 kg.m2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="kg.m2" min="0" max="1e4" start="0.134"/>
+      <Real unit="kg.m2" min="1e-6" max="1e3" start="0.134"/>
     </ScalarVariable>
     <!-- index="52" -->
     <ScalarVariable
       name="forearm_inertia"
       valueReference="51"
-      description="Nominal forearm inertia about the elbow I2 (Table 2); with I2f it places the disc load"
+      description="Forearm inertia about the elbow without the disc I2 (Table 2: 0.030 kg.m2); with I2f it places the disc; nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="kg.m2" min="0" max="1e4" start="0.03"/>
+      <Real unit="kg.m2" min="1e-6" max="1e3" start="0.03"/>
     </ScalarVariable>
     <!-- index="53" -->
     <ScalarVariable
       name="forearm_with_load_inertia"
       valueReference="52"
-      description="Nominal forearm-plus-load inertia about the elbow I2f (Table 2) in M(theta)"
+      description="Forearm inertia about the elbow including the disc I2f (Table 2: 0.045 kg.m2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="kg.m2" min="0" max="1e4" start="0.045"/>
+      <Real unit="kg.m2" min="1e-6" max="1e3" start="0.045"/>
     </ScalarVariable>
     <!-- index="54" -->
     <ScalarVariable
       name="upper_arm_length"
       valueReference="53"
-      description="Nominal upper-arm length, shoulder to elbow (Table 2) in M(theta)"
+      description="Upper-arm length P1P2, shoulder to elbow (Table 2: 0.35 m); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m" min="0" max="100" start="0.35"/>
+      <Real unit="m" min="1e-3" max="10" start="0.35"/>
     </ScalarVariable>
     <!-- index="55" -->
     <ScalarVariable
       name="forearm_centroid"
       valueReference="54"
-      description="Nominal elbow to forearm-centroid distance (Table 2) in M(theta)"
+      description="Elbow to forearm centroid P2Pm2 (Table 2: 0.12 m); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m" min="0" max="100" start="0.12"/>
+      <Real unit="m" min="0" max="10" start="0.12"/>
     </ScalarVariable>
     <!-- index="56" -->
     <ScalarVariable
       name="rod_pin_radius1"
       valueReference="55"
-      description="Nominal joint-to-rod-pin distance a of the shoulder mount (equivalent-mass model)"
+      description="Joint to rod pin distance a of the triangle mount (default 40 mm) (actuator 1); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m" min="1e-4" max="10" start="0.04"/>
+      <Real unit="m" min="1e-3" max="1" start="0.04"/>
     </ScalarVariable>
     <!-- index="57" -->
     <ScalarVariable
       name="barrel_pin_radius1"
       valueReference="56"
-      description="Nominal joint-to-barrel-pin distance c of the shoulder mount (equivalent-mass model)"
+      description="Joint to barrel pin distance c of the triangle mount (default 250 mm) (actuator 1); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m" min="1e-4" max="10" start="0.25"/>
+      <Real unit="m" min="1e-3" max="10" start="0.25"/>
     </ScalarVariable>
     <!-- index="58" -->
     <ScalarVariable
       name="cylinder_mid_length1"
       valueReference="57"
-      description="Nominal pin-to-pin length of the shoulder cylinder at mid-stroke (equivalent-mass model)"
+      description="Pin-to-pin cylinder length L_mid at mid-stroke y = 0 (default 250 mm) (actuator 1); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m" min="1e-4" max="10" start="0.25"/>
+      <Real unit="m" min="1e-3" max="10" start="0.25"/>
     </ScalarVariable>
     <!-- index="59" -->
     <ScalarVariable
       name="joint_angle_mid1"
       valueReference="58"
-      description="Nominal shoulder angle theta1 at mid-stroke of cylinder 1 in the equivalent-mass model"
+      description="Joint angle at mid-stroke (shoulder: absolute, 0 = horizontal; elbow: relative, -pi/2 = forearm hanging) (actuator 1); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="rad" min="-7" max="7" start="0"/>
+      <Real unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0"/>
     </ScalarVariable>
     <!-- index="60" -->
     <ScalarVariable
       name="rod_pin_radius2"
       valueReference="59"
-      description="Nominal joint-to-rod-pin distance a of the elbow mount (equivalent-mass model)"
+      description="Joint to rod pin distance a of the triangle mount (default 40 mm) (actuator 2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m" min="1e-4" max="10" start="0.04"/>
+      <Real unit="m" min="1e-3" max="1" start="0.04"/>
     </ScalarVariable>
     <!-- index="61" -->
     <ScalarVariable
       name="barrel_pin_radius2"
       valueReference="60"
-      description="Nominal joint-to-barrel-pin distance c of the elbow mount (equivalent-mass model)"
+      description="Joint to barrel pin distance c of the triangle mount (default 250 mm) (actuator 2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m" min="1e-4" max="10" start="0.25"/>
+      <Real unit="m" min="1e-3" max="10" start="0.25"/>
     </ScalarVariable>
     <!-- index="62" -->
     <ScalarVariable
       name="cylinder_mid_length2"
       valueReference="61"
-      description="Nominal pin-to-pin length of the elbow cylinder at mid-stroke (equivalent-mass model)"
+      description="Pin-to-pin cylinder length L_mid at mid-stroke y = 0 (default 250 mm) (actuator 2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="m" min="1e-4" max="10" start="0.25"/>
+      <Real unit="m" min="1e-3" max="10" start="0.25"/>
     </ScalarVariable>
     <!-- index="63" -->
     <ScalarVariable
       name="joint_angle_mid2"
       valueReference="62"
-      description="Nominal elbow angle theta2 (relative) at mid-stroke of cylinder 2 in the equivalent-mass model"
+      description="Joint angle at mid-stroke (shoulder: absolute, 0 = horizontal; elbow: relative, -pi/2 = forearm hanging) (actuator 2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="rad" min="-7" max="7" start="-1.5707963267948966"/>
+      <Real unit="rad" min="-6.283185307179586" max="6.283185307179586" start="-1.5707963267948966"/>
     </ScalarVariable>
     <!-- index="64" -->
     <ScalarVariable

@@ -151,15 +151,14 @@ pub mod hydraulic_ranges {
 /// name stem, unit, description, range, actuator number, note)`.
 macro_rules! hydraulic_parameter {
     ($config:ty, [$($path:tt)+], $field:ident, $stem:literal, $unit:literal, $desc:literal, $range:ident, $n:literal, $note:literal) => {
-        $crate::types::ParamSpec::<$config> {
-            name: concat!($stem, $n),
-            unit: $unit,
-            description: concat!($desc, " (actuator ", $n, ")", $note),
-            min: $crate::params::hydraulic_ranges::$range.0,
-            max: $crate::params::hydraulic_ranges::$range.1,
-            get: |c: &$config| c.$($path)+.$field,
-            set: |c: &mut $config, v: f64| c.$($path)+.$field = v,
-        }
+        $crate::types::param_spec!(
+            $config,
+            [$($path)+ . $field],
+            concat!($stem, $n),
+            $unit,
+            concat!($desc, " (actuator ", $n, ")", $note),
+            $crate::params::hydraulic_ranges::$range
+        )
     };
 }
 
@@ -186,6 +185,79 @@ macro_rules! hydraulic_parameters {
     };
 }
 pub(crate) use {hydraulic_parameter, hydraulic_parameters};
+
+/// Default moving mass of one cylinder's rod and piston (kg), moved with the arm in the coupled load
+/// model and in the controllers' equivalent mass: a 16 mm steel rod of ~0.2 m (0.32 kg) with the
+/// 25 mm piston and the rod eye; negligible next to the reflected arm inertia anyway.
+pub const ROD_MASS: f64 = 0.4;
+
+/// The rod mass of actuator `$n` as a parameter of `$config` at `c.$path` (one name, range and
+/// meaning for the plant and the controller; `$note` is appended to the description).
+macro_rules! rod_mass_parameter {
+    ($config:ty, $n:literal, $note:literal, $($path:tt)+) => {
+        $crate::types::param_spec!(
+            $config,
+            [$($path)+],
+            concat!("rod_mass", $n),
+            "kg",
+            concat!("Rod and piston mass of cylinder ", $n, ", moved with the arm (coupled load model); default 0.4 kg", $note),
+            (1e-3, 100.0)
+        )
+    };
+}
+
+/// One [`ArmParams`] field as a parameter of `$config` at `c.$path.<field>`: the arm's catalogue
+/// (names, units, meanings, ranges) for the plant and the controllers' nominal arm alike; `$note`
+/// is appended to the description. Ranges: masses 1 g … 1 t, inertias 1e-6 … 1000 kg·m², lengths
+/// 1 mm … 10 m, all with Table 2's values well inside.
+macro_rules! arm_parameter {
+    ($config:ty, $note:literal, upper_arm_mass, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . upper_arm_mass], "upper_arm_mass", "kg",
+            concat!("Upper-arm mass m1 (Table 2: 3.347 kg)", $note), (1e-3, 1e3))
+    };
+    ($config:ty, $note:literal, forearm_mass, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . forearm_mass], "forearm_mass", "kg",
+            concat!("Forearm mass m2 (Table 2: 1.498 kg)", $note), (1e-3, 1e3))
+    };
+    ($config:ty, $note:literal, disc_mass, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . disc_mass], "disc_mass", "kg",
+            concat!("Disc load mass m_f at the forearm (Table 2: 1.068 kg)", $note), (0.0, 1e3))
+    };
+    ($config:ty, $note:literal, upper_arm_inertia, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . upper_arm_inertia], "upper_arm_inertia", "kg.m2",
+            concat!("Upper-arm inertia about the shoulder I1 (Table 2: 0.134 kg.m2)", $note), (1e-6, 1e3))
+    };
+    ($config:ty, $note:literal, forearm_inertia, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . forearm_inertia], "forearm_inertia", "kg.m2",
+            concat!("Forearm inertia about the elbow without the disc I2 (Table 2: 0.030 kg.m2); with I2f it places the disc", $note), (1e-6, 1e3))
+    };
+    ($config:ty, $note:literal, forearm_with_load_inertia, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . forearm_with_load_inertia], "forearm_with_load_inertia", "kg.m2",
+            concat!("Forearm inertia about the elbow including the disc I2f (Table 2: 0.045 kg.m2)", $note), (1e-6, 1e3))
+    };
+    ($config:ty, $note:literal, upper_arm_length, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . upper_arm_length], "upper_arm_length", "m",
+            concat!("Upper-arm length P1P2, shoulder to elbow (Table 2: 0.35 m)", $note), (1e-3, 10.0))
+    };
+    ($config:ty, $note:literal, upper_arm_centroid, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . upper_arm_centroid], "upper_arm_centroid", "m",
+            concat!("Shoulder to upper-arm centroid P1Pm1 (Table 2: 0.16 m)", $note), (0.0, 10.0))
+    };
+    ($config:ty, $note:literal, forearm_centroid, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . forearm_centroid], "forearm_centroid", "m",
+            concat!("Elbow to forearm centroid P2Pm2 (Table 2: 0.12 m)", $note), (0.0, 10.0))
+    };
+    ($config:ty, $note:literal, upper_arm_centroid_angle, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . upper_arm_centroid_angle], "upper_arm_centroid_angle", "rad",
+            concat!("Eccentric angle of the upper-arm centroid epsilon_m1 (Table 2: 7.9 deg)", $note),
+            (-std::f64::consts::PI, std::f64::consts::PI))
+    };
+    ($config:ty, $note:literal, gravity, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . gravity], "gravity", "m/s2",
+            concat!("Gravitational acceleration g", $note), (0.0, 100.0))
+    };
+}
+pub(crate) use {arm_parameter, rod_mass_parameter};
 
 /// Mechanical parameters of the 2-DOF arm (Table 2), SI units.
 ///

@@ -169,6 +169,25 @@ pub struct ParamSpec<C> {
     pub set: fn(&mut C, f64),
 }
 
+/// One [`ParamSpec`] of configuration type `$config` for the field at `c.$path`, with the range
+/// `(min, max)`. The shared catalogues (`params::hydraulic_parameters!`, `params::arm_parameter!`,
+/// `params::rod_mass_parameter!`, `arm_model::geometry::mount_parameter!`) are written with it, so
+/// that the plant's and the controller's tables name, describe and bound a quantity the same way.
+macro_rules! param_spec {
+    ($config:ty, [$($path:tt)+], $name:expr, $unit:expr, $desc:expr, $range:expr) => {
+        $crate::types::ParamSpec::<$config> {
+            name: $name,
+            unit: $unit,
+            description: $desc,
+            min: $range.0,
+            max: $range.1,
+            get: |c: &$config| c.$($path)+,
+            set: |c: &mut $config, v: f64| c.$($path)+ = v,
+        }
+    };
+}
+pub(crate) use param_spec;
+
 impl<C> Clone for ParamSpec<C> {
     fn clone(&self) -> Self {
         *self

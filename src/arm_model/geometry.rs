@@ -161,6 +161,30 @@ impl CylinderMount {
     }
 }
 
+/// One [`CylinderMount`] field of actuator `$n` as a parameter of `$config` at `c.$path.<field>`:
+/// the mounts' catalogue (names, units, meanings, ranges) for the plant and the controllers'
+/// nominal mounts alike; `$note` is appended to the description.
+macro_rules! mount_parameter {
+    ($config:ty, $n:literal, $note:literal, rod_pin_radius, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . rod_pin_radius], concat!("rod_pin_radius", $n), "m",
+            concat!("Joint to rod pin distance a of the triangle mount (default 40 mm) (actuator ", $n, ")", $note), (1e-3, 1.0))
+    };
+    ($config:ty, $n:literal, $note:literal, barrel_pin_radius, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . barrel_pin_radius], concat!("barrel_pin_radius", $n), "m",
+            concat!("Joint to barrel pin distance c of the triangle mount (default 250 mm) (actuator ", $n, ")", $note), (1e-3, 10.0))
+    };
+    ($config:ty, $n:literal, $note:literal, mid_length, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . mid_length], concat!("cylinder_mid_length", $n), "m",
+            concat!("Pin-to-pin cylinder length L_mid at mid-stroke y = 0 (default 250 mm) (actuator ", $n, ")", $note), (1e-3, 10.0))
+    };
+    ($config:ty, $n:literal, $note:literal, mid_angle, $($path:tt)+) => {
+        $crate::types::param_spec!($config, [$($path)+ . mid_angle], concat!("joint_angle_mid", $n), "rad",
+            concat!("Joint angle at mid-stroke (shoulder: absolute, 0 = horizontal; elbow: relative, -pi/2 = forearm hanging) (actuator ", $n, ")", $note),
+            (-std::f64::consts::TAU, std::f64::consts::TAU))
+    };
+}
+pub(crate) use mount_parameter;
+
 /// The two cylinder mounts of the arm: index 0 drives the shoulder (absolute upper-arm angle θ1,
 /// measured from the horizontal, positive lifting), index 1 the elbow (relative angle θ2 of the
 /// forearm to the upper arm, same sense).

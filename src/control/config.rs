@@ -26,8 +26,9 @@ use super::reference_filter::CommandFilterParams;
 use super::theorem2;
 use super::velocity_estimator::VelocityEstimatorParams;
 use super::{ControllerKind, DerivativeMethod, Preset, ReferenceSource, VelocitySource};
-use crate::params::hydraulic_parameters;
+use crate::arm_model::geometry::mount_parameter;
 use crate::params::table1;
+use crate::params::{arm_parameter, hydraulic_parameters, rod_mass_parameter};
 use crate::types::{concat_params, ParamSpec};
 
 /// Every setting of the controllers (SI units unless stated).
@@ -265,26 +266,74 @@ const GENERAL: [ParamSpec<ControllerConfig>; 30] = [
     p!("m2", "kg", "Lumped mass m_2 of eq. (2) (Table 2: 1.498 kg); the unit of d2_hat = FL2/m2 and the design mass when arm_inertia_fraction = 0", 1e-3, 1e5, nominal[1].mass),
     p!("arm_inertia_fraction", "1", "Weight w of the equivalent mass m_rod,i + [R^-1 M R^-1]_ii in the design mass (0: lumped m_i as in the paper, 1: equivalent mass)", 0.0, 1.0, mass_model.arm_inertia_fraction),
     p!("coupling_feedforward", "1", "Weight of the inertia coupling feed-forward [R^-1 M R^-1]_12 * y_ref_der2 of the other actuator in the backstepping model and observer (0: left to the observer)", 0.0, 1.0, mass_model.coupling_feedforward),
-    p!("rod_mass1", "kg", "Moving mass of cylinder 1's rod and piston in the equivalent-mass model", 0.0, 1e4, mass_model.rod_mass[0]),
-    p!("rod_mass2", "kg", "Moving mass of cylinder 2's rod and piston in the equivalent-mass model", 0.0, 1e4, mass_model.rod_mass[1]),
-    p!("forearm_mass", "kg", "Nominal forearm mass (Table 2 m2) in the arm's mass matrix M(theta) of the equivalent-mass model", 0.0, 1e4, mass_model.arm.forearm_mass),
-    p!("disc_mass", "kg", "Nominal disc-load mass m_f (Table 2) in M(theta) of the equivalent-mass model", 0.0, 1e4, mass_model.arm.disc_mass),
-    p!("upper_arm_inertia", "kg.m2", "Nominal upper-arm inertia about the shoulder I1 (Table 2) in M(theta)", 0.0, 1e4, mass_model.arm.upper_arm_inertia),
-    p!("forearm_inertia", "kg.m2", "Nominal forearm inertia about the elbow I2 (Table 2); with I2f it places the disc load", 0.0, 1e4, mass_model.arm.forearm_inertia),
-    p!("forearm_with_load_inertia", "kg.m2", "Nominal forearm-plus-load inertia about the elbow I2f (Table 2) in M(theta)", 0.0, 1e4, mass_model.arm.forearm_with_load_inertia),
-    p!("upper_arm_length", "m", "Nominal upper-arm length, shoulder to elbow (Table 2) in M(theta)", 0.0, 100.0, mass_model.arm.upper_arm_length),
-    p!("forearm_centroid", "m", "Nominal elbow to forearm-centroid distance (Table 2) in M(theta)", 0.0, 100.0, mass_model.arm.forearm_centroid),
+    rod_mass_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", mass_model.rod_mass[0]),
+    rod_mass_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", mass_model.rod_mass[1]),
+    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_mass, mass_model.arm),
+    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", disc_mass, mass_model.arm),
+    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", upper_arm_inertia, mass_model.arm),
+    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_inertia, mass_model.arm),
+    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_with_load_inertia, mass_model.arm),
+    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", upper_arm_length, mass_model.arm),
+    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_centroid, mass_model.arm),
 ];
 
 const GEOMETRY: [ParamSpec<ControllerConfig>; 8] = [
-    p!("rod_pin_radius1", "m", "Nominal joint-to-rod-pin distance a of the shoulder mount (equivalent-mass model)", 1e-4, 10.0, mass_model.geometry.mounts[0].rod_pin_radius),
-    p!("barrel_pin_radius1", "m", "Nominal joint-to-barrel-pin distance c of the shoulder mount (equivalent-mass model)", 1e-4, 10.0, mass_model.geometry.mounts[0].barrel_pin_radius),
-    p!("cylinder_mid_length1", "m", "Nominal pin-to-pin length of the shoulder cylinder at mid-stroke (equivalent-mass model)", 1e-4, 10.0, mass_model.geometry.mounts[0].mid_length),
-    p!("joint_angle_mid1", "rad", "Nominal shoulder angle theta1 at mid-stroke of cylinder 1 in the equivalent-mass model", -7.0, 7.0, mass_model.geometry.mounts[0].mid_angle),
-    p!("rod_pin_radius2", "m", "Nominal joint-to-rod-pin distance a of the elbow mount (equivalent-mass model)", 1e-4, 10.0, mass_model.geometry.mounts[1].rod_pin_radius),
-    p!("barrel_pin_radius2", "m", "Nominal joint-to-barrel-pin distance c of the elbow mount (equivalent-mass model)", 1e-4, 10.0, mass_model.geometry.mounts[1].barrel_pin_radius),
-    p!("cylinder_mid_length2", "m", "Nominal pin-to-pin length of the elbow cylinder at mid-stroke (equivalent-mass model)", 1e-4, 10.0, mass_model.geometry.mounts[1].mid_length),
-    p!("joint_angle_mid2", "rad", "Nominal elbow angle theta2 (relative) at mid-stroke of cylinder 2 in the equivalent-mass model", -7.0, 7.0, mass_model.geometry.mounts[1].mid_angle),
+    mount_parameter!(
+        ControllerConfig,
+        "1",
+        "; nominal value of the equivalent-mass model",
+        rod_pin_radius,
+        mass_model.geometry.mounts[0]
+    ),
+    mount_parameter!(
+        ControllerConfig,
+        "1",
+        "; nominal value of the equivalent-mass model",
+        barrel_pin_radius,
+        mass_model.geometry.mounts[0]
+    ),
+    mount_parameter!(
+        ControllerConfig,
+        "1",
+        "; nominal value of the equivalent-mass model",
+        mid_length,
+        mass_model.geometry.mounts[0]
+    ),
+    mount_parameter!(
+        ControllerConfig,
+        "1",
+        "; nominal value of the equivalent-mass model",
+        mid_angle,
+        mass_model.geometry.mounts[0]
+    ),
+    mount_parameter!(
+        ControllerConfig,
+        "2",
+        "; nominal value of the equivalent-mass model",
+        rod_pin_radius,
+        mass_model.geometry.mounts[1]
+    ),
+    mount_parameter!(
+        ControllerConfig,
+        "2",
+        "; nominal value of the equivalent-mass model",
+        barrel_pin_radius,
+        mass_model.geometry.mounts[1]
+    ),
+    mount_parameter!(
+        ControllerConfig,
+        "2",
+        "; nominal value of the equivalent-mass model",
+        mid_length,
+        mass_model.geometry.mounts[1]
+    ),
+    mount_parameter!(
+        ControllerConfig,
+        "2",
+        "; nominal value of the equivalent-mass model",
+        mid_angle,
+        mass_model.geometry.mounts[1]
+    ),
 ];
 
 const OTHERS: [ParamSpec<ControllerConfig>; 24] = [

@@ -27,7 +27,7 @@ use nalgebra::Matrix2;
 
 use super::nominal::NominalActuator;
 use crate::arm_model::{ArmModel, MountGeometry};
-use crate::params::ArmParams;
+use crate::params::{ArmParams, ROD_MASS};
 use crate::types::Vec2;
 
 /// The design-mass model (see the module docs). SI units.
@@ -52,7 +52,7 @@ impl EquivalentMass {
     pub fn lumped() -> Self {
         Self {
             arm_inertia_fraction: 0.0,
-            rod_mass: Vec2::new(DEFAULT_ROD_MASS, DEFAULT_ROD_MASS),
+            rod_mass: Vec2::new(ROD_MASS, ROD_MASS),
             coupling_feedforward: 0.0,
             arm: ArmParams::default(),
             geometry: MountGeometry::default(),
@@ -170,10 +170,6 @@ impl MassModel {
         lumped * (1.0 - w) + eq * w
     }
 }
-
-/// Default moving mass of one cylinder's rod and piston (kg): a 16 mm steel rod of ~0.2 m with the
-/// 25 mm piston and the rod eye, about 0.4 kg (the plant's default); negligible next to N_ii anyway.
-pub const DEFAULT_ROD_MASS: f64 = 0.4;
 
 #[cfg(test)]
 mod tests {

@@ -1,8 +1,12 @@
 //! Plant configuration: every parameter of the plant, its defaults (Table 1, Table 2, the
 //! documented mount) and the FMU-facing parameter table.
 
+use crate::arm_model::geometry::mount_parameter;
 use crate::arm_model::{ArmModel, MountGeometry};
-use crate::params::{hydraulic_parameters, table1, ArmParams, HydraulicParams};
+use crate::params::{
+    arm_parameter, hydraulic_parameters, rod_mass_parameter, table1, ArmParams, HydraulicParams,
+    ROD_MASS,
+};
 use crate::types::{concat_params, ParamSpec, Vec2};
 
 /// Which load acts on the cylinders (FMU parameter `load_model`, an Enumeration).
@@ -100,7 +104,7 @@ impl Default for PlantConfig {
             arm: ArmParams::default(),
             geometry: MountGeometry::default(),
             end_stops: [EndStop::default(); 2],
-            rod_mass: Vec2::new(0.4, 0.4),
+            rod_mass: Vec2::new(ROD_MASS, ROD_MASS),
             load_model: LoadModel::Coupled,
             internal_step: 50e-6,
             start_position: Vec2::zeros(),
@@ -135,33 +139,33 @@ const HYD2: [ParamSpec<PlantConfig>; 12] =
     hydraulic_parameters!(PlantConfig, "2", "", hydraulics[1]);
 
 const OTHERS: [ParamSpec<PlantConfig>; 32] = [
-    p!("upper_arm_mass", "kg", "Upper-arm mass m1 (Table 2: 3.347 kg); also the paper's lumped mass of actuator 1 in eq. (2)", 0.001, 1000.0, arm.upper_arm_mass),
-    p!("forearm_mass", "kg", "Forearm mass m2 (Table 2: 1.498 kg); also the paper's lumped mass of actuator 2 in eq. (2)", 0.001, 1000.0, arm.forearm_mass),
-    p!("disc_mass", "kg", "Disc load mass m_f at the forearm (Table 2: 1.068 kg)", 0.0, 1000.0, arm.disc_mass),
-    p!("upper_arm_inertia", "kg.m2", "Upper-arm inertia about the shoulder I1 (Table 2: 0.134 kg.m2)", 1e-06, 1000.0, arm.upper_arm_inertia),
-    p!("forearm_inertia", "kg.m2", "Forearm inertia about the elbow without the disc I2 (Table 2: 0.030 kg.m2)", 1e-06, 1000.0, arm.forearm_inertia),
-    p!("forearm_with_load_inertia", "kg.m2", "Forearm inertia about the elbow including the disc I2f (Table 2: 0.045 kg.m2)", 1e-06, 1000.0, arm.forearm_with_load_inertia),
-    p!("upper_arm_length", "m", "Upper-arm length P1P2, shoulder to elbow (Table 2: 0.35 m)", 0.001, 10.0, arm.upper_arm_length),
-    p!("upper_arm_centroid", "m", "Shoulder to upper-arm centroid P1Pm1 (Table 2: 0.16 m)", 0.0, 10.0, arm.upper_arm_centroid),
-    p!("forearm_centroid", "m", "Elbow to forearm centroid P2Pm2 (Table 2: 0.12 m)", 0.0, 10.0, arm.forearm_centroid),
-    p!("upper_arm_centroid_angle", "rad", "Eccentric angle of the upper-arm centroid epsilon_m1 (Table 2: 7.9 deg)", -std::f64::consts::PI, std::f64::consts::PI, arm.upper_arm_centroid_angle),
-    p!("gravity", "m/s2", "Gravitational acceleration g", 0.0, 100.0, arm.gravity),
-    p!("rod_pin_radius1", "m", "Joint to rod pin distance a of the triangle mount (default 40 mm) (actuator 1)", 0.001, 1.0, geometry.mounts[0].rod_pin_radius),
-    p!("barrel_pin_radius1", "m", "Joint to barrel pin distance c of the triangle mount (default 250 mm) (actuator 1)", 0.001, 10.0, geometry.mounts[0].barrel_pin_radius),
-    p!("cylinder_mid_length1", "m", "Pin-to-pin cylinder length L_mid at mid-stroke y = 0 (default 250 mm) (actuator 1)", 0.001, 10.0, geometry.mounts[0].mid_length),
-    p!("joint_angle_mid1", "rad", "Joint angle at mid-stroke (shoulder: absolute, 0 = horizontal; elbow: relative, -pi/2 = forearm hanging) (actuator 1)", -std::f64::consts::TAU, std::f64::consts::TAU, geometry.mounts[0].mid_angle),
+    arm_parameter!(PlantConfig, "; also the paper's lumped mass of actuator 1 in eq. (2)", upper_arm_mass, arm),
+    arm_parameter!(PlantConfig, "; also the paper's lumped mass of actuator 2 in eq. (2)", forearm_mass, arm),
+    arm_parameter!(PlantConfig, "", disc_mass, arm),
+    arm_parameter!(PlantConfig, "", upper_arm_inertia, arm),
+    arm_parameter!(PlantConfig, "", forearm_inertia, arm),
+    arm_parameter!(PlantConfig, "", forearm_with_load_inertia, arm),
+    arm_parameter!(PlantConfig, "", upper_arm_length, arm),
+    arm_parameter!(PlantConfig, "", upper_arm_centroid, arm),
+    arm_parameter!(PlantConfig, "", forearm_centroid, arm),
+    arm_parameter!(PlantConfig, "", upper_arm_centroid_angle, arm),
+    arm_parameter!(PlantConfig, "", gravity, arm),
+    mount_parameter!(PlantConfig, "1", "", rod_pin_radius, geometry.mounts[0]),
+    mount_parameter!(PlantConfig, "1", "", barrel_pin_radius, geometry.mounts[0]),
+    mount_parameter!(PlantConfig, "1", "", mid_length, geometry.mounts[0]),
+    mount_parameter!(PlantConfig, "1", "", mid_angle, geometry.mounts[0]),
     p!("end_stop1", "m", "End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 1)", 0.001, 1.0, end_stops[0].limit),
     p!("end_stop_stiffness1", "N/m", "End-stop contact stiffness (actuator 1)", 1000.0, 10000000000.0, end_stops[0].stiffness),
     p!("end_stop_damping1", "N.s/m", "End-stop contact damping (ramped in over the first 0.1 mm) (actuator 1)", 0.0, 10000000.0, end_stops[0].damping),
-    p!("rod_mass1", "kg", "Rod and piston mass of the cylinder (coupled load model) (actuator 1)", 0.001, 100.0, rod_mass[0]),
-    p!("rod_pin_radius2", "m", "Joint to rod pin distance a of the triangle mount (default 40 mm) (actuator 2)", 0.001, 1.0, geometry.mounts[1].rod_pin_radius),
-    p!("barrel_pin_radius2", "m", "Joint to barrel pin distance c of the triangle mount (default 250 mm) (actuator 2)", 0.001, 10.0, geometry.mounts[1].barrel_pin_radius),
-    p!("cylinder_mid_length2", "m", "Pin-to-pin cylinder length L_mid at mid-stroke y = 0 (default 250 mm) (actuator 2)", 0.001, 10.0, geometry.mounts[1].mid_length),
-    p!("joint_angle_mid2", "rad", "Joint angle at mid-stroke (shoulder: absolute, 0 = horizontal; elbow: relative, -pi/2 = forearm hanging) (actuator 2)", -std::f64::consts::TAU, std::f64::consts::TAU, geometry.mounts[1].mid_angle),
+    rod_mass_parameter!(PlantConfig, "1", "", rod_mass[0]),
+    mount_parameter!(PlantConfig, "2", "", rod_pin_radius, geometry.mounts[1]),
+    mount_parameter!(PlantConfig, "2", "", barrel_pin_radius, geometry.mounts[1]),
+    mount_parameter!(PlantConfig, "2", "", mid_length, geometry.mounts[1]),
+    mount_parameter!(PlantConfig, "2", "", mid_angle, geometry.mounts[1]),
     p!("end_stop2", "m", "End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 2)", 0.001, 1.0, end_stops[1].limit),
     p!("end_stop_stiffness2", "N/m", "End-stop contact stiffness (actuator 2)", 1000.0, 10000000000.0, end_stops[1].stiffness),
     p!("end_stop_damping2", "N.s/m", "End-stop contact damping (ramped in over the first 0.1 mm) (actuator 2)", 0.0, 10000000.0, end_stops[1].damping),
-    p!("rod_mass2", "kg", "Rod and piston mass of the cylinder (coupled load model) (actuator 2)", 0.001, 100.0, rod_mass[1]),
+    rod_mass_parameter!(PlantConfig, "2", "", rod_mass[1]),
     p!("y1_start", "m", "Initial position of cylinder 1 from mid-stroke (starts at rest, pressure holding gravity)", -1.0, 1.0, start_position[0]),
     p!("y2_start", "m", "Initial position of cylinder 2 from mid-stroke (starts at rest, pressure holding gravity)", -1.0, 1.0, start_position[1]),
     p!("internal_step", "s", "Largest RK4 substep inside one plant step (the step is split into equal substeps)", 1e-7, 1e-3, internal_step),
