@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaArmPlant"
-  guid="{7590b14c-fd71-d895-2a20-fd4b3f620bb6}"
+  guid="{50f41451-54a6-727d-2de1-a041235076da}"
   description="2-DOF arm driven by two electro-hydraulic servo actuators (Guo et al., ISA Transactions 2017, eq. 1-2, Tables 1-2), coupled or paper load model"
   author="eha contributors"
   version="0.1.0"
@@ -326,7 +326,7 @@
     <!-- index="26" -->
     <ScalarVariable
       name="supply_pressure1"
-      valueReference="25"
+      valueReference="100"
       description="Supply pressure p_s, eq. (2); Table 1: 40 bar (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -336,7 +336,7 @@
     <!-- index="27" -->
     <ScalarVariable
       name="piston_area1"
-      valueReference="26"
+      valueReference="101"
       description="Piston area A_p, eq. (2); Table 1: 4.91 cm2 (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -346,7 +346,7 @@
     <!-- index="28" -->
     <ScalarVariable
       name="half_volume1"
-      valueReference="27"
+      valueReference="102"
       description="Half volume of the cylinder V_t in 4*beta_e/V_t, eq. (2); Table 1: 8.74e-5 m3 (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -356,7 +356,7 @@
     <!-- index="29" -->
     <ScalarVariable
       name="bulk_modulus1"
-      valueReference="28"
+      valueReference="103"
       description="Effective bulk modulus beta_e, eq. (2); Table 1: 7e8 Pa (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -366,7 +366,7 @@
     <!-- index="30" -->
     <ScalarVariable
       name="leakage_coefficient1"
-      valueReference="29"
+      valueReference="104"
       description="Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 m3/(s.Pa) (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -376,7 +376,7 @@
     <!-- index="31" -->
     <ScalarVariable
       name="viscous_damping1"
-      valueReference="30"
+      valueReference="105"
       description="Viscous damping b, eq. (2); Table 1: 2200 N.s/m (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -386,7 +386,7 @@
     <!-- index="32" -->
     <ScalarVariable
       name="load_stiffness1"
-      valueReference="31"
+      valueReference="106"
       description="Load spring constant K, eq. (2); Table 1: 0 (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -396,7 +396,7 @@
     <!-- index="33" -->
     <ScalarVariable
       name="valve_gain1"
-      valueReference="32"
+      valueReference="107"
       description="Servo-valve gain K_sv (spool travel per volt, counted once), eq. (2); Table 1: 5e-4 m/V (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -406,7 +406,7 @@
     <!-- index="34" -->
     <ScalarVariable
       name="valve_time_constant1"
-      valueReference="33"
+      valueReference="108"
       description="Servo-valve time constant T_sv, eq. (2); Table 1: 10 ms (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -416,7 +416,7 @@
     <!-- index="35" -->
     <ScalarVariable
       name="rated_flow1"
-      valueReference="34"
+      valueReference="109"
       description="Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop, which sets k_q of eq. (2); default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (the paper&apos;s printed g_i2) (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -426,7 +426,7 @@
     <!-- index="36" -->
     <ScalarVariable
       name="rated_pressure_drop1"
-      valueReference="35"
+      valueReference="110"
       description="Pressure drop at which rated_flow is rated; default 40 bar (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -436,7 +436,7 @@
     <!-- index="37" -->
     <ScalarVariable
       name="rated_voltage1"
-      valueReference="36"
+      valueReference="111"
       description="Valve voltage at which rated_flow is rated; default u_max = 10 V (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -446,7 +446,7 @@
     <!-- index="38" -->
     <ScalarVariable
       name="supply_pressure2"
-      valueReference="37"
+      valueReference="112"
       description="Supply pressure p_s, eq. (2); Table 1: 40 bar (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -456,7 +456,7 @@
     <!-- index="39" -->
     <ScalarVariable
       name="piston_area2"
-      valueReference="38"
+      valueReference="113"
       description="Piston area A_p, eq. (2); Table 1: 4.91 cm2 (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -466,7 +466,7 @@
     <!-- index="40" -->
     <ScalarVariable
       name="half_volume2"
-      valueReference="39"
+      valueReference="114"
       description="Half volume of the cylinder V_t in 4*beta_e/V_t, eq. (2); Table 1: 8.74e-5 m3 (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -476,7 +476,7 @@
     <!-- index="41" -->
     <ScalarVariable
       name="bulk_modulus2"
-      valueReference="40"
+      valueReference="115"
       description="Effective bulk modulus beta_e, eq. (2); Table 1: 7e8 Pa (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -486,7 +486,7 @@
     <!-- index="42" -->
     <ScalarVariable
       name="leakage_coefficient2"
-      valueReference="41"
+      valueReference="116"
       description="Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 m3/(s.Pa) (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -496,7 +496,7 @@
     <!-- index="43" -->
     <ScalarVariable
       name="viscous_damping2"
-      valueReference="42"
+      valueReference="117"
       description="Viscous damping b, eq. (2); Table 1: 2200 N.s/m (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -506,7 +506,7 @@
     <!-- index="44" -->
     <ScalarVariable
       name="load_stiffness2"
-      valueReference="43"
+      valueReference="118"
       description="Load spring constant K, eq. (2); Table 1: 0 (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -516,7 +516,7 @@
     <!-- index="45" -->
     <ScalarVariable
       name="valve_gain2"
-      valueReference="44"
+      valueReference="119"
       description="Servo-valve gain K_sv (spool travel per volt, counted once), eq. (2); Table 1: 5e-4 m/V (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -526,7 +526,7 @@
     <!-- index="46" -->
     <ScalarVariable
       name="valve_time_constant2"
-      valueReference="45"
+      valueReference="120"
       description="Servo-valve time constant T_sv, eq. (2); Table 1: 10 ms (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -536,7 +536,7 @@
     <!-- index="47" -->
     <ScalarVariable
       name="rated_flow2"
-      valueReference="46"
+      valueReference="121"
       description="Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop, which sets k_q of eq. (2); default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (the paper&apos;s printed g_i2) (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -546,7 +546,7 @@
     <!-- index="48" -->
     <ScalarVariable
       name="rated_pressure_drop2"
-      valueReference="47"
+      valueReference="122"
       description="Pressure drop at which rated_flow is rated; default 40 bar (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -556,7 +556,7 @@
     <!-- index="49" -->
     <ScalarVariable
       name="rated_voltage2"
-      valueReference="48"
+      valueReference="123"
       description="Valve voltage at which rated_flow is rated; default u_max = 10 V (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -566,7 +566,7 @@
     <!-- index="50" -->
     <ScalarVariable
       name="upper_arm_mass"
-      valueReference="49"
+      valueReference="124"
       description="Upper-arm mass m1 (Table 2: 3.347 kg); also the paper&apos;s lumped mass of actuator 1 in eq. (2)"
       causality="parameter"
       variability="fixed"
@@ -576,7 +576,7 @@
     <!-- index="51" -->
     <ScalarVariable
       name="forearm_mass"
-      valueReference="50"
+      valueReference="125"
       description="Forearm mass m2 (Table 2: 1.498 kg); also the paper&apos;s lumped mass of actuator 2 in eq. (2)"
       causality="parameter"
       variability="fixed"
@@ -586,7 +586,7 @@
     <!-- index="52" -->
     <ScalarVariable
       name="disc_mass"
-      valueReference="51"
+      valueReference="126"
       description="Disc load mass m_f at the forearm (Table 2: 1.068 kg)"
       causality="parameter"
       variability="fixed"
@@ -596,7 +596,7 @@
     <!-- index="53" -->
     <ScalarVariable
       name="upper_arm_inertia"
-      valueReference="52"
+      valueReference="127"
       description="Upper-arm inertia about the shoulder I1 (Table 2: 0.134 kg.m2)"
       causality="parameter"
       variability="fixed"
@@ -606,7 +606,7 @@
     <!-- index="54" -->
     <ScalarVariable
       name="forearm_inertia"
-      valueReference="53"
+      valueReference="128"
       description="Forearm inertia about the elbow without the disc I2 (Table 2: 0.030 kg.m2); with I2f it places the disc"
       causality="parameter"
       variability="fixed"
@@ -616,7 +616,7 @@
     <!-- index="55" -->
     <ScalarVariable
       name="forearm_with_load_inertia"
-      valueReference="54"
+      valueReference="129"
       description="Forearm inertia about the elbow including the disc I2f (Table 2: 0.045 kg.m2)"
       causality="parameter"
       variability="fixed"
@@ -626,7 +626,7 @@
     <!-- index="56" -->
     <ScalarVariable
       name="upper_arm_length"
-      valueReference="55"
+      valueReference="130"
       description="Upper-arm length P1P2, shoulder to elbow (Table 2: 0.35 m)"
       causality="parameter"
       variability="fixed"
@@ -636,7 +636,7 @@
     <!-- index="57" -->
     <ScalarVariable
       name="upper_arm_centroid"
-      valueReference="56"
+      valueReference="131"
       description="Shoulder to upper-arm centroid P1Pm1 (Table 2: 0.16 m)"
       causality="parameter"
       variability="fixed"
@@ -646,7 +646,7 @@
     <!-- index="58" -->
     <ScalarVariable
       name="forearm_centroid"
-      valueReference="57"
+      valueReference="132"
       description="Elbow to forearm centroid P2Pm2 (Table 2: 0.12 m)"
       causality="parameter"
       variability="fixed"
@@ -656,7 +656,7 @@
     <!-- index="59" -->
     <ScalarVariable
       name="upper_arm_centroid_angle"
-      valueReference="58"
+      valueReference="133"
       description="Eccentric angle of the upper-arm centroid epsilon_m1 (Table 2: 7.9 deg)"
       causality="parameter"
       variability="fixed"
@@ -666,7 +666,7 @@
     <!-- index="60" -->
     <ScalarVariable
       name="gravity"
-      valueReference="59"
+      valueReference="134"
       description="Gravitational acceleration g"
       causality="parameter"
       variability="fixed"
@@ -676,7 +676,7 @@
     <!-- index="61" -->
     <ScalarVariable
       name="rod_pin_radius1"
-      valueReference="60"
+      valueReference="135"
       description="Joint to rod pin distance a of the triangle mount (default 40 mm) (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -686,7 +686,7 @@
     <!-- index="62" -->
     <ScalarVariable
       name="barrel_pin_radius1"
-      valueReference="61"
+      valueReference="136"
       description="Joint to barrel pin distance c of the triangle mount (default 250 mm) (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -696,7 +696,7 @@
     <!-- index="63" -->
     <ScalarVariable
       name="cylinder_mid_length1"
-      valueReference="62"
+      valueReference="137"
       description="Pin-to-pin cylinder length L_mid at mid-stroke y = 0 (default 250 mm) (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -706,7 +706,7 @@
     <!-- index="64" -->
     <ScalarVariable
       name="joint_angle_mid1"
-      valueReference="63"
+      valueReference="138"
       description="Joint angle at mid-stroke (shoulder: absolute, 0 = horizontal; elbow: relative, -pi/2 = forearm hanging) (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -716,7 +716,7 @@
     <!-- index="65" -->
     <ScalarVariable
       name="end_stop1"
-      valueReference="64"
+      valueReference="139"
       description="End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -726,7 +726,7 @@
     <!-- index="66" -->
     <ScalarVariable
       name="end_stop_stiffness1"
-      valueReference="65"
+      valueReference="140"
       description="End-stop contact stiffness (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -736,7 +736,7 @@
     <!-- index="67" -->
     <ScalarVariable
       name="end_stop_damping1"
-      valueReference="66"
+      valueReference="141"
       description="End-stop contact damping (ramped in over the first 0.1 mm) (actuator 1)"
       causality="parameter"
       variability="fixed"
@@ -746,7 +746,7 @@
     <!-- index="68" -->
     <ScalarVariable
       name="rod_mass1"
-      valueReference="67"
+      valueReference="142"
       description="Rod and piston mass of cylinder 1, moved with the arm (coupled load model); default 0.4 kg"
       causality="parameter"
       variability="fixed"
@@ -756,7 +756,7 @@
     <!-- index="69" -->
     <ScalarVariable
       name="rod_pin_radius2"
-      valueReference="68"
+      valueReference="143"
       description="Joint to rod pin distance a of the triangle mount (default 40 mm) (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -766,7 +766,7 @@
     <!-- index="70" -->
     <ScalarVariable
       name="barrel_pin_radius2"
-      valueReference="69"
+      valueReference="144"
       description="Joint to barrel pin distance c of the triangle mount (default 250 mm) (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -776,7 +776,7 @@
     <!-- index="71" -->
     <ScalarVariable
       name="cylinder_mid_length2"
-      valueReference="70"
+      valueReference="145"
       description="Pin-to-pin cylinder length L_mid at mid-stroke y = 0 (default 250 mm) (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -786,7 +786,7 @@
     <!-- index="72" -->
     <ScalarVariable
       name="joint_angle_mid2"
-      valueReference="71"
+      valueReference="146"
       description="Joint angle at mid-stroke (shoulder: absolute, 0 = horizontal; elbow: relative, -pi/2 = forearm hanging) (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -796,7 +796,7 @@
     <!-- index="73" -->
     <ScalarVariable
       name="end_stop2"
-      valueReference="72"
+      valueReference="147"
       description="End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -806,7 +806,7 @@
     <!-- index="74" -->
     <ScalarVariable
       name="end_stop_stiffness2"
-      valueReference="73"
+      valueReference="148"
       description="End-stop contact stiffness (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -816,7 +816,7 @@
     <!-- index="75" -->
     <ScalarVariable
       name="end_stop_damping2"
-      valueReference="74"
+      valueReference="149"
       description="End-stop contact damping (ramped in over the first 0.1 mm) (actuator 2)"
       causality="parameter"
       variability="fixed"
@@ -826,7 +826,7 @@
     <!-- index="76" -->
     <ScalarVariable
       name="rod_mass2"
-      valueReference="75"
+      valueReference="150"
       description="Rod and piston mass of cylinder 2, moved with the arm (coupled load model); default 0.4 kg"
       causality="parameter"
       variability="fixed"
@@ -836,7 +836,7 @@
     <!-- index="77" -->
     <ScalarVariable
       name="y1_start"
-      valueReference="76"
+      valueReference="151"
       description="Initial position of cylinder 1 from mid-stroke (starts at rest, pressure holding gravity)"
       causality="parameter"
       variability="fixed"
@@ -846,7 +846,7 @@
     <!-- index="78" -->
     <ScalarVariable
       name="y2_start"
-      valueReference="77"
+      valueReference="152"
       description="Initial position of cylinder 2 from mid-stroke (starts at rest, pressure holding gravity)"
       causality="parameter"
       variability="fixed"
@@ -856,7 +856,7 @@
     <!-- index="79" -->
     <ScalarVariable
       name="internal_step"
-      valueReference="78"
+      valueReference="153"
       description="Largest RK4 substep inside one plant step (the step is split into equal substeps)"
       causality="parameter"
       variability="fixed"
@@ -866,7 +866,7 @@
     <!-- index="80" -->
     <ScalarVariable
       name="valve_transition_pressure"
-      valueReference="79"
+      valueReference="154"
       description="Pressure drop below which the orifice root is replaced by its C1 linearised core"
       causality="parameter"
       variability="fixed"
@@ -876,7 +876,7 @@
     <!-- index="81" -->
     <ScalarVariable
       name="voltage_limit"
-      valueReference="80"
+      valueReference="155"
       description="Servo amplifier input limit: the valve voltages are clipped at +-voltage_limit"
       causality="parameter"
       variability="fixed"

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{fac40b48-54c9-afa2-be9e-8dbea576b93f}"
+  guid="{73ff6f75-ab20-810a-1ab2-79a03c046653}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -352,7 +352,7 @@
     <!-- index="26" -->
     <ScalarVariable
       name="u_max"
-      valueReference="25"
+      valueReference="100"
       description="Valve voltage saturation u_max (Table 1: 10 V)"
       causality="parameter"
       variability="fixed"
@@ -362,7 +362,7 @@
     <!-- index="27" -->
     <ScalarVariable
       name="k11"
-      valueReference="26"
+      valueReference="101"
       description="Backstepping gain k_11 of actuator 1, eq. (17) (scaled coordinates)"
       causality="parameter"
       variability="fixed"
@@ -372,7 +372,7 @@
     <!-- index="28" -->
     <ScalarVariable
       name="k12"
-      valueReference="27"
+      valueReference="102"
       description="Backstepping gain k_12 of actuator 1, eq. (17) (scaled coordinates)"
       causality="parameter"
       variability="fixed"
@@ -382,7 +382,7 @@
     <!-- index="29" -->
     <ScalarVariable
       name="k13"
-      valueReference="28"
+      valueReference="103"
       description="Backstepping gain k_13 of actuator 1, eq. (17) (scaled coordinates)"
       causality="parameter"
       variability="fixed"
@@ -392,7 +392,7 @@
     <!-- index="30" -->
     <ScalarVariable
       name="k14"
-      valueReference="29"
+      valueReference="104"
       description="Backstepping gain k_14 of actuator 1, eq. (17) (scaled coordinates)"
       causality="parameter"
       variability="fixed"
@@ -402,7 +402,7 @@
     <!-- index="31" -->
     <ScalarVariable
       name="k21"
-      valueReference="30"
+      valueReference="105"
       description="Backstepping gain k_21 of actuator 2, eq. (17) (scaled coordinates)"
       causality="parameter"
       variability="fixed"
@@ -412,7 +412,7 @@
     <!-- index="32" -->
     <ScalarVariable
       name="k22"
-      valueReference="31"
+      valueReference="106"
       description="Backstepping gain k_22 of actuator 2, eq. (17) (scaled coordinates)"
       causality="parameter"
       variability="fixed"
@@ -422,7 +422,7 @@
     <!-- index="33" -->
     <ScalarVariable
       name="k23"
-      valueReference="32"
+      valueReference="107"
       description="Backstepping gain k_23 of actuator 2, eq. (17) (scaled coordinates)"
       causality="parameter"
       variability="fixed"
@@ -432,7 +432,7 @@
     <!-- index="34" -->
     <ScalarVariable
       name="k24"
-      valueReference="33"
+      valueReference="108"
       description="Backstepping gain k_24 of actuator 2, eq. (17) (scaled coordinates)"
       causality="parameter"
       variability="fixed"
@@ -442,7 +442,7 @@
     <!-- index="35" -->
     <ScalarVariable
       name="Kd11"
-      valueReference="34"
+      valueReference="109"
       description="Disturbance-observer gain Kd_11, eq. (46)"
       causality="parameter"
       variability="fixed"
@@ -452,7 +452,7 @@
     <!-- index="36" -->
     <ScalarVariable
       name="Kd12"
-      valueReference="35"
+      valueReference="110"
       description="Disturbance-observer cross gain Kd_12, eq. (46) (ignored by hdob_backstepping)"
       causality="parameter"
       variability="fixed"
@@ -462,7 +462,7 @@
     <!-- index="37" -->
     <ScalarVariable
       name="Kd21"
-      valueReference="36"
+      valueReference="111"
       description="Disturbance-observer cross gain Kd_21, eq. (46) (ignored by hdob_backstepping)"
       causality="parameter"
       variability="fixed"
@@ -472,7 +472,7 @@
     <!-- index="38" -->
     <ScalarVariable
       name="Kd22"
-      valueReference="37"
+      valueReference="112"
       description="Disturbance-observer gain Kd_22, eq. (46)"
       causality="parameter"
       variability="fixed"
@@ -482,7 +482,7 @@
     <!-- index="39" -->
     <ScalarVariable
       name="tanh_k"
-      valueReference="38"
+      valueReference="113"
       description="k of tanh(k*x_i4) replacing sgn(x_i4) in g_i2, Remark 3 (spool in volt-equivalent units)"
       causality="parameter"
       variability="fixed"
@@ -492,7 +492,7 @@
     <!-- index="40" -->
     <ScalarVariable
       name="dsc_time_constant"
-      valueReference="39"
+      valueReference="114"
       description="Time constant of the dynamic-surface filters on alpha_i2, alpha_i3 (derivative_method = dsc), Remark 4"
       causality="parameter"
       variability="fixed"
@@ -502,7 +502,7 @@
     <!-- index="41" -->
     <ScalarVariable
       name="bs_position_scale"
-      valueReference="40"
+      valueReference="115"
       description="Position unit of the backstepping design coordinates (eq. 17 is unit-dependent)"
       causality="parameter"
       variability="fixed"
@@ -512,7 +512,7 @@
     <!-- index="42" -->
     <ScalarVariable
       name="bs_pressure_scale"
-      valueReference="41"
+      valueReference="116"
       description="Pressure unit of the backstepping design coordinates (eq. 17 is unit-dependent)"
       causality="parameter"
       variability="fixed"
@@ -522,7 +522,7 @@
     <!-- index="43" -->
     <ScalarVariable
       name="m1"
-      valueReference="42"
+      valueReference="117"
       description="Lumped mass m_1 of eq. (2) (Table 2: 3.347 kg); the unit of d1_hat = FL1/m1 and the design mass when arm_inertia_fraction = 0"
       causality="parameter"
       variability="fixed"
@@ -532,7 +532,7 @@
     <!-- index="44" -->
     <ScalarVariable
       name="m2"
-      valueReference="43"
+      valueReference="118"
       description="Lumped mass m_2 of eq. (2) (Table 2: 1.498 kg); the unit of d2_hat = FL2/m2 and the design mass when arm_inertia_fraction = 0"
       causality="parameter"
       variability="fixed"
@@ -542,7 +542,7 @@
     <!-- index="45" -->
     <ScalarVariable
       name="arm_inertia_fraction"
-      valueReference="44"
+      valueReference="119"
       description="Weight w of the equivalent mass m_rod,i + [R^-1 M R^-1]_ii in the design mass (0: lumped m_i as in the paper, 1: equivalent mass)"
       causality="parameter"
       variability="fixed"
@@ -552,7 +552,7 @@
     <!-- index="46" -->
     <ScalarVariable
       name="coupling_feedforward"
-      valueReference="45"
+      valueReference="120"
       description="Weight of the inertia coupling feed-forward [R^-1 M R^-1]_12 * y_ref_der2 of the other actuator in the backstepping model and observer (0: left to the observer)"
       causality="parameter"
       variability="fixed"
@@ -562,7 +562,7 @@
     <!-- index="47" -->
     <ScalarVariable
       name="rod_mass1"
-      valueReference="46"
+      valueReference="121"
       description="Rod and piston mass of cylinder 1, moved with the arm (coupled load model); default 0.4 kg; nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -572,7 +572,7 @@
     <!-- index="48" -->
     <ScalarVariable
       name="rod_mass2"
-      valueReference="47"
+      valueReference="122"
       description="Rod and piston mass of cylinder 2, moved with the arm (coupled load model); default 0.4 kg; nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -582,7 +582,7 @@
     <!-- index="49" -->
     <ScalarVariable
       name="forearm_mass"
-      valueReference="48"
+      valueReference="123"
       description="Forearm mass m2 (Table 2: 1.498 kg); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -592,7 +592,7 @@
     <!-- index="50" -->
     <ScalarVariable
       name="disc_mass"
-      valueReference="49"
+      valueReference="124"
       description="Disc load mass m_f at the forearm (Table 2: 1.068 kg); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -602,7 +602,7 @@
     <!-- index="51" -->
     <ScalarVariable
       name="upper_arm_inertia"
-      valueReference="50"
+      valueReference="125"
       description="Upper-arm inertia about the shoulder I1 (Table 2: 0.134 kg.m2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -612,7 +612,7 @@
     <!-- index="52" -->
     <ScalarVariable
       name="forearm_inertia"
-      valueReference="51"
+      valueReference="126"
       description="Forearm inertia about the elbow without the disc I2 (Table 2: 0.030 kg.m2); with I2f it places the disc; nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -622,7 +622,7 @@
     <!-- index="53" -->
     <ScalarVariable
       name="forearm_with_load_inertia"
-      valueReference="52"
+      valueReference="127"
       description="Forearm inertia about the elbow including the disc I2f (Table 2: 0.045 kg.m2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -632,7 +632,7 @@
     <!-- index="54" -->
     <ScalarVariable
       name="upper_arm_length"
-      valueReference="53"
+      valueReference="128"
       description="Upper-arm length P1P2, shoulder to elbow (Table 2: 0.35 m); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -642,7 +642,7 @@
     <!-- index="55" -->
     <ScalarVariable
       name="forearm_centroid"
-      valueReference="54"
+      valueReference="129"
       description="Elbow to forearm centroid P2Pm2 (Table 2: 0.12 m); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -652,7 +652,7 @@
     <!-- index="56" -->
     <ScalarVariable
       name="rod_pin_radius1"
-      valueReference="55"
+      valueReference="130"
       description="Joint to rod pin distance a of the triangle mount (default 40 mm) (actuator 1); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -662,7 +662,7 @@
     <!-- index="57" -->
     <ScalarVariable
       name="barrel_pin_radius1"
-      valueReference="56"
+      valueReference="131"
       description="Joint to barrel pin distance c of the triangle mount (default 250 mm) (actuator 1); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -672,7 +672,7 @@
     <!-- index="58" -->
     <ScalarVariable
       name="cylinder_mid_length1"
-      valueReference="57"
+      valueReference="132"
       description="Pin-to-pin cylinder length L_mid at mid-stroke y = 0 (default 250 mm) (actuator 1); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -682,7 +682,7 @@
     <!-- index="59" -->
     <ScalarVariable
       name="joint_angle_mid1"
-      valueReference="58"
+      valueReference="133"
       description="Joint angle at mid-stroke (shoulder: absolute, 0 = horizontal; elbow: relative, -pi/2 = forearm hanging) (actuator 1); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -692,7 +692,7 @@
     <!-- index="60" -->
     <ScalarVariable
       name="rod_pin_radius2"
-      valueReference="59"
+      valueReference="134"
       description="Joint to rod pin distance a of the triangle mount (default 40 mm) (actuator 2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -702,7 +702,7 @@
     <!-- index="61" -->
     <ScalarVariable
       name="barrel_pin_radius2"
-      valueReference="60"
+      valueReference="135"
       description="Joint to barrel pin distance c of the triangle mount (default 250 mm) (actuator 2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -712,7 +712,7 @@
     <!-- index="62" -->
     <ScalarVariable
       name="cylinder_mid_length2"
-      valueReference="61"
+      valueReference="136"
       description="Pin-to-pin cylinder length L_mid at mid-stroke y = 0 (default 250 mm) (actuator 2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -722,7 +722,7 @@
     <!-- index="63" -->
     <ScalarVariable
       name="joint_angle_mid2"
-      valueReference="62"
+      valueReference="137"
       description="Joint angle at mid-stroke (shoulder: absolute, 0 = horizontal; elbow: relative, -pi/2 = forearm hanging) (actuator 2); nominal value of the equivalent-mass model"
       causality="parameter"
       variability="fixed"
@@ -732,7 +732,7 @@
     <!-- index="64" -->
     <ScalarVariable
       name="supply_pressure1"
-      valueReference="63"
+      valueReference="138"
       description="Supply pressure p_s, eq. (2); Table 1: 40 bar (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -742,7 +742,7 @@
     <!-- index="65" -->
     <ScalarVariable
       name="piston_area1"
-      valueReference="64"
+      valueReference="139"
       description="Piston area A_p, eq. (2); Table 1: 4.91 cm2 (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -752,7 +752,7 @@
     <!-- index="66" -->
     <ScalarVariable
       name="half_volume1"
-      valueReference="65"
+      valueReference="140"
       description="Half volume of the cylinder V_t in 4*beta_e/V_t, eq. (2); Table 1: 8.74e-5 m3 (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -762,7 +762,7 @@
     <!-- index="67" -->
     <ScalarVariable
       name="bulk_modulus1"
-      valueReference="66"
+      valueReference="141"
       description="Effective bulk modulus beta_e, eq. (2); Table 1: 7e8 Pa (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -772,7 +772,7 @@
     <!-- index="68" -->
     <ScalarVariable
       name="leakage_coefficient1"
-      valueReference="67"
+      valueReference="142"
       description="Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 m3/(s.Pa) (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -782,7 +782,7 @@
     <!-- index="69" -->
     <ScalarVariable
       name="viscous_damping1"
-      valueReference="68"
+      valueReference="143"
       description="Viscous damping b, eq. (2); Table 1: 2200 N.s/m (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -792,7 +792,7 @@
     <!-- index="70" -->
     <ScalarVariable
       name="load_stiffness1"
-      valueReference="69"
+      valueReference="144"
       description="Load spring constant K, eq. (2); Table 1: 0 (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -802,7 +802,7 @@
     <!-- index="71" -->
     <ScalarVariable
       name="valve_gain1"
-      valueReference="70"
+      valueReference="145"
       description="Servo-valve gain K_sv (spool travel per volt, counted once), eq. (2); Table 1: 5e-4 m/V (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -812,7 +812,7 @@
     <!-- index="72" -->
     <ScalarVariable
       name="valve_time_constant1"
-      valueReference="71"
+      valueReference="146"
       description="Servo-valve time constant T_sv, eq. (2); Table 1: 10 ms (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -822,7 +822,7 @@
     <!-- index="73" -->
     <ScalarVariable
       name="rated_flow1"
-      valueReference="72"
+      valueReference="147"
       description="Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop, which sets k_q of eq. (2); default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (the paper&apos;s printed g_i2) (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -832,7 +832,7 @@
     <!-- index="74" -->
     <ScalarVariable
       name="rated_pressure_drop1"
-      valueReference="73"
+      valueReference="148"
       description="Pressure drop at which rated_flow is rated; default 40 bar (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -842,7 +842,7 @@
     <!-- index="75" -->
     <ScalarVariable
       name="rated_voltage1"
-      valueReference="74"
+      valueReference="149"
       description="Valve voltage at which rated_flow is rated; default u_max = 10 V (actuator 1); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -852,7 +852,7 @@
     <!-- index="76" -->
     <ScalarVariable
       name="supply_pressure2"
-      valueReference="75"
+      valueReference="150"
       description="Supply pressure p_s, eq. (2); Table 1: 40 bar (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -862,7 +862,7 @@
     <!-- index="77" -->
     <ScalarVariable
       name="piston_area2"
-      valueReference="76"
+      valueReference="151"
       description="Piston area A_p, eq. (2); Table 1: 4.91 cm2 (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -872,7 +872,7 @@
     <!-- index="78" -->
     <ScalarVariable
       name="half_volume2"
-      valueReference="77"
+      valueReference="152"
       description="Half volume of the cylinder V_t in 4*beta_e/V_t, eq. (2); Table 1: 8.74e-5 m3 (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -882,7 +882,7 @@
     <!-- index="79" -->
     <ScalarVariable
       name="bulk_modulus2"
-      valueReference="78"
+      valueReference="153"
       description="Effective bulk modulus beta_e, eq. (2); Table 1: 7e8 Pa (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -892,7 +892,7 @@
     <!-- index="80" -->
     <ScalarVariable
       name="leakage_coefficient2"
-      valueReference="79"
+      valueReference="154"
       description="Total leakage coefficient C_tl, eq. (2); Table 1: 2.5e-11 m3/(s.Pa) (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -902,7 +902,7 @@
     <!-- index="81" -->
     <ScalarVariable
       name="viscous_damping2"
-      valueReference="80"
+      valueReference="155"
       description="Viscous damping b, eq. (2); Table 1: 2200 N.s/m (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -912,7 +912,7 @@
     <!-- index="82" -->
     <ScalarVariable
       name="load_stiffness2"
-      valueReference="81"
+      valueReference="156"
       description="Load spring constant K, eq. (2); Table 1: 0 (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -922,7 +922,7 @@
     <!-- index="83" -->
     <ScalarVariable
       name="valve_gain2"
-      valueReference="82"
+      valueReference="157"
       description="Servo-valve gain K_sv (spool travel per volt, counted once), eq. (2); Table 1: 5e-4 m/V (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -932,7 +932,7 @@
     <!-- index="84" -->
     <ScalarVariable
       name="valve_time_constant2"
-      valueReference="83"
+      valueReference="158"
       description="Servo-valve time constant T_sv, eq. (2); Table 1: 10 ms (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -942,7 +942,7 @@
     <!-- index="85" -->
     <ScalarVariable
       name="rated_flow2"
-      valueReference="84"
+      valueReference="159"
       description="Rated valve flow Q_N at K_sv*rated_voltage and rated_pressure_drop, which sets k_q of eq. (2); default C_d*w/rho*K_sv*10 V*sqrt(40 bar) (the paper&apos;s printed g_i2) (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -952,7 +952,7 @@
     <!-- index="86" -->
     <ScalarVariable
       name="rated_pressure_drop2"
-      valueReference="85"
+      valueReference="160"
       description="Pressure drop at which rated_flow is rated; default 40 bar (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -962,7 +962,7 @@
     <!-- index="87" -->
     <ScalarVariable
       name="rated_voltage2"
-      valueReference="86"
+      valueReference="161"
       description="Valve voltage at which rated_flow is rated; default u_max = 10 V (actuator 2); nominal value used by the controller, eq. (15), (16)"
       causality="parameter"
       variability="fixed"
@@ -972,7 +972,7 @@
     <!-- index="88" -->
     <ScalarVariable
       name="kp"
-      valueReference="87"
+      valueReference="162"
       description="PIDOB proportional gain k_p, eq. (51) (paper: 30)"
       causality="parameter"
       variability="fixed"
@@ -982,7 +982,7 @@
     <!-- index="89" -->
     <ScalarVariable
       name="ki"
-      valueReference="88"
+      valueReference="163"
       description="PIDOB integral gain k_i, eq. (51) (paper: 300)"
       causality="parameter"
       variability="fixed"
@@ -992,7 +992,7 @@
     <!-- index="90" -->
     <ScalarVariable
       name="k0"
-      valueReference="89"
+      valueReference="164"
       description="Flatness integral tracking gain k0, eq. (53) (paper: 100)"
       causality="parameter"
       variability="fixed"
@@ -1002,7 +1002,7 @@
     <!-- index="91" -->
     <ScalarVariable
       name="k1"
-      valueReference="90"
+      valueReference="165"
       description="Flatness position gain k1, eq. (53) (paper: 5000)"
       causality="parameter"
       variability="fixed"
@@ -1012,7 +1012,7 @@
     <!-- index="92" -->
     <ScalarVariable
       name="k2"
-      valueReference="91"
+      valueReference="166"
       description="Flatness velocity-error gain k2, eq. (53) (paper: 500)"
       causality="parameter"
       variability="fixed"
@@ -1022,7 +1022,7 @@
     <!-- index="93" -->
     <ScalarVariable
       name="k3"
-      valueReference="92"
+      valueReference="167"
       description="Flatness pressure-error gain k3, eq. (53) (paper: 50)"
       causality="parameter"
       variability="fixed"
@@ -1032,7 +1032,7 @@
     <!-- index="94" -->
     <ScalarVariable
       name="k1v"
-      valueReference="93"
+      valueReference="168"
       description="Flatness velocity virtual-control gain k1v, eq. (53) (paper: 100)"
       causality="parameter"
       variability="fixed"
@@ -1042,7 +1042,7 @@
     <!-- index="95" -->
     <ScalarVariable
       name="flatness_dsc_time_constant"
-      valueReference="94"
+      valueReference="169"
       description="Time constant of the flatness controller&apos;s dynamic-surface filters on x*_i3, x*_i4 (derivative_method = dsc), Remark 4"
       causality="parameter"
       variability="fixed"
@@ -1052,7 +1052,7 @@
     <!-- index="96" -->
     <ScalarVariable
       name="flatness_sign_spool_scale"
-      valueReference="95"
+      valueReference="170"
       description="Spool scale of the tanh replacing sgn(x_v) in the flatness law&apos;s orifice radicand, eq. (53)"
       causality="parameter"
       variability="fixed"
@@ -1062,7 +1062,7 @@
     <!-- index="97" -->
     <ScalarVariable
       name="flatness_min_pressure_drop_fraction"
-      valueReference="96"
+      valueReference="171"
       description="Lower bound of p_s - sgn(x_v)*p_L in eq. (53), as a fraction of p_s"
       causality="parameter"
       variability="fixed"
@@ -1072,7 +1072,7 @@
     <!-- index="98" -->
     <ScalarVariable
       name="hinf_n0"
-      valueReference="97"
+      valueReference="172"
       description="H-infinity numerator coefficient n0 of eq. (50) (paper: 3.5; multiplies s^4 in the adopted ascending reading)"
       causality="parameter"
       variability="fixed"
@@ -1082,7 +1082,7 @@
     <!-- index="99" -->
     <ScalarVariable
       name="hinf_n1"
-      valueReference="98"
+      valueReference="173"
       description="H-infinity numerator coefficient n1 of eq. (50) (paper: 3145.2)"
       causality="parameter"
       variability="fixed"
@@ -1092,7 +1092,7 @@
     <!-- index="100" -->
     <ScalarVariable
       name="hinf_n2"
-      valueReference="99"
+      valueReference="174"
       description="H-infinity numerator coefficient n2 of eq. (50) (paper: 112.4)"
       causality="parameter"
       variability="fixed"
@@ -1102,7 +1102,7 @@
     <!-- index="101" -->
     <ScalarVariable
       name="hinf_n3"
-      valueReference="100"
+      valueReference="175"
       description="H-infinity numerator coefficient n3 of eq. (50) (paper: 1.0)"
       causality="parameter"
       variability="fixed"
@@ -1112,7 +1112,7 @@
     <!-- index="102" -->
     <ScalarVariable
       name="hinf_n4"
-      valueReference="101"
+      valueReference="176"
       description="H-infinity numerator coefficient n4 of eq. (50) (paper: 0.032; multiplies s^0 in the adopted reading)"
       causality="parameter"
       variability="fixed"
@@ -1122,7 +1122,7 @@
     <!-- index="103" -->
     <ScalarVariable
       name="hinf_d0"
-      valueReference="102"
+      valueReference="177"
       description="H-infinity denominator coefficient d0 of eq. (50) (paper: 37.8; multiplies s^4 in the adopted reading)"
       causality="parameter"
       variability="fixed"
@@ -1132,7 +1132,7 @@
     <!-- index="104" -->
     <ScalarVariable
       name="hinf_d1"
-      valueReference="103"
+      valueReference="178"
       description="H-infinity denominator coefficient d1 of eq. (50) (paper: 2427.5)"
       causality="parameter"
       variability="fixed"
@@ -1142,7 +1142,7 @@
     <!-- index="105" -->
     <ScalarVariable
       name="hinf_d2"
-      valueReference="104"
+      valueReference="179"
       description="H-infinity denominator coefficient d2 of eq. (50) (paper: 823.6)"
       causality="parameter"
       variability="fixed"
@@ -1152,7 +1152,7 @@
     <!-- index="106" -->
     <ScalarVariable
       name="hinf_d3"
-      valueReference="105"
+      valueReference="180"
       description="H-infinity denominator coefficient d3 of eq. (50) (paper: 53.7)"
       causality="parameter"
       variability="fixed"
@@ -1162,7 +1162,7 @@
     <!-- index="107" -->
     <ScalarVariable
       name="hinf_d4"
-      valueReference="106"
+      valueReference="181"
       description="H-infinity denominator coefficient d4 of eq. (50) (paper: 1; multiplies s^0 in the adopted reading)"
       causality="parameter"
       variability="fixed"
@@ -1172,7 +1172,7 @@
     <!-- index="108" -->
     <ScalarVariable
       name="hinf_error_unit"
-      valueReference="107"
+      valueReference="182"
       description="Unit of the tracking error fed to the H-infinity transfer function of eq. (50) (1e-3: millimetres)"
       causality="parameter"
       variability="fixed"
@@ -1182,7 +1182,7 @@
     <!-- index="109" -->
     <ScalarVariable
       name="command_filter_bandwidth"
-      valueReference="108"
+      valueReference="183"
       description="Bandwidth of the command filter deriving y_ref_der, y_ref_der2 from y_ref (reference_source = filtered)"
       causality="parameter"
       variability="fixed"
@@ -1192,7 +1192,7 @@
     <!-- index="110" -->
     <ScalarVariable
       name="velocity_estimator_bandwidth"
-      valueReference="109"
+      valueReference="184"
       description="Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated)"
       causality="parameter"
       variability="fixed"
@@ -1202,7 +1202,7 @@
     <!-- index="111" -->
     <ScalarVariable
       name="velocity_estimator_model_weight"
-      valueReference="110"
+      valueReference="185"
       description="Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator: 0 kinematic from position only, 1 model-aided"
       causality="parameter"
       variability="fixed"

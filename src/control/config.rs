@@ -118,7 +118,7 @@ impl ControllerConfig {
     }
 
     /// Every Real parameter: FMU name, SI unit, meaning, legal range, accessors.
-    pub fn parameters() -> &'static [ParamSpec<ControllerConfig>] {
+    pub const fn parameters() -> &'static [ParamSpec<ControllerConfig>] {
         PARAMETERS
     }
 

@@ -17,7 +17,7 @@ use super::instance::{
     Snapshot,
 };
 use super::log::{Category, LogMask, Logger};
-use super::model::{BaseType, Causality, Model, VarType};
+use super::model::{BaseType, Causality, Model, VarType, Variable};
 use super::serialize;
 use super::state::{self, State};
 use super::types::*;
@@ -374,11 +374,13 @@ pub unsafe extern "C" fn enter_initialization_mode<M: Model>(c: fmi2Component) -
 }
 
 fn check_outputs_finite<M: Model>(inst: &Instance<M>) -> Result<(), (&'static str, f64)> {
+    let vars = M::variables();
     for &vr in &inst.real_outputs {
-        let x = inst.model.get_real(vr);
-        if !x.is_finite() {
-            let name = M::variables().get(vr as usize).map_or("?", |v| v.name);
-            return Err((name, x));
+        if let Some(v) = vars.by_vr(vr) {
+            let x = v.get_real(&inst.model);
+            if !x.is_finite() {
+                return Err((v.name, x));
+            }
         }
     }
     Ok(())
@@ -471,57 +473,162 @@ fn refresh_initial<M: Model>(inst: &mut Instance<M>, fname: &str) -> Result<(), 
     Ok(())
 }
 
-macro_rules! getter {
-    ($(#[$doc:meta])* $fn:ident, $fname:literal, $ty:ty, $base:expr, |$m:ident, $vr:ident| $get:expr) => {
-        $(#[$doc])*
-        ///
-        /// # Safety
-        /// See the module docs.
-        pub unsafe extern "C" fn $fn<M: Model>(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *mut $ty,
-        ) -> fmi2Status {
-            // SAFETY: forwarded contract.
-            unsafe {
-                guard::<M>(c, $fname, state::GET, |inst| {
-                    inst.trace(format_args!(concat!($fname, "(nvr={})"), nvr));
-                    let Some(vrs) = slice(vr, nvr) else {
-                        return inst.fail(format_args!(concat!($fname, ": vr[] is NULL but nvr = {}"), nvr));
-                    };
-                    let Some(out) = slice_mut(value, nvr) else {
-                        return inst.fail(format_args!(concat!($fname, ": value[] is NULL but nvr = {}"), nvr));
-                    };
-                    if let Err(s) = refresh_initial(inst, $fname) {
-                        return s;
-                    }
-                    for (o, &$vr) in out.iter_mut().zip(vrs) {
-                        if let Err(e) = lookup::<M>($vr, $base) {
-                            return inst.fail(format_args!(concat!($fname, ": {}"), e));
-                        }
-                        let $m = &inst.model;
-                        *o = $get;
-                    }
-                    fmi2OK
-                })
-            }
-        }
-    };
+/// One value channel of the FMI API (fmi2Get/SetReal, Integer, Boolean): its C type, and how a
+/// value of the channel is checked and moved through a variable's accessor.
+trait Channel {
+    /// The C type of one value.
+    type C: Copy;
+    /// The base type of the variables the channel serves.
+    const BASE: BaseType;
+    /// Name of the getter in messages.
+    const GET: &'static str;
+    /// Name of the setter in messages.
+    const SET: &'static str;
+    /// Reads the value of `v` (of this channel's type) from `m`.
+    fn get<M: Model>(v: &Variable<M>, m: &M) -> Self::C;
+    /// Checks a value against the table (range, enumeration items, legal fmi2Boolean).
+    fn check<M: Model>(v: &Variable<M>, x: Self::C) -> Result<(), String>;
+    /// Stores a checked value.
+    fn set<M: Model>(v: &Variable<M>, m: &mut M, x: Self::C) -> Result<(), String>;
 }
 
-getter!(
-    /// `fmi2GetReal`.
-    get_real, "fmi2GetReal", fmi2Real, BaseType::Real, |m, vr| m.get_real(vr)
-);
-getter!(
-    /// `fmi2GetInteger` (also Enumerations).
-    get_integer, "fmi2GetInteger", fmi2Integer, BaseType::Integer, |m, vr| m.get_integer(vr)
-);
-getter!(
-    /// `fmi2GetBoolean`.
-    get_boolean, "fmi2GetBoolean", fmi2Boolean, BaseType::Boolean, |m, vr| if m.get_boolean(vr) { fmi2True } else { fmi2False }
-);
+/// `fmi2GetReal` / `fmi2SetReal`.
+struct RealChannel;
+impl Channel for RealChannel {
+    type C = fmi2Real;
+    const BASE: BaseType = BaseType::Real;
+    const GET: &'static str = "fmi2GetReal";
+    const SET: &'static str = "fmi2SetReal";
+    #[inline]
+    fn get<M: Model>(v: &Variable<M>, m: &M) -> fmi2Real {
+        v.get_real(m)
+    }
+    #[inline]
+    fn check<M: Model>(v: &Variable<M>, x: fmi2Real) -> Result<(), String> {
+        check_real(v, x)
+    }
+    #[inline]
+    fn set<M: Model>(v: &Variable<M>, m: &mut M, x: fmi2Real) -> Result<(), String> {
+        v.set_real(m, x)
+    }
+}
+
+/// `fmi2GetInteger` / `fmi2SetInteger` (also Enumerations: only declared items are accepted).
+struct IntegerChannel;
+impl Channel for IntegerChannel {
+    type C = fmi2Integer;
+    const BASE: BaseType = BaseType::Integer;
+    const GET: &'static str = "fmi2GetInteger";
+    const SET: &'static str = "fmi2SetInteger";
+    fn get<M: Model>(v: &Variable<M>, m: &M) -> fmi2Integer {
+        v.get_integer(m)
+    }
+    fn check<M: Model>(v: &Variable<M>, x: fmi2Integer) -> Result<(), String> {
+        check_integer::<M>(v, x)
+    }
+    fn set<M: Model>(v: &Variable<M>, m: &mut M, x: fmi2Integer) -> Result<(), String> {
+        v.set_integer(m, x)
+    }
+}
+
+/// `fmi2GetBoolean` / `fmi2SetBoolean`: only fmi2True (1) and fmi2False (0) are accepted.
+struct BooleanChannel;
+impl Channel for BooleanChannel {
+    type C = fmi2Boolean;
+    const BASE: BaseType = BaseType::Boolean;
+    const GET: &'static str = "fmi2GetBoolean";
+    const SET: &'static str = "fmi2SetBoolean";
+    fn get<M: Model>(v: &Variable<M>, m: &M) -> fmi2Boolean {
+        if v.get_boolean(m) {
+            fmi2True
+        } else {
+            fmi2False
+        }
+    }
+    fn check<M: Model>(v: &Variable<M>, x: fmi2Boolean) -> Result<(), String> {
+        check_boolean(v, x).map(|_| ())
+    }
+    fn set<M: Model>(v: &Variable<M>, m: &mut M, x: fmi2Boolean) -> Result<(), String> {
+        v.set_boolean(m, x == fmi2True)
+    }
+}
+
+/// fmi2GetReal/Integer/Boolean: every reference is checked before its value is written.
+///
+/// # Safety
+/// See the module docs.
+unsafe fn get_values<M: Model, K: Channel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut K::C,
+) -> fmi2Status {
+    let fname = K::GET;
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, fname, state::GET, |inst| {
+            inst.trace(format_args!("{fname}(nvr={nvr})"));
+            let Some(vrs) = slice(vr, nvr) else {
+                return inst.fail(format_args!("{fname}: vr[] is NULL but nvr = {nvr}"));
+            };
+            let Some(out) = slice_mut(value, nvr) else {
+                return inst.fail(format_args!("{fname}: value[] is NULL but nvr = {nvr}"));
+            };
+            if let Err(s) = refresh_initial(inst, fname) {
+                return s;
+            }
+            for (o, &r) in out.iter_mut().zip(vrs) {
+                match lookup::<M>(r, K::BASE) {
+                    Ok(v) => *o = K::get(v, &inst.model),
+                    Err(e) => return inst.fail(format_args!("{fname}: {e}")),
+                }
+            }
+            fmi2OK
+        })
+    }
+}
+
+/// `fmi2GetReal`.
+///
+/// # Safety
+/// See the module docs.
+pub unsafe extern "C" fn get_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { get_values::<M, RealChannel>(c, vr, nvr, value) }
+}
+
+/// `fmi2GetInteger` (also Enumerations).
+///
+/// # Safety
+/// See the module docs.
+pub unsafe extern "C" fn get_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { get_values::<M, IntegerChannel>(c, vr, nvr, value) }
+}
+
+/// `fmi2GetBoolean`.
+///
+/// # Safety
+/// See the module docs.
+pub unsafe extern "C" fn get_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { get_values::<M, BooleanChannel>(c, vr, nvr, value) }
+}
 
 /// `fmi2GetString`: these models have no String variable, so any reference is an error.
 ///
@@ -555,78 +662,94 @@ pub unsafe extern "C" fn get_string<M: Model>(
     }
 }
 
-/// Pass 1 of a setter: every reference, causality and value is checked before anything is
-/// stored, so a rejected call stores nothing.
-fn check_all<M: Model, T: Copy>(
-    inst: &Instance<M>,
-    vrs: &[fmi2ValueReference],
-    vals: &[T],
-    base: BaseType,
-    check: impl Fn(&super::model::Variable, T) -> Result<(), String>,
-) -> Result<(), String> {
-    for (&vr, &x) in vrs.iter().zip(vals) {
-        let v = lookup::<M>(vr, base)?;
-        check_settable(v, inst.core.state)?;
-        check(v, x)?;
-    }
-    Ok(())
-}
-
-macro_rules! setter {
-    ($(#[$doc:meta])* $fn:ident, $fname:literal, $ty:ty, $base:expr, $check:expr, |$m:ident, $vr:ident, $x:ident| $set:expr) => {
-        $(#[$doc])*
-        ///
-        /// # Safety
-        /// See the module docs.
-        pub unsafe extern "C" fn $fn<M: Model>(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *const $ty,
-        ) -> fmi2Status {
-            // SAFETY: forwarded contract.
-            unsafe {
-                guard::<M>(c, $fname, state::SET, |inst| {
-                    inst.trace(format_args!(concat!($fname, "(nvr={})"), nvr));
-                    let Some(vrs) = slice(vr, nvr) else {
-                        return inst.fail(format_args!(concat!($fname, ": vr[] is NULL but nvr = {}"), nvr));
-                    };
-                    let Some(vals) = slice(value, nvr) else {
-                        return inst.fail(format_args!(concat!($fname, ": value[] is NULL but nvr = {}"), nvr));
-                    };
-                    if let Err(e) = check_all(inst, vrs, vals, $base, $check) {
-                        return inst.fail(format_args!(concat!($fname, ": {}; nothing was set"), e));
-                    }
-                    for (&$vr, &$x) in vrs.iter().zip(vals) {
-                        let $m = &mut inst.model;
-                        if let Err(e) = $set {
-                            return inst.fail(format_args!(concat!($fname, ": {}"), e));
-                        }
-                    }
-                    if nvr > 0 {
-                        inst.core.dirty = true;
-                    }
-                    fmi2OK
-                })
+/// fmi2SetReal/Integer/Boolean in two passes: every reference, causality and value is checked
+/// before anything is stored, so a rejected call stores nothing. Rejects unknown and wrong-type
+/// references, outputs and constants, fixed parameters after initialization, non-finite values
+/// and values outside [min, max] or the enumeration's items.
+///
+/// # Safety
+/// See the module docs.
+unsafe fn set_values<M: Model, K: Channel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const K::C,
+) -> fmi2Status {
+    let fname = K::SET;
+    // SAFETY: forwarded contract.
+    unsafe {
+        guard::<M>(c, fname, state::SET, |inst| {
+            inst.trace(format_args!("{fname}(nvr={nvr})"));
+            let Some(vrs) = slice(vr, nvr) else {
+                return inst.fail(format_args!("{fname}: vr[] is NULL but nvr = {nvr}"));
+            };
+            let Some(vals) = slice(value, nvr) else {
+                return inst.fail(format_args!("{fname}: value[] is NULL but nvr = {nvr}"));
+            };
+            for (&r, &x) in vrs.iter().zip(vals) {
+                let checked = lookup::<M>(r, K::BASE).and_then(|v| {
+                    check_settable(v, inst.core.state)?;
+                    K::check(v, x)
+                });
+                if let Err(e) = checked {
+                    return inst.fail(format_args!("{fname}: {e}; nothing was set"));
+                }
             }
-        }
-    };
+            for (&r, &x) in vrs.iter().zip(vals) {
+                let stored = lookup::<M>(r, K::BASE).and_then(|v| K::set(v, &mut inst.model, x));
+                if let Err(e) = stored {
+                    return inst.fail(format_args!("{fname}: {e}"));
+                }
+            }
+            if nvr > 0 {
+                inst.core.dirty = true;
+            }
+            fmi2OK
+        })
+    }
 }
 
-setter!(
-    /// `fmi2SetReal`: rejects unknown/wrong-type references, outputs and constants, fixed
-    /// parameters after initialization, non-finite values and values outside [min, max].
-    set_real, "fmi2SetReal", fmi2Real, BaseType::Real, check_real, |m, vr, x| m.set_real(vr, x)
-);
-setter!(
-    /// `fmi2SetInteger` (also Enumerations: only declared items are accepted).
-    set_integer, "fmi2SetInteger", fmi2Integer, BaseType::Integer, check_integer::<M>, |m, vr, x| m.set_integer(vr, x)
-);
-setter!(
-    /// `fmi2SetBoolean`: only fmi2True (1) and fmi2False (0) are accepted.
-    set_boolean, "fmi2SetBoolean", fmi2Boolean, BaseType::Boolean, |v, x| check_boolean(v, x).map(|_| ()),
-    |m, vr, x| m.set_boolean(vr, x == fmi2True)
-);
+/// `fmi2SetReal`.
+///
+/// # Safety
+/// See the module docs.
+pub unsafe extern "C" fn set_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { set_values::<M, RealChannel>(c, vr, nvr, value) }
+}
+
+/// `fmi2SetInteger` (also Enumerations).
+///
+/// # Safety
+/// See the module docs.
+pub unsafe extern "C" fn set_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { set_values::<M, IntegerChannel>(c, vr, nvr, value) }
+}
+
+/// `fmi2SetBoolean`.
+///
+/// # Safety
+/// See the module docs.
+pub unsafe extern "C" fn set_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { set_values::<M, BooleanChannel>(c, vr, nvr, value) }
+}
 
 /// `fmi2SetString`: these models have no String variable, so any reference is an error.
 ///
@@ -1111,281 +1234,53 @@ status_fn!(
     get_string_status, "fmi2GetStringStatus", fmi2String, |inst, kind, _value| status_discard(inst, "fmi2GetStringStatus", kind)
 );
 
-/// Defines the `#[no_mangle]` fmi2 symbols of a Co-Simulation FMU for one model type, each
-/// forwarding to the generic function of [`crate::fmi2::abi`]. Invoke once per shared library:
-/// `eha::export_fmi2!(eha::fmu::EhaController);`
+/// Defines the `#[no_mangle]` fmi2 symbols of a Co-Simulation FMU for one model type, each a
+/// one-line shim forwarding to the generic function of the same name in [`crate::fmi2::abi`].
+/// Invoke once per shared library: `eha::export_fmi2!(eha::fmu::EhaController);`
 #[macro_export]
+#[rustfmt::skip]
 macro_rules! export_fmi2 {
     ($model:ty) => {
         const _: () = {
             use ::std::ffi::c_char;
             use $crate::fmi2::abi as a;
             use $crate::fmi2::types::*;
+            type Vr = *const fmi2ValueReference;
 
-            #[no_mangle]
-            pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-                a::get_types_platform()
-            }
-            #[no_mangle]
-            pub extern "C" fn fmi2GetVersion() -> *const c_char {
-                a::get_version()
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(
-                c: fmi2Component,
-                on: fmi2Boolean,
-                n: usize,
-                cats: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { a::set_debug_logging::<$model>(c, on, n, cats) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2Instantiate(
-                name: fmi2String,
-                ty: fmi2Type,
-                guid: fmi2String,
-                res: fmi2String,
-                f: *const fmi2CallbackFunctions,
-                visible: fmi2Boolean,
-                on: fmi2Boolean,
-            ) -> fmi2Component {
-                unsafe { a::instantiate::<$model>(name, ty, guid, res, f, visible, on) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-                unsafe { a::free_instance::<$model>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetupExperiment(
-                c: fmi2Component,
-                td: fmi2Boolean,
-                tol: fmi2Real,
-                t0: fmi2Real,
-                sd: fmi2Boolean,
-                t1: fmi2Real,
-            ) -> fmi2Status {
-                unsafe { a::setup_experiment::<$model>(c, td, tol, t0, sd, t1) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { a::enter_initialization_mode::<$model>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { a::exit_initialization_mode::<$model>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                unsafe { a::terminate::<$model>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                unsafe { a::reset::<$model>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { a::get_real::<$model>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { a::get_integer::<$model>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { a::get_boolean::<$model>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe { a::get_string::<$model>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe { a::set_real::<$model>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { a::set_integer::<$model>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { a::set_boolean::<$model>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { a::set_string::<$model>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetFMUstate(
-                c: fmi2Component,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { a::get_fmu_state::<$model>(c, s) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetFMUstate(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { a::set_fmu_state::<$model>(c, s) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(
-                c: fmi2Component,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { a::free_fmu_state::<$model>(c, s) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-                size: *mut usize,
-            ) -> fmi2Status {
-                unsafe { a::serialized_fmu_state_size::<$model>(c, s, size) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-                b: *mut fmi2Byte,
-                size: usize,
-            ) -> fmi2Status {
-                unsafe { a::serialize_fmu_state::<$model>(c, s, b, size) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
-                c: fmi2Component,
-                b: *const fmi2Byte,
-                size: usize,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { a::de_serialize_fmu_state::<$model>(c, b, size, s) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-                c: fmi2Component,
-                u: *const fmi2ValueReference,
-                nu: usize,
-                k: *const fmi2ValueReference,
-                nk: usize,
-                dk: *const fmi2Real,
-                du: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { a::get_directional_derivative::<$model>(c, u, nu, k, nk, dk, du) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                o: *const fmi2Integer,
-                v: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe { a::set_real_input_derivatives::<$model>(c, vr, n, o, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                o: *const fmi2Integer,
-                v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { a::get_real_output_derivatives::<$model>(c, vr, n, o, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2DoStep(
-                c: fmi2Component,
-                t: fmi2Real,
-                h: fmi2Real,
-                ns: fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { a::do_step::<$model>(c, t, h, ns) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                unsafe { a::cancel_step::<$model>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStatus(
-                c: fmi2Component,
-                s: fmi2StatusKind,
-                v: *mut fmi2Status,
-            ) -> fmi2Status {
-                unsafe { a::get_status::<$model>(c, s, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealStatus(
-                c: fmi2Component,
-                s: fmi2StatusKind,
-                v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { a::get_real_status::<$model>(c, s, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(
-                c: fmi2Component,
-                s: fmi2StatusKind,
-                v: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { a::get_integer_status::<$model>(c, s, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(
-                c: fmi2Component,
-                s: fmi2StatusKind,
-                v: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { a::get_boolean_status::<$model>(c, s, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStringStatus(
-                c: fmi2Component,
-                s: fmi2StatusKind,
-                v: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe { a::get_string_status::<$model>(c, s, v) }
-            }
+            #[no_mangle] pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char { a::get_types_platform() }
+            #[no_mangle] pub extern "C" fn fmi2GetVersion() -> *const c_char { a::get_version() }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status { unsafe { a::set_debug_logging::<$model>(c, on, n, cats) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: fmi2Type, guid: fmi2String, res: fmi2String, f: *const fmi2CallbackFunctions, visible: fmi2Boolean, on: fmi2Boolean) -> fmi2Component { unsafe { a::instantiate::<$model>(name, ty, guid, res, f, visible, on) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) { unsafe { a::free_instance::<$model>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, td: fmi2Boolean, tol: fmi2Real, t0: fmi2Real, sd: fmi2Boolean, t1: fmi2Real) -> fmi2Status { unsafe { a::setup_experiment::<$model>(c, td, tol, t0, sd, t1) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { a::enter_initialization_mode::<$model>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { a::exit_initialization_mode::<$model>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status { unsafe { a::terminate::<$model>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status { unsafe { a::reset::<$model>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: Vr, n: usize, v: *mut fmi2Real) -> fmi2Status { unsafe { a::get_real::<$model>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: Vr, n: usize, v: *mut fmi2Integer) -> fmi2Status { unsafe { a::get_integer::<$model>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: Vr, n: usize, v: *mut fmi2Boolean) -> fmi2Status { unsafe { a::get_boolean::<$model>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: Vr, n: usize, v: *mut fmi2String) -> fmi2Status { unsafe { a::get_string::<$model>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: Vr, n: usize, v: *const fmi2Real) -> fmi2Status { unsafe { a::set_real::<$model>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: Vr, n: usize, v: *const fmi2Integer) -> fmi2Status { unsafe { a::set_integer::<$model>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: Vr, n: usize, v: *const fmi2Boolean) -> fmi2Status { unsafe { a::set_boolean::<$model>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: Vr, n: usize, v: *const fmi2String) -> fmi2Status { unsafe { a::set_string::<$model>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { a::get_fmu_state::<$model>(c, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status { unsafe { a::set_fmu_state::<$model>(c, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { a::free_fmu_state::<$model>(c, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status { unsafe { a::serialized_fmu_state_size::<$model>(c, s, size) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status { unsafe { a::serialize_fmu_state::<$model>(c, s, b, size) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { a::de_serialize_fmu_state::<$model>(c, b, size, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, u: Vr, nu: usize, k: Vr, nk: usize, dk: *const fmi2Real, du: *mut fmi2Real) -> fmi2Status { unsafe { a::get_directional_derivative::<$model>(c, u, nu, k, nk, dk, du) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, vr: Vr, n: usize, o: *const fmi2Integer, v: *const fmi2Real) -> fmi2Status { unsafe { a::set_real_input_derivatives::<$model>(c, vr, n, o, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, vr: Vr, n: usize, o: *const fmi2Integer, v: *mut fmi2Real) -> fmi2Status { unsafe { a::get_real_output_derivatives::<$model>(c, vr, n, o, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, ns: fmi2Boolean) -> fmi2Status { unsafe { a::do_step::<$model>(c, t, h, ns) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status { unsafe { a::cancel_step::<$model>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status { unsafe { a::get_status::<$model>(c, s, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status { unsafe { a::get_real_status::<$model>(c, s, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, s: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status { unsafe { a::get_integer_status::<$model>(c, s, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status { unsafe { a::get_boolean_status::<$model>(c, s, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status { unsafe { a::get_string_status::<$model>(c, s, v) } }
         };
     };
 }

@@ -112,8 +112,8 @@ impl<M: Model> Instance<M> {
 // test with the message formatting out of line (cold), which keeps the per-value cost of a
 // legal call to a few instructions.
 #[inline]
-pub fn lookup<M: Model>(vr: u32, base: BaseType) -> Result<&'static Variable, String> {
-    match M::variables().get(vr as usize) {
+pub fn lookup<M: Model>(vr: u32, base: BaseType) -> Result<&'static Variable<M>, String> {
+    match M::variables().by_vr(vr) {
         Some(v) if v.ty.base() == base => Ok(v),
         found => Err(lookup_error(vr, found, base)),
     }
@@ -121,7 +121,7 @@ pub fn lookup<M: Model>(vr: u32, base: BaseType) -> Result<&'static Variable, St
 
 #[cold]
 #[inline(never)]
-fn lookup_error(vr: u32, found: Option<&Variable>, base: BaseType) -> String {
+fn lookup_error<M>(vr: u32, found: Option<&Variable<M>>, base: BaseType) -> String {
     match found {
         None => format!("unknown value reference {vr}"),
         Some(v) => format!(
@@ -135,7 +135,7 @@ fn lookup_error(vr: u32, found: Option<&Variable>, base: BaseType) -> String {
 
 /// Checks that `v` may be set in `state` (FMI 2.0 §4.2.4 table, footnotes on fmi2SetXXX).
 #[inline]
-pub fn check_settable(v: &Variable, state: State) -> Result<(), String> {
+pub fn check_settable<M>(v: &Variable<M>, state: State) -> Result<(), String> {
     // Fast path, the communication-step traffic: a (non-constant) input in a state that admits
     // inputs. Everything else takes the full table below, with identical answers.
     if v.causality == Causality::Input
@@ -151,7 +151,7 @@ pub fn check_settable(v: &Variable, state: State) -> Result<(), String> {
 }
 
 #[inline(never)]
-fn check_settable_table(v: &Variable, state: State) -> Result<(), String> {
+fn check_settable_table<M>(v: &Variable<M>, state: State) -> Result<(), String> {
     let what = match (v.causality, v.variability) {
         (_, Variability::Constant) => Some("a constant"),
         (Causality::Output, _) => Some("an output"),
@@ -186,7 +186,7 @@ fn check_settable_table(v: &Variable, state: State) -> Result<(), String> {
 
 /// Checks a Real value against the table: finite, within [min, max].
 #[inline]
-pub fn check_real(v: &Variable, x: f64) -> Result<(), String> {
+pub fn check_real<M>(v: &Variable<M>, x: f64) -> Result<(), String> {
     if let VarType::Real { min, max, .. } = v.ty {
         if x.is_finite() && !min.is_some_and(|lo| x < lo) && !max.is_some_and(|hi| x > hi) {
             return Ok(());
@@ -197,7 +197,7 @@ pub fn check_real(v: &Variable, x: f64) -> Result<(), String> {
 
 #[cold]
 #[inline(never)]
-fn real_error(v: &Variable, x: f64) -> Result<(), String> {
+fn real_error<M>(v: &Variable<M>, x: f64) -> Result<(), String> {
     let VarType::Real { unit, min, max, .. } = v.ty else {
         return Err(format!("'{}' is not Real", v.name));
     };
@@ -220,7 +220,7 @@ fn real_error(v: &Variable, x: f64) -> Result<(), String> {
 }
 
 /// Checks an Integer/Enumeration value against the table.
-pub fn check_integer<M: Model>(v: &Variable, x: i32) -> Result<(), String> {
+pub fn check_integer<M: Model>(v: &Variable<M>, x: i32) -> Result<(), String> {
     match v.ty {
         VarType::Integer { min, max } => {
             if min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi) {
@@ -262,7 +262,7 @@ pub fn check_integer<M: Model>(v: &Variable, x: i32) -> Result<(), String> {
 }
 
 /// Checks an fmi2Boolean value: exactly fmi2True or fmi2False.
-pub fn check_boolean(v: &Variable, x: fmi2Boolean) -> Result<bool, String> {
+pub fn check_boolean<M>(v: &Variable<M>, x: fmi2Boolean) -> Result<bool, String> {
     match x {
         fmi2True => Ok(true),
         fmi2False => Ok(false),

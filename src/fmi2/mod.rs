@@ -1,7 +1,9 @@
 //! A model-agnostic FMI 2.0 Co-Simulation layer.
 //!
 //! * [`types`] — the C types of the standard's headers, declared in the crate (no bindgen).
-//! * [`model`] — the [`Model`] trait a model implements: a static variable table plus behaviour.
+//! * [`model`] — the [`Model`] trait a model implements: a static [`VariableTable`] (each
+//!   [`Variable`] with its explicit value reference and its [`Access`]or into the model) plus
+//!   behaviour.
 //! * [`abi`] — one generic `extern "C"` function per fmi2 function and the [`crate::export_fmi2!`]
 //!   macro that exports them for one model. All argument checks, the state machine
 //!   ([`state`]), logging ([`log`]) and FMU states ([`serialize`]) live here, so a model never
@@ -23,7 +25,8 @@ pub mod units;
 pub mod xml;
 
 pub use model::{
-    BaseType, Causality, DefaultExperiment, Dependencies, EnumItem, Initial, Model, ModelInfo,
-    TypeDefinition, VarType, Variability, Variable,
+    positions, positions_len, Access, BaseType, Causality, DefaultExperiment, Dependencies,
+    EnumItem, Initial, Model, ModelInfo, TypeDefinition, VarType, Variability, Variable,
+    VariableTable,
 };
 pub use xml::{guid, model_description_xml};

@@ -173,17 +173,86 @@ impl BaseType {
 pub enum Dependencies {
     /// On every input (the XML omits the attribute, its meaning in FMI 2.0).
     AllInputs,
-    /// On exactly these value references (empty: on none, e.g. outputs of integrator states).
-    Only(&'static [u32]),
+    /// On exactly the inputs of these names (empty: on none, e.g. outputs of integrator states).
+    Only(&'static [&'static str]),
 }
 
-/// One scalar variable of the table. The value reference is the variable's index in the table
-/// (unique across types), which makes every lookup O(1) and allocation-free.
-#[derive(Clone, Copy, Debug)]
-pub struct Variable {
+/// Stores an Integer or Enumeration value; `Err` is a model-specific rejection.
+pub type IntegerSetter<M> = fn(&mut M, i32) -> Result<(), String>;
+
+/// How the layer reads and writes one variable of model `M`: plain function pointers into the
+/// model (no allocation, one indirect call). A variable without a setter cannot be set (outputs,
+/// calculated parameters); the layer has already checked type, causality, state machine,
+/// finiteness and range when a setter runs.
+pub enum Access<M: 'static> {
+    /// A Real field of the model.
+    Real {
+        /// Reads the value.
+        get: fn(&M) -> f64,
+        /// Stores a validated value.
+        set: Option<fn(&mut M, f64)>,
+    },
+    /// Entry `index` of a catalogue of Real parameters: one pair of functions serves the whole
+    /// catalogue (e.g. `|m, i| (CATALOGUE[i].get)(&m.config)`).
+    RealAt {
+        /// Position in the catalogue.
+        index: usize,
+        /// Reads entry `index`.
+        get: fn(&M, usize) -> f64,
+        /// Stores a validated value into entry `index`.
+        set: Option<fn(&mut M, usize, f64)>,
+    },
+    /// An Integer or Enumeration field.
+    Integer {
+        /// Reads the value.
+        get: fn(&M) -> i32,
+        /// Stores a validated value (an Enumeration's value is one of its items); `Err` is a
+        /// model-specific rejection.
+        set: Option<IntegerSetter<M>>,
+    },
+    /// A Boolean field.
+    Boolean {
+        /// Reads the value.
+        get: fn(&M) -> bool,
+        /// Stores the value.
+        set: Option<fn(&mut M, bool)>,
+    },
+}
+
+impl<M> Clone for Access<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M> Copy for Access<M> {}
+
+impl<M> Access<M> {
+    /// The FMI channel the accessor serves.
+    pub const fn base(&self) -> BaseType {
+        match self {
+            Access::Real { .. } | Access::RealAt { .. } => BaseType::Real,
+            Access::Integer { .. } => BaseType::Integer,
+            Access::Boolean { .. } => BaseType::Boolean,
+        }
+    }
+
+    /// Whether the accessor can store a value.
+    pub const fn settable(&self) -> bool {
+        match self {
+            Access::Real { set, .. } => set.is_some(),
+            Access::RealAt { set, .. } => set.is_some(),
+            Access::Boolean { set, .. } => set.is_some(),
+            Access::Integer { set, .. } => set.is_some(),
+        }
+    }
+}
+
+/// One scalar variable of a model: its modelDescription entry and its accessor into the model.
+pub struct Variable<M: 'static> {
     /// Name at the FMU interface (a public contract).
     pub name: &'static str,
-    /// Value reference (== index in [`Model::variables`]).
+    /// Value reference: explicit and stable (a public contract, recorded in
+    /// `modelDescription/<modelIdentifier>.vrs`), unique within the model.
     pub vr: u32,
     /// Type and its attributes.
     pub ty: VarType,
@@ -197,14 +266,297 @@ pub struct Variable {
     pub description: &'static str,
     /// Outputs only: direct dependencies on inputs in ModelStructure/Outputs.
     pub dependencies: Dependencies,
+    /// How the layer reads and writes the value.
+    pub access: Access<M>,
 }
 
-impl Variable {
+impl<M> Clone for Variable<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M> Copy for Variable<M> {}
+
+impl<M> std::fmt::Debug for Variable<M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Variable")
+            .field("name", &self.name)
+            .field("vr", &self.vr)
+            .field("ty", &self.ty)
+            .field("causality", &self.causality)
+            .field("variability", &self.variability)
+            .field("initial", &self.initial)
+            .field("dependencies", &self.dependencies)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<M> Variable<M> {
+    /// A continuous Real input (no `initial`; its start value is the model's).
+    pub const fn input(
+        vr: u32,
+        name: &'static str,
+        ty: VarType,
+        description: &'static str,
+        get: fn(&M) -> f64,
+        set: fn(&mut M, f64),
+    ) -> Self {
+        Variable {
+            name,
+            vr,
+            ty,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            description,
+            dependencies: Dependencies::AllInputs,
+            access: Access::Real {
+                get,
+                set: Some(set),
+            },
+        }
+    }
+
+    /// A calculated Real output.
+    pub const fn output(
+        vr: u32,
+        name: &'static str,
+        ty: VarType,
+        variability: Variability,
+        description: &'static str,
+        dependencies: Dependencies,
+        get: fn(&M) -> f64,
+    ) -> Self {
+        Variable {
+            name,
+            vr,
+            ty,
+            causality: Causality::Output,
+            variability,
+            initial: Some(Initial::Calculated),
+            description,
+            dependencies,
+            access: Access::Real { get, set: None },
+        }
+    }
+
+    /// A fixed parameter of any type (`access` must match `ty`).
+    pub const fn parameter(
+        vr: u32,
+        name: &'static str,
+        ty: VarType,
+        description: &'static str,
+        access: Access<M>,
+    ) -> Self {
+        Variable {
+            name,
+            vr,
+            ty,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            description,
+            dependencies: Dependencies::AllInputs,
+            access,
+        }
+    }
+
     /// Whether the XML carries a start value (and the start value matters).
     pub fn has_start(&self) -> bool {
         self.causality == Causality::Input
             || matches!(self.initial, Some(Initial::Exact | Initial::Approx))
     }
+
+    /// The value of a Real variable in `m` (NaN for a variable of another type: the layer
+    /// checks the type first).
+    #[inline]
+    pub fn get_real(&self, m: &M) -> f64 {
+        match self.access {
+            Access::Real { get, .. } => get(m),
+            Access::RealAt { index, get, .. } => get(m, index),
+            _ => f64::NAN,
+        }
+    }
+
+    /// Stores a (validated) Real value; `Err` if the variable is not a settable Real.
+    #[inline]
+    pub fn set_real(&self, m: &mut M, x: f64) -> Result<(), String> {
+        match self.access {
+            Access::Real { set: Some(set), .. } => set(m, x),
+            Access::RealAt {
+                index,
+                set: Some(set),
+                ..
+            } => set(m, index, x),
+            _ => return Err(self.not_settable("Real")),
+        }
+        Ok(())
+    }
+
+    /// The value of an Integer or Enumeration variable (0 for another type).
+    #[inline]
+    pub fn get_integer(&self, m: &M) -> i32 {
+        match self.access {
+            Access::Integer { get, .. } => get(m),
+            _ => 0,
+        }
+    }
+
+    /// Stores a (validated) Integer or Enumeration value.
+    pub fn set_integer(&self, m: &mut M, x: i32) -> Result<(), String> {
+        match self.access {
+            Access::Integer { set: Some(set), .. } => set(m, x),
+            _ => Err(self.not_settable("Integer")),
+        }
+    }
+
+    /// The value of a Boolean variable (false for another type).
+    #[inline]
+    pub fn get_boolean(&self, m: &M) -> bool {
+        match self.access {
+            Access::Boolean { get, .. } => get(m),
+            _ => false,
+        }
+    }
+
+    /// Stores a Boolean value.
+    pub fn set_boolean(&self, m: &mut M, x: bool) -> Result<(), String> {
+        match self.access {
+            Access::Boolean { set: Some(set), .. } => {
+                set(m, x);
+                Ok(())
+            }
+            _ => Err(self.not_settable("Boolean")),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_settable(&self, base: &str) -> String {
+        format!(
+            "'{}' (value reference {}) is not a settable {base}",
+            self.name, self.vr
+        )
+    }
+}
+
+/// Marks a value reference without a variable in [`VariableTable`]'s position index.
+const NO_VARIABLE: u16 = u16::MAX;
+
+/// A model's variables in modelDescription order, with an index from value reference to
+/// position, so that a lookup is two loads whatever the numbering. Built from `static` arrays
+/// (no heap, nothing built at first use):
+///
+/// ```text
+/// static VARIABLES: [Variable<MyModel>; 3] = [ Variable::input(0, "u", ...), ... ];
+/// static POSITIONS: [u16; positions_len(&VARIABLES)] = positions(&VARIABLES);
+/// static TABLE: VariableTable<MyModel> = VariableTable::new(&VARIABLES, &POSITIONS);
+/// ```
+///
+/// A value reference used twice is a compile-time error (in [`positions`]).
+pub struct VariableTable<M: 'static> {
+    variables: &'static [Variable<M>],
+    positions: &'static [u16],
+}
+
+impl<M> VariableTable<M> {
+    /// The table of `variables` with the index [`positions`] built from them.
+    pub const fn new(variables: &'static [Variable<M>], positions: &'static [u16]) -> Self {
+        assert!(
+            variables.len() < NO_VARIABLE as usize,
+            "too many variables for a u16 position index"
+        );
+        let mut i = 0;
+        while i < variables.len() {
+            let vr = variables[i].vr as usize;
+            assert!(
+                vr < positions.len() && positions[vr] as usize == i,
+                "the position index was not built from these variables"
+            );
+            i += 1;
+        }
+        VariableTable {
+            variables,
+            positions,
+        }
+    }
+
+    /// The variables in modelDescription order (the XML's `index` is the position + 1).
+    pub fn as_slice(&self) -> &'static [Variable<M>] {
+        self.variables
+    }
+
+    /// Iterates in modelDescription order.
+    pub fn iter(&self) -> std::slice::Iter<'static, Variable<M>> {
+        self.variables.iter()
+    }
+
+    /// Number of variables.
+    pub fn len(&self) -> usize {
+        self.variables.len()
+    }
+
+    /// Whether the model has no variables.
+    pub fn is_empty(&self) -> bool {
+        self.variables.is_empty()
+    }
+
+    /// Position (0-based modelDescription index) of value reference `vr`.
+    #[inline]
+    pub fn position(&self, vr: u32) -> Option<usize> {
+        match self.positions.get(vr as usize) {
+            Some(&p) if p != NO_VARIABLE => Some(p as usize),
+            _ => None,
+        }
+    }
+
+    /// The variable with value reference `vr`.
+    #[inline]
+    pub fn by_vr(&self, vr: u32) -> Option<&'static Variable<M>> {
+        self.position(vr).map(|p| &self.variables[p])
+    }
+
+    /// The variable named `name`.
+    pub fn by_name(&self, name: &str) -> Option<&'static Variable<M>> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+}
+
+impl<M> IntoIterator for &VariableTable<M> {
+    type Item = &'static Variable<M>;
+    type IntoIter = std::slice::Iter<'static, Variable<M>>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.variables.iter()
+    }
+}
+
+/// Length of the position index of `variables`: the largest value reference + 1.
+pub const fn positions_len<M>(variables: &[Variable<M>]) -> usize {
+    let mut len = 0;
+    let mut i = 0;
+    while i < variables.len() {
+        let end = variables[i].vr as usize + 1;
+        if end > len {
+            len = end;
+        }
+        i += 1;
+    }
+    len
+}
+
+/// The position index of `variables` (`N` = [`positions_len`]): entry `vr` is the position of
+/// the variable with value reference `vr`. Panics (at compile time, in a `static`) if a value
+/// reference is used twice.
+pub const fn positions<M, const N: usize>(variables: &[Variable<M>]) -> [u16; N] {
+    let mut index = [NO_VARIABLE; N];
+    let mut i = 0;
+    while i < variables.len() {
+        let vr = variables[i].vr as usize;
+        assert!(index[vr] == NO_VARIABLE, "a value reference is used twice");
+        index[vr] = i as u16;
+        i += 1;
+    }
+    index
 }
 
 /// One item of an Enumeration type.
@@ -292,14 +644,14 @@ impl Default for DefaultExperiment {
 
 /// A model behind the FMI layer. It never sees the FMI handle, pointers or the state machine.
 ///
-/// The layer guarantees that every `set_*` receives a value reference of the right type and
-/// causality, at a legal time, finite and within the table's bounds, and every `get_*` a value
-/// reference of the right type. `do_step` must not allocate on its success path.
+/// The layer reads and writes values through the accessors of [`Model::variables`], and calls a
+/// setter only with a value of the right type and causality, at a legal time, finite and within
+/// the table's bounds. `do_step` must not allocate on its success path.
 pub trait Model: Clone + 'static {
     /// Identity and documentation.
     fn info() -> ModelInfo;
-    /// The variable table; `variables()[i].vr == i`.
-    fn variables() -> &'static [Variable];
+    /// The variable table: every variable with its value reference and accessor.
+    fn variables() -> &'static VariableTable<Self>;
     /// Real SimpleTypes and Enumerations referenced by the table.
     fn type_definitions() -> &'static [TypeDefinition];
     /// DefaultExperiment.
@@ -308,19 +660,6 @@ pub trait Model: Clone + 'static {
     }
     /// A fresh instance holding every start value.
     fn new() -> Self;
-
-    /// Value of a Real variable.
-    fn get_real(&self, vr: u32) -> f64;
-    /// Stores a Real value (already validated by the layer). `Err`: a model-specific rejection.
-    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
-    /// Value of an Integer or Enumeration variable.
-    fn get_integer(&self, vr: u32) -> i32;
-    /// Stores an Integer/Enumeration value (already validated by the layer).
-    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String>;
-    /// Value of a Boolean variable.
-    fn get_boolean(&self, vr: u32) -> bool;
-    /// Stores a Boolean value.
-    fn set_boolean(&mut self, vr: u32, value: bool) -> Result<(), String>;
 
     /// Makes the initial unknowns (outputs, calculated parameters) consistent with the values set
     /// so far, so that they can be read during Initialization Mode.

@@ -89,7 +89,7 @@ impl StateVisitor for StateReader<'_, '_> {
     }
 }
 
-fn settable<M: Model>() -> impl Iterator<Item = &'static super::model::Variable> {
+fn settable<M: Model>() -> impl Iterator<Item = &'static super::model::Variable<M>> {
     M::variables()
         .iter()
         .filter(|v| matches!(v.causality, Causality::Parameter | Causality::Input))
@@ -113,9 +113,9 @@ pub fn serialize<M: Model>(snap: &mut Snapshot<M>, guid: &str) -> Vec<u8> {
     for v in settable::<M>() {
         p.extend_from_slice(&v.vr.to_le_bytes());
         let bits: u64 = match v.ty.base() {
-            BaseType::Real => snap.model.get_real(v.vr).to_bits(),
-            BaseType::Integer => snap.model.get_integer(v.vr) as i64 as u64,
-            _ => snap.model.get_boolean(v.vr) as u64,
+            BaseType::Real => v.get_real(&snap.model).to_bits(),
+            BaseType::Integer => v.get_integer(&snap.model) as i64 as u64,
+            _ => v.get_boolean(&snap.model) as u64,
         };
         p.push(v.ty.base() as u8);
         p.extend_from_slice(&bits.to_le_bytes());
@@ -232,16 +232,16 @@ pub fn deserialize<M: Model>(data: &[u8], guid: &str) -> Result<Snapshot<M>, Str
             BaseType::Real => {
                 let x = f64::from_bits(bits);
                 check_real(v, x)?;
-                model.set_real(vr, x)?;
+                v.set_real(&mut model, x)?;
             }
             BaseType::Integer => {
                 let x = i32::try_from(bits as i64).map_err(|_| bad())?;
                 check_integer::<M>(v, x)?;
-                model.set_integer(vr, x)?;
+                v.set_integer(&mut model, x)?;
             }
             _ => {
                 let x = check_boolean(v, i32::try_from(bits).map_err(|_| bad())?)?;
-                model.set_boolean(vr, x)?;
+                v.set_boolean(&mut model, x)?;
             }
         }
     }

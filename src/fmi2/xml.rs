@@ -88,11 +88,11 @@ pub const LOG_CATEGORIES: [(&str, &str); 6] = [
     ("logAll", "All of the above"),
 ];
 
-fn start_text<M: Model>(m: &M, v: &Variable) -> String {
+fn start_text<M: Model>(m: &M, v: &Variable<M>) -> String {
     match v.ty {
-        VarType::Real { .. } => fmt_real(m.get_real(v.vr)),
-        VarType::Integer { .. } | VarType::Enumeration(_) => m.get_integer(v.vr).to_string(),
-        VarType::Boolean => (if m.get_boolean(v.vr) { "true" } else { "false" }).to_string(),
+        VarType::Real { .. } => fmt_real(v.get_real(m)),
+        VarType::Integer { .. } | VarType::Enumeration(_) => v.get_integer(m).to_string(),
+        VarType::Boolean => (if v.get_boolean(m) { "true" } else { "false" }).to_string(),
     }
 }
 
@@ -139,9 +139,11 @@ fn is_structured_name(name: &str) -> bool {
     })
 }
 
-/// Checks the variable table against the FMI 2.0 rules the XML must satisfy: value reference ==
-/// index, unique legal names, legal causality/variability/initial combinations, declared types
-/// and units, start values finite and within bounds, dependencies naming inputs.
+/// Checks the variable table against the FMI 2.0 rules the XML must satisfy: unique legal names,
+/// legal causality/variability/initial combinations, accessors of the variable's type that can
+/// set exactly the inputs and parameters, declared types and units, start values finite and
+/// within bounds, dependencies naming inputs. (Unique value references are checked when the
+/// table is built.)
 pub fn validate_table<M: Model>() -> Result<(), String> {
     let vars = M::variables();
     let fresh = M::new();
@@ -150,10 +152,25 @@ pub fn validate_table<M: Model>() -> Result<(), String> {
     let mut names = std::collections::BTreeSet::new();
     for (i, v) in vars.iter().enumerate() {
         let n = v.name;
-        if v.vr as usize != i {
+        if vars.position(v.vr) != Some(i) {
             return Err(format!(
-                "variable '{n}' has value reference {} but index {i}",
+                "variable '{n}': value reference {} does not lead back to position {i}",
                 v.vr
+            ));
+        }
+        if v.access.base() != v.ty.base() {
+            return Err(format!(
+                "'{n}': a {} accessor for a {} variable",
+                v.access.base().as_str(),
+                v.ty.base().as_str()
+            ));
+        }
+        let settable = matches!(v.causality, Causality::Parameter | Causality::Input);
+        if v.access.settable() != settable {
+            return Err(format!(
+                "'{n}': a {} has {} setter",
+                v.causality.as_str(),
+                if settable { "no" } else { "a" }
             ));
         }
         if !names.insert(n) {
@@ -218,7 +235,7 @@ pub fn validate_table<M: Model>() -> Result<(), String> {
                     }
                 }
                 if v.has_start() {
-                    let s = fresh.get_real(v.vr);
+                    let s = v.get_real(&fresh);
                     if !s.is_finite()
                         || min.is_some_and(|lo| s < lo)
                         || max.is_some_and(|hi| s > hi)
@@ -231,7 +248,7 @@ pub fn validate_table<M: Model>() -> Result<(), String> {
             }
             VarType::Integer { min, max } => {
                 if v.has_start() {
-                    let s = fresh.get_integer(v.vr);
+                    let s = v.get_integer(&fresh);
                     if min.is_some_and(|lo| s < lo) || max.is_some_and(|hi| s > hi) {
                         return Err(format!("'{n}': start value {s} outside its bounds"));
                     }
@@ -245,7 +262,7 @@ pub fn validate_table<M: Model>() -> Result<(), String> {
                 let Some(items) = items else {
                     return Err(format!("'{n}': undeclared Enumeration type '{t}'"));
                 };
-                if v.has_start() && !items.iter().any(|it| it.value == fresh.get_integer(v.vr)) {
+                if v.has_start() && !items.iter().any(|it| it.value == v.get_integer(&fresh)) {
                     return Err(format!("'{n}': start value is not an item of '{t}'"));
                 }
             }
@@ -253,8 +270,8 @@ pub fn validate_table<M: Model>() -> Result<(), String> {
         }
         if let Dependencies::Only(deps) = v.dependencies {
             for &d in deps {
-                if vars.get(d as usize).is_none_or(|x| x.causality != C::Input) {
-                    return Err(format!("'{n}': dependency {d} is not an input"));
+                if vars.by_name(d).is_none_or(|x| x.causality != C::Input) {
+                    return Err(format!("'{n}': dependency '{d}' is not an input"));
                 }
             }
         }
@@ -427,25 +444,32 @@ pub fn model_description_with_guid<M: Model>(guid: &str) -> Result<String, Strin
         x.push_str("    </ScalarVariable>\n");
     }
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
-    let outputs: Vec<&Variable> = vars
+    // ModelStructure refers to variables by index: position in ModelVariables + 1.
+    let index = |name: &str| {
+        vars.by_name(name)
+            .and_then(|v| vars.position(v.vr))
+            .map(|p| p + 1)
+    };
+    let outputs: Vec<(usize, &Variable<M>)> = vars
         .iter()
-        .filter(|v| v.causality == Causality::Output)
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, v)| (i + 1, v))
         .collect();
     if !outputs.is_empty() {
         x.push_str("    <Outputs>\n");
-        for v in &outputs {
+        for (i, v) in &outputs {
             match v.dependencies {
                 Dependencies::AllInputs => {
-                    let _ = writeln!(x, "      <Unknown index=\"{}\"/>", v.vr + 1);
+                    let _ = writeln!(x, "      <Unknown index=\"{i}\"/>");
                 }
                 Dependencies::Only(deps) => {
-                    let mut idx: Vec<u32> = deps.iter().map(|d| d + 1).collect();
+                    let mut idx: Vec<usize> = deps.iter().filter_map(|d| index(d)).collect();
                     idx.sort_unstable();
                     let list: Vec<String> = idx.iter().map(|i| i.to_string()).collect();
                     let _ = writeln!(
                         x,
-                        "      <Unknown index=\"{}\" dependencies=\"{}\"/>",
-                        v.vr + 1,
+                        "      <Unknown index=\"{i}\" dependencies=\"{}\"/>",
                         list.join(" ")
                     );
                 }
@@ -456,18 +480,20 @@ pub fn model_description_with_guid<M: Model>(guid: &str) -> Result<String, Strin
     // FMI 2.0 §2.2.8: InitialUnknowns are exactly the outputs with initial="approx" or
     // "calculated" and all calculated parameters (no continuous states in Co-Simulation),
     // ordered by index. Their dependencies are not stated, which means "on all knowns".
-    let initial_unknowns: Vec<&Variable> = vars
+    let initial_unknowns: Vec<usize> = vars
         .iter()
-        .filter(|v| {
+        .enumerate()
+        .filter(|(_, v)| {
             (v.causality == Causality::Output
                 && matches!(v.initial, Some(Initial::Approx | Initial::Calculated)))
                 || v.causality == Causality::CalculatedParameter
         })
+        .map(|(i, _)| i + 1)
         .collect();
     if !initial_unknowns.is_empty() {
         x.push_str("    <InitialUnknowns>\n");
-        for v in initial_unknowns {
-            let _ = writeln!(x, "      <Unknown index=\"{}\"/>", v.vr + 1);
+        for i in initial_unknowns {
+            let _ = writeln!(x, "      <Unknown index=\"{i}\"/>");
         }
         x.push_str("    </InitialUnknowns>\n");
     }

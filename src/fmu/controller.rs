@@ -14,52 +14,22 @@
 //! Gains that violate Theorem 2's sufficient conditions are reported as fmi2Warning (logged) by
 //! fmi2ExitInitializationMode; an unusable configuration is an fmi2Error.
 
-use super::table::{Table, REAL_TYPES};
+use super::table::{enumeration, input, output, with_catalogue, with_real_types};
 use crate::control::{
     AnyController, ControlOutput, Controller, ControllerConfig, ControllerKind, DerivativeMethod,
     Preset, ReferenceSource, VelocitySource,
 };
 use crate::fmi2::{
-    Dependencies, EnumItem, Model, ModelInfo, TypeDefinition, VarType, Variability, Variable,
+    positions, positions_len, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
+    Variability, Variable, VariableTable,
 };
 use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
-use std::sync::OnceLock;
-
-/// Value references of the inputs, outputs and Enumeration parameters (assigned in this order).
-pub mod vr {
-    /// First input: y1 y2 v1 v2 pL1 pL2 xv1 xv2 y1_ref y2_ref y1_ref_der y2_ref_der y1_ref_der2 y2_ref_der2.
-    pub const Y1: u32 = 0;
-    /// y2 (m).
-    pub const Y2: u32 = 1;
-    /// y1_ref (m).
-    pub const Y1_REF: u32 = 8;
-    /// y2_ref (m).
-    pub const Y2_REF: u32 = 9;
-    /// Number of inputs.
-    pub const N_INPUTS: u32 = 14;
-    /// u1 (V); outputs: u1 u2 d1_hat d2_hat e1 e2.
-    pub const U1: u32 = 14;
-    /// Number of outputs.
-    pub const N_OUTPUTS: u32 = 6;
-    /// `controller` Enumeration.
-    pub const CONTROLLER: u32 = 20;
-    /// `preset` Enumeration.
-    pub const PRESET: u32 = 21;
-    /// `reference_source` Enumeration.
-    pub const REFERENCE_SOURCE: u32 = 22;
-    /// `derivative_method` Enumeration.
-    pub const DERIVATIVE_METHOD: u32 = 23;
-    /// `velocity_source` Enumeration.
-    pub const VELOCITY_SOURCE: u32 = 24;
-    /// First Real parameter (the order of `ControllerConfig::parameters()`).
-    pub const FIRST_PARAM: u32 = 25;
-}
 
 macro_rules! items {
     ($($name:literal = $v:literal : $d:literal),+ $(,)?) => { &[$(EnumItem { name: $name, value: $v, description: $d }),+] };
 }
 
-static ENUMS: [TypeDefinition; 5] = [
+const ENUMERATIONS: [TypeDefinition; 5] = [
     TypeDefinition::Enumeration {
         name: "ControllerKind",
         description: "control law",
@@ -104,60 +74,70 @@ static ENUMS: [TypeDefinition; 5] = [
     },
 ];
 
-fn types() -> &'static [TypeDefinition] {
-    static T: OnceLock<Vec<TypeDefinition>> = OnceLock::new();
-    T.get_or_init(|| REAL_TYPES.iter().chain(ENUMS.iter()).copied().collect())
-}
+static TYPES: [TypeDefinition; 12] = with_real_types(ENUMERATIONS);
 
-const E1_DEPS: &[u32] = &[vr::Y1, vr::Y1_REF];
-const E2_DEPS: &[u32] = &[vr::Y2, vr::Y2_REF];
+const D: Variability = Variability::Discrete;
+const ALL: Dependencies = Dependencies::AllInputs;
 
-fn table() -> &'static [Variable] {
-    static T: OnceLock<Vec<Variable>> = OnceLock::new();
-    T.get_or_init(|| {
-        let mut t = Table::default();
-        t.input("y1", "m", "Measured position of cylinder 1 from mid-stroke (m)");
-        t.input("y2", "m", "Measured position of cylinder 2 from mid-stroke (m)");
-        t.input("v1", "m/s", "Measured velocity of cylinder 1 (m/s); ignored with velocity_source = estimated");
-        t.input("v2", "m/s", "Measured velocity of cylinder 2 (m/s); ignored with velocity_source = estimated");
-        t.input("pL1", "Pa", "Load pressure of actuator 1 (Pa)");
-        t.input("pL2", "Pa", "Load pressure of actuator 2 (Pa)");
-        t.input("xv1", "m", "Servo-valve spool position of actuator 1 (m)");
-        t.input("xv2", "m", "Servo-valve spool position of actuator 2 (m)");
-        t.input("y1_ref", "m", "Demanded position of cylinder 1 (m)");
-        t.input("y2_ref", "m", "Demanded position of cylinder 2 (m)");
-        t.input("y1_ref_der", "m/s", "Demanded velocity of cylinder 1 (m/s); used with reference_source = inputs");
-        t.input("y2_ref_der", "m/s", "Demanded velocity of cylinder 2 (m/s); used with reference_source = inputs");
-        t.input("y1_ref_der2", "m/s2", "Demanded acceleration of cylinder 1 (m/s2); used with reference_source = inputs");
-        t.input("y2_ref_der2", "m/s2", "Demanded acceleration of cylinder 2 (m/s2); used with reference_source = inputs");
-        let d = Variability::Discrete;
-        let all = Dependencies::AllInputs;
-        t.output("u1", "V", d, "Valve voltage of actuator 1 to hold over [t, t+h], saturated at +-u_max (V)", all);
-        t.output("u2", "V", d, "Valve voltage of actuator 2 to hold over [t, t+h], saturated at +-u_max (V)", all);
-        t.output("d1_hat", "m/s2", d, "Disturbance estimate FL1/m1 at the last sample (m/s2); zero for robust_hinf", all);
-        t.output("d2_hat", "m/s2", d, "Disturbance estimate FL2/m2 at the last sample (m/s2); zero for robust_hinf", all);
-        t.output("e1", "m", d, "Tracking error y1 - y1_ref at the last sample (m)", Dependencies::Only(E1_DEPS));
-        t.output("e2", "m", d, "Tracking error y2 - y2_ref at the last sample (m)", Dependencies::Only(E2_DEPS));
-        t.parameter("controller", VarType::Enumeration("ControllerKind"), "Control law: 1 cdob_backstepping, 2 hdob_backstepping, 3 flatness_pidob, 4 robust_hinf");
-        t.parameter("preset", VarType::Enumeration("Preset"), "Gain set: 1 coupled_arm (default), 2 paper; explicitly set gains override the preset's values");
-        t.parameter("reference_source", VarType::Enumeration("ReferenceSource"), "Demand derivatives: 1 inputs, 2 filtered from y_ref");
-        t.parameter("derivative_method", VarType::Enumeration("DerivativeMethod"), "Virtual-control derivatives: 1 difference, 2 dsc");
-        t.parameter("velocity_source", VarType::Enumeration("VelocitySource"), "Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions and load pressures");
-        t.params(ControllerConfig::parameters());
-        t.vars
-    })
-}
+/// The controller's own variables, each with its explicit value reference (below
+/// [`super::table::PARAMETER_VR_BASE`]; a new variable takes the next free one).
+#[rustfmt::skip]
+const OWN: [Variable<EhaController>; 25] = [
+    input(0, "y1", "m", "Measured position of cylinder 1 from mid-stroke (m)", |m| m.meas.position[0], |m, x| m.meas.position[0] = x),
+    input(1, "y2", "m", "Measured position of cylinder 2 from mid-stroke (m)", |m| m.meas.position[1], |m, x| m.meas.position[1] = x),
+    input(2, "v1", "m/s", "Measured velocity of cylinder 1 (m/s); ignored with velocity_source = estimated", |m| m.meas.velocity[0], |m, x| m.meas.velocity[0] = x),
+    input(3, "v2", "m/s", "Measured velocity of cylinder 2 (m/s); ignored with velocity_source = estimated", |m| m.meas.velocity[1], |m, x| m.meas.velocity[1] = x),
+    input(4, "pL1", "Pa", "Load pressure of actuator 1 (Pa)", |m| m.meas.load_pressure[0], |m, x| m.meas.load_pressure[0] = x),
+    input(5, "pL2", "Pa", "Load pressure of actuator 2 (Pa)", |m| m.meas.load_pressure[1], |m, x| m.meas.load_pressure[1] = x),
+    input(6, "xv1", "m", "Servo-valve spool position of actuator 1 (m)", |m| m.meas.spool_position[0], |m, x| m.meas.spool_position[0] = x),
+    input(7, "xv2", "m", "Servo-valve spool position of actuator 2 (m)", |m| m.meas.spool_position[1], |m, x| m.meas.spool_position[1] = x),
+    input(8, "y1_ref", "m", "Demanded position of cylinder 1 (m)", |m| m.demand.position[0], |m, x| m.demand.position[0] = x),
+    input(9, "y2_ref", "m", "Demanded position of cylinder 2 (m)", |m| m.demand.position[1], |m, x| m.demand.position[1] = x),
+    input(10, "y1_ref_der", "m/s", "Demanded velocity of cylinder 1 (m/s); used with reference_source = inputs", |m| m.demand.velocity[0], |m, x| m.demand.velocity[0] = x),
+    input(11, "y2_ref_der", "m/s", "Demanded velocity of cylinder 2 (m/s); used with reference_source = inputs", |m| m.demand.velocity[1], |m, x| m.demand.velocity[1] = x),
+    input(12, "y1_ref_der2", "m/s2", "Demanded acceleration of cylinder 1 (m/s2); used with reference_source = inputs", |m| m.demand.acceleration[0], |m, x| m.demand.acceleration[0] = x),
+    input(13, "y2_ref_der2", "m/s2", "Demanded acceleration of cylinder 2 (m/s2); used with reference_source = inputs", |m| m.demand.acceleration[1], |m, x| m.demand.acceleration[1] = x),
+    output(14, "u1", "V", D, "Valve voltage of actuator 1 to hold over [t, t+h], saturated at +-u_max (V)", ALL, |m| m.out.voltage[0]),
+    output(15, "u2", "V", D, "Valve voltage of actuator 2 to hold over [t, t+h], saturated at +-u_max (V)", ALL, |m| m.out.voltage[1]),
+    output(16, "d1_hat", "m/s2", D, "Disturbance estimate FL1/m1 at the last sample (m/s2); zero for robust_hinf", ALL, |m| m.out.disturbance_estimate[0]),
+    output(17, "d2_hat", "m/s2", D, "Disturbance estimate FL2/m2 at the last sample (m/s2); zero for robust_hinf", ALL, |m| m.out.disturbance_estimate[1]),
+    output(18, "e1", "m", D, "Tracking error y1 - y1_ref at the last sample (m)", Dependencies::Only(&["y1", "y1_ref"]), |m| m.error[0]),
+    output(19, "e2", "m", D, "Tracking error y2 - y2_ref at the last sample (m)", Dependencies::Only(&["y2", "y2_ref"]), |m| m.error[1]),
+    enumeration(20, "controller", "ControllerKind", "Control law: 1 cdob_backstepping, 2 hdob_backstepping, 3 flatness_pidob, 4 robust_hinf",
+        |m| m.cfg.kind as i32, |m, x| m.set_enumeration(ControllerKind::from_i32(x), |c, k| c.kind = k)),
+    enumeration(21, "preset", "Preset", "Gain set: 1 coupled_arm (default), 2 paper; explicitly set gains override the preset's values",
+        |m| m.cfg.preset as i32, |m, x| m.set_enumeration(Preset::from_i32(x), |c, p| c.preset = p)),
+    enumeration(22, "reference_source", "ReferenceSource", "Demand derivatives: 1 inputs, 2 filtered from y_ref",
+        |m| m.cfg.reference_source as i32, |m, x| m.set_enumeration(ReferenceSource::from_i32(x), |c, r| c.reference_source = r)),
+    enumeration(23, "derivative_method", "DerivativeMethod", "Virtual-control derivatives: 1 difference, 2 dsc",
+        |m| m.cfg.derivative_method as i32, |m, x| m.set_enumeration(DerivativeMethod::from_i32(x), |c, d| c.derivative_method = d)),
+    enumeration(24, "velocity_source", "VelocitySource", "Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions and load pressures",
+        |m| m.cfg.velocity_source as i32, |m, x| m.set_enumeration(VelocitySource::from_i32(x), |c, v| c.velocity_source = v)),
+];
 
-fn n_params() -> usize {
-    ControllerConfig::parameters().len()
-}
+/// Number of Real parameters (the `ControllerConfig::parameters()` catalogue).
+const N_PARAMETERS: usize = ControllerConfig::parameters().len();
+
+/// Every variable: the own ones, then the catalogue's Real parameters. Setting one of those
+/// marks it explicit, so the preset no longer overwrites it.
+static VARIABLES: [Variable<EhaController>; OWN.len() + N_PARAMETERS] = with_catalogue(
+    OWN,
+    ControllerConfig::parameters(),
+    |m, i| (ControllerConfig::parameters()[i].get)(&m.cfg),
+    |m, i, x| {
+        (ControllerConfig::parameters()[i].set)(&mut m.cfg, x);
+        m.explicit[i] = true;
+    },
+);
+static POSITIONS: [u16; positions_len(&VARIABLES)] = positions(&VARIABLES);
+static TABLE: VariableTable<EhaController> = VariableTable::new(&VARIABLES, &POSITIONS);
 
 /// The controller FMU model. See the module docs.
 #[derive(Clone, Debug)]
 pub struct EhaController {
     cfg: ControllerConfig,
     /// Real parameters the user set explicitly (indexed like `ControllerConfig::parameters()`).
-    explicit: Vec<bool>,
+    explicit: [bool; N_PARAMETERS],
     /// Built at fmi2ExitInitializationMode.
     controller: Option<AnyController>,
     meas: Measurement,
@@ -179,31 +159,17 @@ impl EhaController {
         self.cfg.apply_preset(self.cfg.preset, &keep);
     }
 
-    fn input(&self, vr: u32) -> f64 {
-        let (m, d, k) = (&self.meas, &self.demand, (vr & 1) as usize);
-        match vr / 2 {
-            0 => m.position[k],
-            1 => m.velocity[k],
-            2 => m.load_pressure[k],
-            3 => m.spool_position[k],
-            4 => d.position[k],
-            5 => d.velocity[k],
-            _ => d.acceleration[k],
-        }
-    }
-
-    fn input_mut(&mut self, vr: u32) -> &mut f64 {
-        let k = (vr & 1) as usize;
-        let (m, d) = (&mut self.meas, &mut self.demand);
-        match vr / 2 {
-            0 => &mut m.position[k],
-            1 => &mut m.velocity[k],
-            2 => &mut m.load_pressure[k],
-            3 => &mut m.spool_position[k],
-            4 => &mut d.position[k],
-            5 => &mut d.velocity[k],
-            _ => &mut d.acceleration[k],
-        }
+    /// Stores an Enumeration parameter (already checked to be one of its items) and re-applies
+    /// the preset: its values may depend on the law; explicit values survive.
+    fn set_enumeration<T>(
+        &mut self,
+        value: Option<T>,
+        store: fn(&mut ControllerConfig, T),
+    ) -> Result<(), String> {
+        let value = value.ok_or("not an item of the enumeration")?;
+        store(&mut self.cfg, value);
+        self.apply_preset();
+        Ok(())
     }
 }
 
@@ -220,89 +186,24 @@ impl Model for EhaController {
         }
     }
 
-    fn variables() -> &'static [Variable] {
-        table()
+    fn variables() -> &'static VariableTable<Self> {
+        &TABLE
     }
 
     fn type_definitions() -> &'static [TypeDefinition] {
-        types()
+        &TYPES
     }
 
     fn new() -> Self {
         EhaController {
             cfg: ControllerConfig::default(),
-            explicit: vec![false; n_params()],
+            explicit: [false; N_PARAMETERS],
             controller: None,
             meas: Measurement::default(),
             demand: Demand::default(),
             out: ControlOutput::default(),
             error: Vec2::zeros(),
         }
-    }
-
-    fn get_real(&self, vr: u32) -> f64 {
-        match vr {
-            0..=13 => self.input(vr),
-            14 | 15 => self.out.voltage[(vr - 14) as usize],
-            16 | 17 => self.out.disturbance_estimate[(vr - 16) as usize],
-            18 | 19 => self.error[(vr - 18) as usize],
-            _ => ControllerConfig::parameters()
-                .get(vr.wrapping_sub(vr::FIRST_PARAM) as usize)
-                .map_or(f64::NAN, |p| (p.get)(&self.cfg)),
-        }
-    }
-
-    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        if vr < vr::N_INPUTS {
-            *self.input_mut(vr) = value;
-            return Ok(());
-        }
-        let i = vr.wrapping_sub(vr::FIRST_PARAM) as usize;
-        let p = ControllerConfig::parameters()
-            .get(i)
-            .ok_or_else(|| format!("value reference {vr} is not a settable Real"))?;
-        (p.set)(&mut self.cfg, value);
-        self.explicit[i] = true;
-        Ok(())
-    }
-
-    fn get_integer(&self, vr: u32) -> i32 {
-        match vr {
-            vr::CONTROLLER => self.cfg.kind as i32,
-            vr::PRESET => self.cfg.preset as i32,
-            vr::REFERENCE_SOURCE => self.cfg.reference_source as i32,
-            vr::DERIVATIVE_METHOD => self.cfg.derivative_method as i32,
-            _ => self.cfg.velocity_source as i32,
-        }
-    }
-
-    fn set_integer(&mut self, vr: u32, x: i32) -> Result<(), String> {
-        let bad = || format!("{x} is not a legal value of enumeration parameter {vr}");
-        match vr {
-            vr::CONTROLLER => self.cfg.kind = ControllerKind::from_i32(x).ok_or_else(bad)?,
-            vr::PRESET => self.cfg.preset = Preset::from_i32(x).ok_or_else(bad)?,
-            vr::REFERENCE_SOURCE => {
-                self.cfg.reference_source = ReferenceSource::from_i32(x).ok_or_else(bad)?
-            }
-            vr::DERIVATIVE_METHOD => {
-                self.cfg.derivative_method = DerivativeMethod::from_i32(x).ok_or_else(bad)?
-            }
-            vr::VELOCITY_SOURCE => {
-                self.cfg.velocity_source = VelocitySource::from_i32(x).ok_or_else(bad)?
-            }
-            _ => return Err(bad()),
-        }
-        // The preset's values may depend on the law; explicit values survive.
-        self.apply_preset();
-        Ok(())
-    }
-
-    fn get_boolean(&self, _vr: u32) -> bool {
-        false
-    }
-
-    fn set_boolean(&mut self, vr: u32, _value: bool) -> Result<(), String> {
-        Err(format!("value reference {vr} is not a Boolean"))
     }
 
     fn update_initial_outputs(&mut self) -> Result<(), String> {
@@ -363,21 +264,19 @@ mod tests {
     use super::*;
 
     #[test]
-    fn value_references_match_the_named_constants() {
-        let v = EhaController::variables();
-        let name = |r: u32| v[r as usize].name;
-        assert_eq!(name(vr::Y1), "y1");
-        assert_eq!(name(vr::Y2_REF), "y2_ref");
-        assert_eq!(name(vr::N_INPUTS - 1), "y2_ref_der2");
-        assert_eq!(name(vr::U1), "u1");
-        assert_eq!(name(vr::U1 + vr::N_OUTPUTS - 1), "e2");
-        assert_eq!(name(vr::CONTROLLER), "controller");
-        assert_eq!(name(vr::VELOCITY_SOURCE), "velocity_source");
-        assert_eq!(
-            name(vr::FIRST_PARAM),
-            ControllerConfig::parameters()[0].name
-        );
-        assert_eq!(v.len(), vr::FIRST_PARAM as usize + n_params());
+    fn the_table_is_valid() {
         crate::fmi2::xml::validate_table::<EhaController>().unwrap();
+    }
+
+    #[test]
+    fn setting_a_gain_marks_it_explicit_and_the_preset_keeps_it() {
+        let vars = EhaController::variables();
+        let k11 = vars.by_name("k11").unwrap();
+        let preset = vars.by_name("preset").unwrap();
+        let mut m = EhaController::new();
+        k11.set_real(&mut m, 321.0).unwrap();
+        preset.set_integer(&mut m, Preset::Paper as i32).unwrap();
+        assert_eq!(k11.get_real(&m), 321.0);
+        assert_eq!(preset.get_integer(&m), Preset::Paper as i32);
     }
 }

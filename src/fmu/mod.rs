@@ -1,48 +1,35 @@
-//! The two FMU models behind the [`crate::fmi2`] layer: variable tables mapping value references
-//! onto the library (the plant and the controllers), nothing else. The value references are
-//! assigned in table order — inputs, outputs, Enumeration parameters, then the Real parameters in
-//! the order of the library's `ParamSpec` catalogue — so they are deterministic, and the
-//! committed `modelDescription/*.xml` is regenerated from the same table (`tests/model_description.rs`).
+//! The two FMU models behind the [`crate::fmi2`] layer: each is one file holding its variable
+//! table (name, explicit value reference, type, causality, variability, unit, description, range
+//! and an accessor into the model) and the behaviour the layer calls; nothing else.
 //!
 //! * [`EhaArmPlant`] — the arm with its two actuators ([`crate::plant::Plant`]).
 //! * [`EhaController`] — the four controllers ([`crate::control::AnyController`]).
+//!
+//! Value references are a public contract and never change: an FMU's own variables carry
+//! explicit ones below [`table::PARAMETER_VR_BASE`]; the Real parameters of a library
+//! `ParamSpec` catalogue take the base + their position, so a catalogue only grows at its end.
+//! `modelDescription/<modelIdentifier>.vrs` records every name with its value reference, and
+//! `tests/model_description.rs` fails if one changes.
+//!
+//! # Adding a variable
+//! Add one line to the FMU's `OWN` table (the next free value reference) or one entry at the end
+//! of its `ParamSpec` catalogue, then regenerate the committed files:
+//! `EHA_REGENERATE=1 cargo test --test model_description`.
+//!
+//! # Adding an FMU
+//! 1. A model file here: a struct implementing [`crate::fmi2::Model`], with its `OWN` table built
+//!    from the constructors of [`table`] and the three statics `VARIABLES`, `POSITIONS`, `TABLE`
+//!    (see [`crate::fmi2::VariableTable`]); re-export it below.
+//! 2. A `cdylib` crate `build/fmus/<name>` whose `lib.rs` is `eha::export_fmi2!(eha::fmu::Name);`,
+//!    listed in the workspace.
+//! 3. Its committed `modelDescription/<Name>.xml` and `.vrs` (a case in
+//!    `tests/model_description.rs`, then regenerate as above), and its packaging in
+//!    `build/packager`.
 
 pub mod controller;
 pub mod plant;
-mod table;
+pub mod table;
 
 pub use controller::EhaController;
 pub use plant::EhaArmPlant;
 pub use table::REAL_TYPES;
-
-use crate::fmi2::{self, Model};
-
-/// modelDescription.xml of the plant FMU (the committed `modelDescription/EhaArmPlant.xml`).
-pub fn plant_model_description() -> Result<String, String> {
-    fmi2::model_description_xml::<EhaArmPlant>()
-}
-
-/// GUID of the plant FMU (derived from its modelDescription).
-pub fn plant_guid() -> Result<String, String> {
-    fmi2::guid::<EhaArmPlant>()
-}
-
-/// The plant FMU's variable table (for documentation generators).
-pub fn plant_variables() -> &'static [fmi2::Variable] {
-    EhaArmPlant::variables()
-}
-
-/// modelDescription.xml of the controller FMU (the committed `modelDescription/EhaController.xml`).
-pub fn controller_model_description() -> Result<String, String> {
-    fmi2::model_description_xml::<EhaController>()
-}
-
-/// GUID of the controller FMU (derived from its modelDescription).
-pub fn controller_guid() -> Result<String, String> {
-    fmi2::guid::<EhaController>()
-}
-
-/// The controller FMU's variable table (for documentation generators).
-pub fn controller_variables() -> &'static [fmi2::Variable] {
-    EhaController::variables()
-}

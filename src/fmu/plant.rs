@@ -8,43 +8,13 @@
 //! first and the plant second without an algebraic loop. Before the first step the outputs show
 //! the start equilibrium (at rest at `y1_start`, `y2_start`, the pressures holding gravity).
 
-use super::table::{Table, REAL_TYPES};
+use super::table::{enumeration, input, output, with_catalogue, with_real_types};
 use crate::fmi2::{
-    Dependencies, EnumItem, Model, ModelInfo, TypeDefinition, VarType, Variability, Variable,
+    positions, positions_len, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
+    Variability, Variable, VariableTable,
 };
 use crate::plant::{LoadModel, Plant, PlantConfig, PlantOutputs};
 use crate::types::{Demand, StateVisitor, Vec2, VisitState};
-use std::sync::OnceLock;
-
-/// Value references of the inputs and outputs (the table assigns them in this order).
-pub mod vr {
-    /// Valve voltage of actuator 1 (V).
-    pub const U1: u32 = 0;
-    /// Valve voltage of actuator 2 (V).
-    pub const U2: u32 = 1;
-    /// Demanded position y1_ref (m), paper load model only.
-    pub const Y1_REF: u32 = 2;
-    /// Demanded position y2_ref (m).
-    pub const Y2_REF: u32 = 3;
-    /// Demanded velocity (m/s).
-    pub const Y1_REF_DER: u32 = 4;
-    /// Demanded velocity (m/s).
-    pub const Y2_REF_DER: u32 = 5;
-    /// Demanded acceleration (m/s²).
-    pub const Y1_REF_DER2: u32 = 6;
-    /// Demanded acceleration (m/s²).
-    pub const Y2_REF_DER2: u32 = 7;
-    /// First output (y1); outputs follow in the order of the table.
-    pub const FIRST_OUTPUT: u32 = 8;
-    /// Number of outputs.
-    pub const N_OUTPUTS: u32 = 16;
-    /// The `load_model` Enumeration parameter.
-    pub const LOAD_MODEL: u32 = 24;
-    /// First Real parameter (the order of `PlantConfig::parameters()`).
-    pub const FIRST_PARAM: u32 = 25;
-}
-
-const NO_INPUTS: Dependencies = Dependencies::Only(&[]);
 
 static LOAD_MODEL_ITEMS: [EnumItem; 2] = [
     EnumItem {
@@ -59,57 +29,63 @@ static LOAD_MODEL_ITEMS: [EnumItem; 2] = [
     },
 ];
 
-fn types() -> &'static [TypeDefinition] {
-    static T: OnceLock<Vec<TypeDefinition>> = OnceLock::new();
-    T.get_or_init(|| {
-        let mut t = REAL_TYPES.to_vec();
-        t.push(TypeDefinition::Enumeration {
-            name: "LoadModel",
-            description: "which load acts on the cylinders",
-            items: &LOAD_MODEL_ITEMS,
-        });
-        t
-    })
-}
+static TYPES: [TypeDefinition; 8] = with_real_types([TypeDefinition::Enumeration {
+    name: "LoadModel",
+    description: "which load acts on the cylinders",
+    items: &LOAD_MODEL_ITEMS,
+}]);
 
-fn table() -> &'static [Variable] {
-    static T: OnceLock<Vec<Variable>> = OnceLock::new();
-    T.get_or_init(|| {
-        let mut t = Table::default();
-        t.input("u1", "V", "Valve voltage of actuator 1 (shoulder), held over the step (V; clipped at +-voltage_limit)");
-        t.input("u2", "V", "Valve voltage of actuator 2 (elbow), held over the step (V; clipped at +-voltage_limit)");
-        t.input("y1_ref", "m", "Demanded position of cylinder 1 from mid-stroke (m); used only by load_model = paper");
-        t.input("y2_ref", "m", "Demanded position of cylinder 2 from mid-stroke (m); used only by load_model = paper");
-        t.input("y1_ref_der", "m/s", "Demanded velocity of cylinder 1 (m/s); used only by load_model = paper");
-        t.input("y2_ref_der", "m/s", "Demanded velocity of cylinder 2 (m/s); used only by load_model = paper");
-        t.input("y1_ref_der2", "m/s2", "Demanded acceleration of cylinder 1 (m/s2); used only by load_model = paper");
-        t.input("y2_ref_der2", "m/s2", "Demanded acceleration of cylinder 2 (m/s2); used only by load_model = paper");
-        let c = Variability::Continuous;
-        t.output("y1", "m", c, "Position of cylinder 1 from mid-stroke, state x_11 of eq. (1) (m)", NO_INPUTS);
-        t.output("v1", "m/s", c, "Velocity of cylinder 1, state x_12 (m/s)", NO_INPUTS);
-        t.output("pL1", "Pa", c, "Load pressure of actuator 1, state x_13 (Pa)", NO_INPUTS);
-        t.output("xv1", "m", c, "Servo-valve spool position of actuator 1, state x_14 (m)", NO_INPUTS);
-        t.output("y2", "m", c, "Position of cylinder 2 from mid-stroke, state x_21 (m)", NO_INPUTS);
-        t.output("v2", "m/s", c, "Velocity of cylinder 2, state x_22 (m/s)", NO_INPUTS);
-        t.output("pL2", "Pa", c, "Load pressure of actuator 2, state x_23 (Pa)", NO_INPUTS);
-        t.output("xv2", "m", c, "Servo-valve spool position of actuator 2, state x_24 (m)", NO_INPUTS);
-        t.output("a1", "m/s2", c, "Acceleration of cylinder 1 under the held voltage (m/s2)", NO_INPUTS);
-        t.output("a2", "m/s2", c, "Acceleration of cylinder 2 under the held voltage (m/s2)", NO_INPUTS);
-        t.output("theta1", "rad", c, "Shoulder joint angle, upper arm from the horizontal (rad)", NO_INPUTS);
-        t.output("theta2", "rad", c, "Elbow joint angle, forearm relative to the upper arm (rad)", NO_INPUTS);
-        t.output("FL1", "N", c, "Load force on rod 1, F_L1 = F_net1 - m1*a1 against eq. (2)'s lumped mass (N)", NO_INPUTS);
-        t.output("FL2", "N", c, "Load force on rod 2, F_L2 = F_net2 - m2*a2 (N)", NO_INPUTS);
-        t.output("d1", "m/s2", c, "Disturbance d1 = FL1/m1 that the observers estimate (m/s2)", NO_INPUTS);
-        t.output("d2", "m/s2", c, "Disturbance d2 = FL2/m2 (m/s2)", NO_INPUTS);
-        t.parameter(
-            "load_model",
-            VarType::Enumeration("LoadModel"),
-            "Load model: 1 coupled (physically exact, default), 2 paper (the paper's Lagrange loads on the demanded motion)",
-        );
-        t.params(PlantConfig::parameters());
-        t.vars
-    })
-}
+const C: Variability = Variability::Continuous;
+/// The outputs are plant states (or functions of them): none depends on an input at the same
+/// communication point.
+const NO_INPUTS: Dependencies = Dependencies::Only(&[]);
+
+/// The plant's own variables, each with its explicit value reference (below
+/// [`super::table::PARAMETER_VR_BASE`]; a new variable takes the next free one).
+#[rustfmt::skip]
+const OWN: [Variable<EhaArmPlant>; 25] = [
+    input(0, "u1", "V", "Valve voltage of actuator 1 (shoulder), held over the step (V; clipped at +-voltage_limit)", |m| m.u[0], |m, x| m.u[0] = x),
+    input(1, "u2", "V", "Valve voltage of actuator 2 (elbow), held over the step (V; clipped at +-voltage_limit)", |m| m.u[1], |m, x| m.u[1] = x),
+    input(2, "y1_ref", "m", "Demanded position of cylinder 1 from mid-stroke (m); used only by load_model = paper", |m| m.demand.position[0], |m, x| m.demand.position[0] = x),
+    input(3, "y2_ref", "m", "Demanded position of cylinder 2 from mid-stroke (m); used only by load_model = paper", |m| m.demand.position[1], |m, x| m.demand.position[1] = x),
+    input(4, "y1_ref_der", "m/s", "Demanded velocity of cylinder 1 (m/s); used only by load_model = paper", |m| m.demand.velocity[0], |m, x| m.demand.velocity[0] = x),
+    input(5, "y2_ref_der", "m/s", "Demanded velocity of cylinder 2 (m/s); used only by load_model = paper", |m| m.demand.velocity[1], |m, x| m.demand.velocity[1] = x),
+    input(6, "y1_ref_der2", "m/s2", "Demanded acceleration of cylinder 1 (m/s2); used only by load_model = paper", |m| m.demand.acceleration[0], |m, x| m.demand.acceleration[0] = x),
+    input(7, "y2_ref_der2", "m/s2", "Demanded acceleration of cylinder 2 (m/s2); used only by load_model = paper", |m| m.demand.acceleration[1], |m, x| m.demand.acceleration[1] = x),
+    output(8, "y1", "m", C, "Position of cylinder 1 from mid-stroke, state x_11 of eq. (1) (m)", NO_INPUTS, |m| m.out.measurement.position[0]),
+    output(9, "v1", "m/s", C, "Velocity of cylinder 1, state x_12 (m/s)", NO_INPUTS, |m| m.out.measurement.velocity[0]),
+    output(10, "pL1", "Pa", C, "Load pressure of actuator 1, state x_13 (Pa)", NO_INPUTS, |m| m.out.measurement.load_pressure[0]),
+    output(11, "xv1", "m", C, "Servo-valve spool position of actuator 1, state x_14 (m)", NO_INPUTS, |m| m.out.measurement.spool_position[0]),
+    output(12, "y2", "m", C, "Position of cylinder 2 from mid-stroke, state x_21 (m)", NO_INPUTS, |m| m.out.measurement.position[1]),
+    output(13, "v2", "m/s", C, "Velocity of cylinder 2, state x_22 (m/s)", NO_INPUTS, |m| m.out.measurement.velocity[1]),
+    output(14, "pL2", "Pa", C, "Load pressure of actuator 2, state x_23 (Pa)", NO_INPUTS, |m| m.out.measurement.load_pressure[1]),
+    output(15, "xv2", "m", C, "Servo-valve spool position of actuator 2, state x_24 (m)", NO_INPUTS, |m| m.out.measurement.spool_position[1]),
+    output(16, "a1", "m/s2", C, "Acceleration of cylinder 1 under the held voltage (m/s2)", NO_INPUTS, |m| m.out.acceleration[0]),
+    output(17, "a2", "m/s2", C, "Acceleration of cylinder 2 under the held voltage (m/s2)", NO_INPUTS, |m| m.out.acceleration[1]),
+    output(18, "theta1", "rad", C, "Shoulder joint angle, upper arm from the horizontal (rad)", NO_INPUTS, |m| m.out.joint_angle[0]),
+    output(19, "theta2", "rad", C, "Elbow joint angle, forearm relative to the upper arm (rad)", NO_INPUTS, |m| m.out.joint_angle[1]),
+    output(20, "FL1", "N", C, "Load force on rod 1, F_L1 = F_net1 - m1*a1 against eq. (2)'s lumped mass (N)", NO_INPUTS, |m| m.out.load_force[0]),
+    output(21, "FL2", "N", C, "Load force on rod 2, F_L2 = F_net2 - m2*a2 (N)", NO_INPUTS, |m| m.out.load_force[1]),
+    output(22, "d1", "m/s2", C, "Disturbance d1 = FL1/m1 that the observers estimate (m/s2)", NO_INPUTS, |m| m.out.disturbance[0]),
+    output(23, "d2", "m/s2", C, "Disturbance d2 = FL2/m2 (m/s2)", NO_INPUTS, |m| m.out.disturbance[1]),
+    enumeration(24, "load_model", "LoadModel", "Load model: 1 coupled (physically exact, default), 2 paper (the paper's Lagrange loads on the demanded motion)",
+        |m| m.cfg.load_model as i32,
+        |m, x| {
+            m.cfg.load_model = LoadModel::from_i32(x).ok_or_else(|| format!("load_model {x} is not a LoadModel"))?;
+            Ok(())
+        }),
+];
+
+/// Every variable: the own ones, then the `PlantConfig::parameters()` catalogue.
+static VARIABLES: [Variable<EhaArmPlant>; OWN.len() + PlantConfig::parameters().len()] =
+    with_catalogue(
+        OWN,
+        PlantConfig::parameters(),
+        |m, i| (PlantConfig::parameters()[i].get)(&m.cfg),
+        |m, i, x| (PlantConfig::parameters()[i].set)(&mut m.cfg, x),
+    );
+static POSITIONS: [u16; positions_len(&VARIABLES)] = positions(&VARIABLES);
+static TABLE: VariableTable<EhaArmPlant> = VariableTable::new(&VARIABLES, &POSITIONS);
 
 /// The plant FMU model. See the module docs.
 #[derive(Clone, Debug)]
@@ -129,38 +105,6 @@ impl EhaArmPlant {
         self.plant = Some(p);
         Ok(())
     }
-
-    fn output(&self, vr: u32) -> f64 {
-        let o = &self.out;
-        let m = &o.measurement;
-        let i = (vr - vr::FIRST_OUTPUT) as usize;
-        // Table order: y1 v1 pL1 xv1 y2 v2 pL2 xv2 a1 a2 theta1 theta2 FL1 FL2 d1 d2.
-        match i {
-            0..=7 => {
-                let k = i / 4;
-                [
-                    m.position[k],
-                    m.velocity[k],
-                    m.load_pressure[k],
-                    m.spool_position[k],
-                ][i % 4]
-            }
-            8 | 9 => o.acceleration[i - 8],
-            10 | 11 => o.joint_angle[i - 10],
-            12 | 13 => o.load_force[i - 12],
-            _ => o.disturbance[i - 14],
-        }
-    }
-
-    fn input_mut(&mut self, vr: u32) -> &mut f64 {
-        let k = (vr & 1) as usize;
-        match vr {
-            vr::U1 | vr::U2 => &mut self.u[k],
-            vr::Y1_REF | vr::Y2_REF => &mut self.demand.position[k],
-            vr::Y1_REF_DER | vr::Y2_REF_DER => &mut self.demand.velocity[k],
-            _ => &mut self.demand.acceleration[k],
-        }
-    }
 }
 
 impl Model for EhaArmPlant {
@@ -176,12 +120,12 @@ impl Model for EhaArmPlant {
         }
     }
 
-    fn variables() -> &'static [Variable] {
-        table()
+    fn variables() -> &'static VariableTable<Self> {
+        &TABLE
     }
 
     fn type_definitions() -> &'static [TypeDefinition] {
-        types()
+        &TYPES
     }
 
     fn new() -> Self {
@@ -195,54 +139,6 @@ impl Model for EhaArmPlant {
         // The defaults are valid (tested); were they not, ExitInitializationMode would say why.
         let _ = m.build();
         m
-    }
-
-    fn get_real(&self, vr: u32) -> f64 {
-        match vr {
-            0..=7 => {
-                let k = (vr & 1) as usize;
-                match vr {
-                    vr::U1 | vr::U2 => self.u[k],
-                    vr::Y1_REF | vr::Y2_REF => self.demand.position[k],
-                    vr::Y1_REF_DER | vr::Y2_REF_DER => self.demand.velocity[k],
-                    _ => self.demand.acceleration[k],
-                }
-            }
-            8..=23 => self.output(vr),
-            _ => PlantConfig::parameters()
-                .get(vr.wrapping_sub(vr::FIRST_PARAM) as usize)
-                .map_or(f64::NAN, |p| (p.get)(&self.cfg)),
-        }
-    }
-
-    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        if vr < vr::FIRST_OUTPUT {
-            *self.input_mut(vr) = value;
-            return Ok(());
-        }
-        let p = PlantConfig::parameters()
-            .get(vr.wrapping_sub(vr::FIRST_PARAM) as usize)
-            .ok_or_else(|| format!("value reference {vr} is not a settable Real"))?;
-        (p.set)(&mut self.cfg, value);
-        Ok(())
-    }
-
-    fn get_integer(&self, _vr: u32) -> i32 {
-        self.cfg.load_model as i32
-    }
-
-    fn set_integer(&mut self, _vr: u32, value: i32) -> Result<(), String> {
-        self.cfg.load_model = LoadModel::from_i32(value)
-            .ok_or_else(|| format!("load_model {value} is not a LoadModel"))?;
-        Ok(())
-    }
-
-    fn get_boolean(&self, _vr: u32) -> bool {
-        false
-    }
-
-    fn set_boolean(&mut self, vr: u32, _value: bool) -> Result<(), String> {
-        Err(format!("value reference {vr} is not a Boolean"))
     }
 
     fn update_initial_outputs(&mut self) -> Result<(), String> {
@@ -281,19 +177,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn value_references_match_the_named_constants() {
-        let v = EhaArmPlant::variables();
-        let name = |r: u32| v[r as usize].name;
-        assert_eq!(name(vr::U1), "u1");
-        assert_eq!(name(vr::Y2_REF_DER2), "y2_ref_der2");
-        assert_eq!(name(vr::FIRST_OUTPUT), "y1");
-        assert_eq!(name(vr::FIRST_OUTPUT + vr::N_OUTPUTS - 1), "d2");
-        assert_eq!(name(vr::LOAD_MODEL), "load_model");
-        assert_eq!(name(vr::FIRST_PARAM), PlantConfig::parameters()[0].name);
-        assert_eq!(
-            v.len(),
-            vr::FIRST_PARAM as usize + PlantConfig::parameters().len()
-        );
+    fn the_table_is_valid() {
         crate::fmi2::xml::validate_table::<EhaArmPlant>().unwrap();
     }
 }

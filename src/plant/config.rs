@@ -179,7 +179,7 @@ static PARAMETERS: [ParamSpec<PlantConfig>; 56] = concat_params(HYDRAULICS, OTHE
 impl PlantConfig {
     /// Every scalar parameter with its FMU name, SI unit, description and legal range.
     /// (`load_model` is an enumeration and not in this table.)
-    pub fn parameters() -> &'static [ParamSpec<PlantConfig>] {
+    pub const fn parameters() -> &'static [ParamSpec<PlantConfig>] {
         &PARAMETERS
     }
 

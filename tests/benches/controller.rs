@@ -17,7 +17,6 @@ use common::*;
 use criterion::{criterion_group, criterion_main, Criterion};
 use eha::control::{AnyController, ControlOutput, Controller};
 use eha::fmi2::types::{fmi2Boolean, fmi2Component, fmi2OK, fmi2Real, fmi2Status, fmi2True};
-use eha::fmu::controller::vr as cvr;
 use eha::fmu::EhaController;
 use eha::plant::LoadModel;
 use std::hint::black_box;
@@ -51,12 +50,13 @@ fn native(c: &mut Criterion) {
 
 fn fmu(c: &mut Criterion) {
     let mut g = c.benchmark_group("controller_fmu");
-    let in_vr: [u32; 14] = std::array::from_fn(|i| cvr::Y1 + i as u32);
-    let out_vr: [u32; 6] = std::array::from_fn(|i| cvr::U1 + i as u32);
+    let in_vr = vrs::<EhaController, 14>(CONTROLLER_INPUTS);
+    let out_vr = vrs::<EhaController, 6>(CONTROLLER_OUTPUTS);
+    let [controller] = vrs::<EhaController, 1>(["controller"]);
     for (kind, name) in KINDS {
         let rec = record(kind, LoadModel::Coupled);
         let inputs = rec.samples.iter().map(controller_inputs).collect();
-        let host = Host::<EhaController>::new(&[(cvr::CONTROLLER, kind as i32)]);
+        let host = Host::<EhaController>::new(&[(controller, kind as i32)]);
         let mut r = Replay::new(host, in_vr, inputs, &out_vr);
         let mut out = [0.0; 6];
         g.bench_function(name, |b| {

@@ -8,7 +8,6 @@ mod common;
 use common::*;
 use criterion::{criterion_group, criterion_main, Criterion};
 use eha::control::ControllerKind;
-use eha::fmu::plant::vr as pvr;
 use eha::fmu::EhaArmPlant;
 use eha::plant::{LoadModel, Plant};
 use std::hint::black_box;
@@ -47,12 +46,13 @@ fn native(c: &mut Criterion) {
 
 fn fmu(c: &mut Criterion) {
     let mut g = c.benchmark_group("plant_step/fmu");
-    let in_vr: [u32; 8] = std::array::from_fn(|i| pvr::U1 + i as u32);
-    let out_vr: [u32; 8] = std::array::from_fn(|i| pvr::FIRST_OUTPUT + i as u32);
+    let in_vr = vrs::<EhaArmPlant, 8>(PLANT_INPUTS);
+    let out_vr = vrs::<EhaArmPlant, 8>(PLANT_OUTPUTS);
+    let [load_model] = vrs::<EhaArmPlant, 1>(["load_model"]);
     for (load, name) in LOADS {
         let rec = record(ControllerKind::CdobBackstepping, load);
         let inputs = rec.samples.iter().map(plant_inputs).collect();
-        let host = Host::<EhaArmPlant>::new(&[(pvr::LOAD_MODEL, load as i32)]);
+        let host = Host::<EhaArmPlant>::new(&[(load_model, load as i32)]);
         let mut r = Replay::new(host, in_vr, inputs, &out_vr);
         let mut out = [0.0; 8];
         g.bench_function(name, |b| {

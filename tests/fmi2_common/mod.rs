@@ -44,152 +44,162 @@ pub struct Toy {
     gain_sq: f64,
 }
 
-#[allow(clippy::too_many_arguments)]
-const fn var(
-    name: &'static str,
+const fn parameter(
     vr: u32,
+    name: &'static str,
     ty: VarType,
-    causality: Causality,
     variability: Variability,
-    initial: Option<Initial>,
     description: &'static str,
-    dependencies: Dependencies,
-) -> Variable {
+    access: Access<Toy>,
+) -> Variable<Toy> {
     Variable {
-        name,
-        vr,
-        ty,
-        causality,
         variability,
-        initial,
-        description,
-        dependencies,
+        ..Variable::parameter(vr, name, ty, description, access)
     }
 }
 
-static VARS: [Variable; 11] = [
-    var(
-        "u",
+const fn real(get: fn(&Toy) -> f64, set: fn(&mut Toy, f64)) -> Access<Toy> {
+    Access::Real {
+        get,
+        set: Some(set),
+    }
+}
+
+static VARS: [Variable<Toy>; 11] = [
+    Variable::input(
         U,
+        "u",
         VarType::real("V"),
-        Causality::Input,
-        Variability::Continuous,
-        None,
         "input (V)",
-        Dependencies::AllInputs,
+        |m| m.u,
+        |m, x| m.u = x,
     ),
-    var(
-        "k",
+    parameter(
         K,
+        "k",
         VarType::real_in("m/V", 0.0, 100.0),
-        Causality::Parameter,
         Variability::Fixed,
-        Some(Initial::Exact),
         "gain",
-        Dependencies::AllInputs,
+        real(|m| m.k, |m, x| m.k = x),
     ),
-    var(
-        "tau",
+    parameter(
         TAU,
+        "tau",
         VarType::real_in("s", 1e-3, 10.0),
-        Causality::Parameter,
         Variability::Fixed,
-        Some(Initial::Exact),
         "time constant",
-        Dependencies::AllInputs,
+        real(|m| m.tau, |m, x| m.tau = x),
     ),
-    var(
-        "offset",
+    parameter(
         OFFSET,
+        "offset",
         VarType::real_in("m", -1.0, 1.0),
-        Causality::Parameter,
         Variability::Tunable,
-        Some(Initial::Exact),
         "output offset",
-        Dependencies::AllInputs,
+        real(|m| m.offset, |m, x| m.offset = x),
     ),
-    var(
-        "mode",
+    parameter(
         MODE,
+        "mode",
         VarType::Enumeration("ToyMode"),
-        Causality::Parameter,
         Variability::Fixed,
-        Some(Initial::Exact),
         "integration",
-        Dependencies::AllInputs,
+        Access::Integer {
+            get: |m| m.mode,
+            set: Some(|m, x| {
+                m.mode = x;
+                Ok(())
+            }),
+        },
     ),
-    var(
-        "fail_at_step",
+    parameter(
         FAIL_AT,
+        "fail_at_step",
         VarType::Integer {
             min: Some(0),
             max: Some(1_000_000),
         },
-        Causality::Parameter,
         Variability::Fixed,
-        Some(Initial::Exact),
         "step that fails (0: none)",
-        Dependencies::AllInputs,
+        Access::Integer {
+            get: |m| m.fail_at,
+            set: Some(|m, x| {
+                m.fail_at = x;
+                Ok(())
+            }),
+        },
     ),
-    var(
-        "invert",
+    parameter(
         INVERT,
+        "invert",
         VarType::Boolean,
-        Causality::Parameter,
         Variability::Fixed,
-        Some(Initial::Exact),
         "negate the input",
-        Dependencies::AllInputs,
+        Access::Boolean {
+            get: |m| m.invert,
+            set: Some(|m, x| m.invert = x),
+        },
     ),
-    var(
-        "x",
+    Variable::output(
         X,
+        "x",
         VarType::Real {
             unit: "m",
             declared_type: Some("Position"),
             min: None,
             max: None,
         },
-        Causality::Output,
         Variability::Continuous,
-        Some(Initial::Calculated),
         "state (m)",
         Dependencies::Only(&[]),
+        |m| m.x,
     ),
-    var(
-        "y",
+    Variable::output(
         Y,
+        "y",
         VarType::real("m"),
-        Causality::Output,
         Variability::Continuous,
-        Some(Initial::Calculated),
         "x + offset + 0.1 u (m)",
-        Dependencies::Only(&[U]),
+        Dependencies::Only(&["u"]),
+        |m| m.x + m.offset + 0.1 * m.u,
     ),
-    var(
-        "steps",
-        STEPS,
-        VarType::Integer {
+    Variable {
+        access: Access::Integer {
+            get: |m| m.steps,
+            set: None,
+        },
+        ty: VarType::Integer {
             min: None,
             max: None,
         },
-        Causality::Output,
-        Variability::Discrete,
-        Some(Initial::Calculated),
-        "steps taken",
-        Dependencies::Only(&[]),
-    ),
-    var(
-        "gain_sq",
-        GAIN_SQ,
-        VarType::real("m2/V2"),
-        Causality::CalculatedParameter,
-        Variability::Fixed,
-        Some(Initial::Calculated),
-        "k squared",
-        Dependencies::AllInputs,
-    ),
+        variability: Variability::Discrete,
+        ..Variable::output(
+            STEPS,
+            "steps",
+            VarType::real(""),
+            Variability::Discrete,
+            "steps taken",
+            Dependencies::Only(&[]),
+            |_| 0.0,
+        )
+    },
+    Variable {
+        causality: Causality::CalculatedParameter,
+        variability: Variability::Fixed,
+        dependencies: Dependencies::AllInputs,
+        ..Variable::output(
+            GAIN_SQ,
+            "gain_sq",
+            VarType::real("m2/V2"),
+            Variability::Fixed,
+            "k squared",
+            Dependencies::AllInputs,
+            |m| m.gain_sq,
+        )
+    },
 ];
+static POSITIONS: [u16; positions_len(&VARS)] = positions(&VARS);
+static TABLE: VariableTable<Toy> = VariableTable::new(&VARS, &POSITIONS);
 
 static TYPES: [TypeDefinition; 2] = [
     TypeDefinition::Real {
@@ -227,8 +237,8 @@ impl Model for Toy {
             license: "MIT OR Apache-2.0",
         }
     }
-    fn variables() -> &'static [Variable] {
-        &VARS
+    fn variables() -> &'static VariableTable<Self> {
+        &TABLE
     }
     fn type_definitions() -> &'static [TypeDefinition] {
         &TYPES
@@ -246,51 +256,6 @@ impl Model for Toy {
             steps: 0,
             gain_sq: 4.0,
         }
-    }
-    fn get_real(&self, vr: u32) -> f64 {
-        match vr {
-            U => self.u,
-            K => self.k,
-            TAU => self.tau,
-            OFFSET => self.offset,
-            X => self.x,
-            Y => self.x + self.offset + 0.1 * self.u,
-            GAIN_SQ => self.gain_sq,
-            _ => f64::NAN,
-        }
-    }
-    fn set_real(&mut self, vr: u32, v: f64) -> Result<(), String> {
-        match vr {
-            U => self.u = v,
-            K => self.k = v,
-            TAU => self.tau = v,
-            OFFSET => self.offset = v,
-            _ => return Err(format!("toy: no settable Real {vr}")),
-        }
-        Ok(())
-    }
-    fn get_integer(&self, vr: u32) -> i32 {
-        match vr {
-            MODE => self.mode,
-            FAIL_AT => self.fail_at,
-            STEPS => self.steps,
-            _ => -1,
-        }
-    }
-    fn set_integer(&mut self, vr: u32, v: i32) -> Result<(), String> {
-        match vr {
-            MODE => self.mode = v,
-            FAIL_AT => self.fail_at = v,
-            _ => return Err(format!("toy: no settable Integer {vr}")),
-        }
-        Ok(())
-    }
-    fn get_boolean(&self, _vr: u32) -> bool {
-        self.invert
-    }
-    fn set_boolean(&mut self, _vr: u32, v: bool) -> Result<(), String> {
-        self.invert = v;
-        Ok(())
     }
     fn update_initial_outputs(&mut self) -> Result<(), String> {
         self.gain_sq = self.k * self.k;
@@ -615,8 +580,8 @@ pub fn run_drive<M: Model>(f: &Fmu<M>, d: &Drive, t0: f64, n: usize) -> Vec<u64>
 
 /// Every generic boundary rule, for model `M`.
 pub fn boundary_suite<M: Model>(d: &Drive) {
-    let n_vars = M::variables().len() as u32;
-    let name = |vr: u32| M::variables()[vr as usize].name;
+    let unknown = M::variables().iter().map(|v| v.vr).max().unwrap_or(0) + 1;
+    let name = |vr: u32| M::variables().by_vr(vr).unwrap().name;
 
     // Illegal sequence, then recovery through Reset.
     let f = Fmu::<M>::new("suite", false);
@@ -624,8 +589,8 @@ pub fn boundary_suite<M: Model>(d: &Drive) {
     assert!(f.logged(fmi2Error, &["fmi2DoStep", "Instantiated"]));
     assert_eq!(f.reset(), fmi2OK);
     // Unknown reference, non-finite input, out-of-range parameter, setting an output.
-    assert_eq!(f.set_real(n_vars, 0.0), fmi2Error);
-    assert!(f.logged(fmi2Error, &[&format!("unknown value reference {n_vars}")]));
+    assert_eq!(f.set_real(unknown, 0.0), fmi2Error);
+    assert!(f.logged(fmi2Error, &[&format!("unknown value reference {unknown}")]));
     assert_eq!(f.reset(), fmi2OK);
     init_ok(&f);
     let before = f.get_reals(&[d.inputs[0]]);

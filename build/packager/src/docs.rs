@@ -51,7 +51,7 @@ pub fn guid_of(xml: &str) -> Option<&str> {
     xml[i..].find('"').map(|j| &xml[i..i + j])
 }
 
-fn type_name(v: &Variable) -> String {
+fn type_name<M>(v: &Variable<M>) -> String {
     match v.ty {
         VarType::Real {
             declared_type: Some(t),
@@ -64,14 +64,14 @@ fn type_name(v: &Variable) -> String {
     }
 }
 
-fn unit(v: &Variable) -> &'static str {
+fn unit<M>(v: &Variable<M>) -> &'static str {
     match v.ty {
         VarType::Real { unit, .. } => unit,
         _ => "",
     }
 }
 
-fn bounds(v: &Variable) -> (String, String) {
+fn bounds<M>(v: &Variable<M>) -> (String, String) {
     let f = |x: Option<f64>| x.map(fmt_real).unwrap_or_default();
     let i = |x: Option<i32>| x.map(|x| x.to_string()).unwrap_or_default();
     match v.ty {
@@ -81,14 +81,14 @@ fn bounds(v: &Variable) -> (String, String) {
     }
 }
 
-fn start<M: Model>(m: &M, v: &Variable) -> String {
+fn start<M: Model>(m: &M, v: &Variable<M>) -> String {
     if !v.has_start() {
         return String::new();
     }
     match v.ty {
-        VarType::Real { .. } => fmt_real(m.get_real(v.vr)),
+        VarType::Real { .. } => fmt_real(v.get_real(m)),
         VarType::Enumeration(t) => {
-            let code = m.get_integer(v.vr);
+            let code = v.get_integer(m);
             let item = M::type_definitions().iter().find_map(|d| match d {
                 TypeDefinition::Enumeration { name, items, .. } if *name == t => {
                     items.iter().find(|it| it.value == code).map(|it| it.name)
@@ -100,13 +100,13 @@ fn start<M: Model>(m: &M, v: &Variable) -> String {
                 None => code.to_string(),
             }
         }
-        VarType::Integer { .. } => m.get_integer(v.vr).to_string(),
-        VarType::Boolean => m.get_boolean(v.vr).to_string(),
+        VarType::Integer { .. } => v.get_integer(m).to_string(),
+        VarType::Boolean => v.get_boolean(m).to_string(),
     }
 }
 
 fn variable_table<M: Model>(out: &mut String, m: &M, title: &str, causality: Causality) {
-    let vars: Vec<&Variable> = M::variables()
+    let vars: Vec<&Variable<M>> = M::variables()
         .iter()
         .filter(|v| v.causality == causality)
         .collect();

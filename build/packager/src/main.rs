@@ -359,17 +359,22 @@ mod tests {
             assert!(html.contains("needs is GLIBC_2.14"));
             assert!(html.contains("RHEL/CentOS 7"), "oldest OS not named");
             assert!(html.contains(docs::guid_of(&xml).unwrap()));
-            let vars = match f.model_identifier {
-                "EhaController" => <eha::fmu::EhaController as Model>::variables(),
-                _ => <eha::fmu::EhaArmPlant as Model>::variables(),
+            let names: Vec<&str> = match f.model_identifier {
+                "EhaController" => <eha::fmu::EhaController as Model>::variables()
+                    .iter()
+                    .map(|v| v.name)
+                    .collect(),
+                _ => <eha::fmu::EhaArmPlant as Model>::variables()
+                    .iter()
+                    .map(|v| v.name)
+                    .collect(),
             };
-            for v in vars {
-                let row = format!("<tr id=\"var-{}\">", v.name);
+            for name in names {
+                let row = format!("<tr id=\"var-{name}\">");
                 assert!(
                     html.contains(&row),
-                    "{}: no row for {}",
-                    f.model_identifier,
-                    v.name
+                    "{}: no row for {name}",
+                    f.model_identifier
                 );
             }
         }

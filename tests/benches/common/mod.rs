@@ -9,8 +9,8 @@ use eha::control::{AnyController, Controller, ControllerConfig, ControllerKind, 
 use eha::fmi2::abi;
 use eha::fmi2::types::*;
 use eha::fmi2::{
-    Causality, Dependencies, Initial, Model, ModelInfo, TypeDefinition, VarType, Variability,
-    Variable,
+    positions, positions_len, Access, Dependencies, Model, ModelInfo, TypeDefinition, VarType,
+    Variability, Variable, VariableTable,
 };
 use eha::params::table1::STROKE;
 use eha::plant::{LoadModel, Plant, PlantConfig};
@@ -198,40 +198,63 @@ const FT_IN_NAMES: [&str; FT_INPUTS] = [
     "in13",
 ];
 const FT_OUT_NAMES: [&str; FT_OUTPUTS] = ["out0", "out1", "out2", "out3", "out4", "out5"];
-const FT_DEPS: [[u32; 1]; FT_OUTPUTS] = [[0], [1], [2], [3], [4], [5]];
+const FT_DEPS: [[&str; 1]; FT_OUTPUTS] = [["in0"], ["in1"], ["in2"], ["in3"], ["in4"], ["in5"]];
 
-static FT_VARS: [Variable; FT_INPUTS + FT_OUTPUTS] = {
-    const BLANK: Variable = Variable {
-        name: "",
-        vr: 0,
-        ty: VarType::real(""),
-        causality: Causality::Input,
-        variability: Variability::Continuous,
-        initial: None,
-        description: "",
-        dependencies: Dependencies::AllInputs,
-    };
-    let mut v = [BLANK; FT_INPUTS + FT_OUTPUTS];
+static FT_VARS: [Variable<Feedthrough>; FT_INPUTS + FT_OUTPUTS] = {
+    let blank = Variable::output(
+        0,
+        "",
+        VarType::real(""),
+        Variability::Continuous,
+        "",
+        Dependencies::AllInputs,
+        |_| 0.0,
+    );
+    let mut v = [blank; FT_INPUTS + FT_OUTPUTS];
     let mut i = 0;
     while i < FT_INPUTS {
-        v[i].name = FT_IN_NAMES[i];
-        v[i].vr = i as u32;
-        v[i].description = "input copied to the output of the same index";
+        v[i] = Variable {
+            access: Access::RealAt {
+                index: i,
+                get: |m: &Feedthrough, i| m.inputs[i],
+                set: Some(|m: &mut Feedthrough, i, x| m.inputs[i] = x),
+            },
+            ..Variable::input(
+                i as u32,
+                FT_IN_NAMES[i],
+                VarType::real(""),
+                "input copied to the output of the same index",
+                |_| 0.0,
+                |_, _| {},
+            )
+        };
         i += 1;
     }
     let mut k = 0;
     while k < FT_OUTPUTS {
         let j = FT_INPUTS + k;
-        v[j].name = FT_OUT_NAMES[k];
-        v[j].vr = j as u32;
-        v[j].causality = Causality::Output;
-        v[j].initial = Some(Initial::Calculated);
-        v[j].description = "the input of the same index at the last DoStep";
-        v[j].dependencies = Dependencies::Only(&FT_DEPS[k]);
+        v[j] = Variable {
+            access: Access::RealAt {
+                index: k,
+                get: |m: &Feedthrough, k| m.outputs[k],
+                set: None,
+            },
+            ..Variable::output(
+                j as u32,
+                FT_OUT_NAMES[k],
+                VarType::real(""),
+                Variability::Continuous,
+                "the input of the same index at the last DoStep",
+                Dependencies::Only(&FT_DEPS[k]),
+                |_| 0.0,
+            )
+        };
         k += 1;
     }
     v
 };
+static FT_POSITIONS: [u16; positions_len(&FT_VARS)] = positions(&FT_VARS);
+static FT_TABLE: VariableTable<Feedthrough> = VariableTable::new(&FT_VARS, &FT_POSITIONS);
 
 impl Model for Feedthrough {
     fn info() -> ModelInfo {
@@ -245,8 +268,8 @@ impl Model for Feedthrough {
             license: "MIT OR Apache-2.0",
         }
     }
-    fn variables() -> &'static [Variable] {
-        &FT_VARS
+    fn variables() -> &'static VariableTable<Self> {
+        &FT_TABLE
     }
     fn type_definitions() -> &'static [TypeDefinition] {
         &[]
@@ -256,35 +279,6 @@ impl Model for Feedthrough {
             inputs: [0.0; FT_INPUTS],
             outputs: [0.0; FT_OUTPUTS],
         }
-    }
-    fn get_real(&self, vr: u32) -> f64 {
-        let i = vr as usize;
-        if i < FT_INPUTS {
-            self.inputs[i]
-        } else {
-            self.outputs.get(i - FT_INPUTS).copied().unwrap_or(f64::NAN)
-        }
-    }
-    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        match self.inputs.get_mut(vr as usize) {
-            Some(x) => {
-                *x = value;
-                Ok(())
-            }
-            None => Err(format!("{vr} is not an input")),
-        }
-    }
-    fn get_integer(&self, _vr: u32) -> i32 {
-        0
-    }
-    fn set_integer(&mut self, vr: u32, _value: i32) -> Result<(), String> {
-        Err(format!("{vr} is not an Integer"))
-    }
-    fn get_boolean(&self, _vr: u32) -> bool {
-        false
-    }
-    fn set_boolean(&mut self, vr: u32, _value: bool) -> Result<(), String> {
-        Err(format!("{vr} is not a Boolean"))
     }
     fn update_initial_outputs(&mut self) -> Result<(), String> {
         Ok(())
@@ -426,6 +420,52 @@ pub fn record(kind: ControllerKind, load: LoadModel) -> Recording {
         samples,
     }
 }
+
+/// The value references of the variables `names` of model `M` (panics on an unknown name).
+pub fn vrs<M: Model, const N: usize>(names: [&str; N]) -> [u32; N] {
+    names.map(|n| {
+        M::variables()
+            .by_name(n)
+            .unwrap_or_else(|| panic!("no variable {n}"))
+            .vr
+    })
+}
+
+/// The controller FMU's inputs, in the order of [`controller_inputs`].
+pub const CONTROLLER_INPUTS: [&str; 14] = [
+    "y1",
+    "y2",
+    "v1",
+    "v2",
+    "pL1",
+    "pL2",
+    "xv1",
+    "xv2",
+    "y1_ref",
+    "y2_ref",
+    "y1_ref_der",
+    "y2_ref_der",
+    "y1_ref_der2",
+    "y2_ref_der2",
+];
+
+/// The controller FMU's outputs.
+pub const CONTROLLER_OUTPUTS: [&str; 6] = ["u1", "u2", "d1_hat", "d2_hat", "e1", "e2"];
+
+/// The plant FMU's inputs, in the order of [`plant_inputs`].
+pub const PLANT_INPUTS: [&str; 8] = [
+    "u1",
+    "u2",
+    "y1_ref",
+    "y2_ref",
+    "y1_ref_der",
+    "y2_ref_der",
+    "y1_ref_der2",
+    "y2_ref_der2",
+];
+
+/// The plant FMU's measured outputs.
+pub const PLANT_OUTPUTS: [&str; 8] = ["y1", "v1", "pL1", "xv1", "y2", "v2", "pL2", "xv2"];
 
 /// The controller FMU's 14 inputs of a sample, in value-reference order
 /// (y1 y2 v1 v2 pL1 pL2 xv1 xv2 y1_ref y2_ref y1_ref_der y2_ref_der y1_ref_der2 y2_ref_der2).
