@@ -141,7 +141,8 @@ impl FlatnessGains {
         }
     }
 
-    /// Names and values of every gain, in a fixed order (for parameter catalogues).
+    /// Names and values of every gain, in a fixed order (what [`Self::validate`] checks for
+    /// finiteness; the FMU's parameter catalogue is [`crate::control::ControllerConfig::parameters`]).
     pub fn named_values(&self) -> [(&'static str, f64); 10] {
         [
             ("kp", self.kp),

@@ -61,17 +61,6 @@ pub enum HinfCoefficientOrder {
     AsPrinted = 2,
 }
 
-impl HinfCoefficientOrder {
-    /// The variant with this integer code, if any.
-    pub fn from_i32(x: i32) -> Option<Self> {
-        match x {
-            1 => Some(Self::Ascending),
-            2 => Some(Self::AsPrinted),
-            _ => None,
-        }
-    }
-}
-
 /// Coefficients of the H∞ controller of eq. (50), one set shared by both actuators.
 ///
 /// `n_k`, `d_k` are the paper's symbols; which power of s each multiplies is set by
@@ -139,24 +128,6 @@ impl HinfGains {
             coefficient_order: HinfCoefficientOrder::AsPrinted,
             ..Self::default()
         }
-    }
-
-    /// Names and values of the real-valued coefficients, in a fixed order (for parameter
-    /// catalogues). Names are the paper's symbols.
-    pub fn named_values(&self) -> [(&'static str, f64); 11] {
-        [
-            ("n0", self.n0),
-            ("n1", self.n1),
-            ("n2", self.n2),
-            ("n3", self.n3),
-            ("n4", self.n4),
-            ("d0", self.d0),
-            ("d1", self.d1),
-            ("d2", self.d2),
-            ("d3", self.d3),
-            ("d4", self.d4),
-            ("error_unit", self.error_unit),
-        ]
     }
 
     /// Numerator and denominator in ascending powers of s (index k multiplies s^k), in V/m.

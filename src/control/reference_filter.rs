@@ -196,13 +196,6 @@ impl Default for CommandFilterParams {
     }
 }
 
-impl CommandFilterParams {
-    /// Names and values, for parameter catalogues.
-    pub fn named_values(&self) -> [(&'static str, f64); 1] {
-        [("bandwidth", self.bandwidth)]
-    }
-}
-
 /// Derives ẏ_ref and ÿ_ref from y_ref, one fourth-order [`ChainObserver`] per actuator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CommandFilter {

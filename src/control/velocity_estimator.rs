@@ -52,17 +52,6 @@ pub enum VelocityModel {
     Hydraulic = 2,
 }
 
-impl VelocityModel {
-    /// The variant with this integer code, if any.
-    pub fn from_i32(x: i32) -> Option<Self> {
-        match x {
-            1 => Some(Self::Kinematic),
-            2 => Some(Self::Hydraulic),
-            _ => None,
-        }
-    }
-}
-
 /// Parameters of the [`VelocityEstimator`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VelocityEstimatorParams {
@@ -95,11 +84,6 @@ impl VelocityEstimatorParams {
             bandwidth: 300.0,
             model: VelocityModel::Hydraulic,
         }
-    }
-
-    /// Names and values, for parameter catalogues.
-    pub fn named_values(&self) -> [(&'static str, f64); 1] {
-        [("bandwidth", self.bandwidth)]
     }
 }
 
