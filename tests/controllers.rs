@@ -224,28 +224,6 @@ fn noisy_sensors_with_estimated_velocity_stay_stable() {
     );
 }
 
-/// The flatness law with the paper's gains on the paper's load model, case 1 at 10 kHz: well
-/// under 0.15 mm (measured over 10 s: 0.031 / 0.070 mm), unsaturated.
-#[test]
-fn flatness_paper_preset_on_paper_load_model() {
-    let cfg = ControllerConfig::new(ControllerKind::FlatnessPidob, Preset::Paper);
-    let r = run(
-        LoadModel::Paper,
-        &cfg,
-        DemandCase::Case1,
-        10_000.0,
-        3.0,
-        false,
-    )
-    .unwrap();
-    println!(
-        "flatness, paper preset, paper load, case 1: max|e| = {:.3e} m",
-        worst_error(&r)
-    );
-    assert!(worst_error(&r) < 0.15e-3, "{:?}", r.metrics);
-    assert_eq!(worst_saturation(&r), 0.0);
-}
-
 /// [`FlatnessGains::coupled_arm`] with the equivalent mass and DSC on the coupled plant, case 2,
 /// at 10 kHz and 1 kHz, and with the bench's sensor noise and the velocity estimated (kinematic
 /// at 500 rad/s; model-aided at 300 rad/s): under 0.08 mm, saturated under 1 % of the time.
@@ -291,23 +269,25 @@ fn flatness_coupled_arm_gains_on_coupled_arm() {
     }
 }
 
-/// The paper's flatness gains and lumped masses on the coupled arm saturate (measured: ~43 % of
-/// the time, errors of ~13 mm in case 1): the coupled arm needs the equivalent mass.
+/// The flatness law with the paper's gains and lumped masses, case 1 at 10 kHz: on the paper's load
+/// model well under 0.15 mm (measured over 10 s: 0.031 / 0.070 mm) and unsaturated; on the coupled
+/// arm it saturates (measured over 10 s with `eha-closed-loop`: 13.4 mm, 43 % of the time on the
+/// shoulder): the coupled arm needs the equivalent mass.
 #[test]
-fn flatness_paper_preset_fails_on_coupled_arm() {
+fn flatness_paper_preset_tracks_the_paper_model_and_fails_on_the_coupled_arm() {
     let cfg = ControllerConfig::new(ControllerKind::FlatnessPidob, Preset::Paper);
-    let r = run(
-        LoadModel::Coupled,
-        &cfg,
-        DemandCase::Case1,
-        10_000.0,
-        3.0,
-        false,
-    )
-    .unwrap();
+    let [paper, coupled] = [LoadModel::Paper, LoadModel::Coupled]
+        .map(|load| run(load, &cfg, DemandCase::Case1, 10_000.0, 3.0, false).unwrap());
+    println!(
+        "flatness, paper preset, case 1: max|e| = {:.3e} m on the paper model, {:.3e} m on the coupled arm",
+        worst_error(&paper),
+        worst_error(&coupled)
+    );
+    assert!(worst_error(&paper) < 0.15e-3, "{:?}", paper.metrics);
+    assert_eq!(worst_saturation(&paper), 0.0);
     assert!(
-        worst_error(&r) > 1e-3 && worst_saturation(&r) > 0.1,
+        worst_error(&coupled) > 1e-3 && worst_saturation(&coupled) > 0.1,
         "{:?}",
-        r.metrics
+        coupled.metrics
     );
 }
