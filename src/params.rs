@@ -289,6 +289,20 @@ pub struct ArmParams {
     pub gravity: f64,
 }
 
+impl ArmParams {
+    /// The cross-check a range per field cannot express: I2f ≥ I2 (the disc adds inertia; the arm
+    /// model places the disc at sqrt((I2f − I2)/m_f) from the elbow).
+    pub fn validate(&self) -> Result<(), String> {
+        if self.forearm_with_load_inertia < self.forearm_inertia {
+            return Err(format!(
+                "forearm_with_load_inertia ({}) must not be below forearm_inertia ({})",
+                self.forearm_with_load_inertia, self.forearm_inertia
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Default for ArmParams {
     fn default() -> Self {
         Self {

@@ -453,5 +453,9 @@ mod tests {
             ..ControllerConfig::default()
         };
         assert!(c.validate().unwrap_err().contains("u_max"));
+        // The nominal arm's cross-check is the plant's (ArmParams::validate).
+        let mut c = ControllerConfig::default();
+        c.mass_model.arm.forearm_with_load_inertia = 0.02;
+        assert!(c.validate().unwrap_err().contains("nominal arm"));
     }
 }

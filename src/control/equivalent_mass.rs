@@ -67,7 +67,9 @@ impl EquivalentMass {
         }
     }
 
-    /// Checks the model's parameters.
+    /// Checks what the parameter table's ranges (checked by `ControllerConfig::validate` first)
+    /// cannot: the weights in [0, 1] and, when the arm is used at all, the nominal arm's
+    /// [`ArmParams::validate`] and a non-singular mount at mid-stroke.
     pub fn validate(&self) -> Result<(), String> {
         let w = self.arm_inertia_fraction;
         if !(0.0..=1.0).contains(&w) {
@@ -80,26 +82,9 @@ impl EquivalentMass {
         if w == 0.0 && wc == 0.0 {
             return Ok(());
         }
-        if !(self.rod_mass.iter().all(|m| m.is_finite() && *m >= 0.0)) {
-            return Err("rod masses must be finite and non-negative".into());
-        }
-        let a = &self.arm;
-        for (name, x) in [
-            ("nominal forearm mass", a.forearm_mass),
-            ("nominal disc mass", a.disc_mass),
-            ("nominal upper-arm inertia", a.upper_arm_inertia),
-            ("nominal forearm inertia", a.forearm_inertia),
-            ("nominal forearm+load inertia", a.forearm_with_load_inertia),
-            ("nominal upper-arm length", a.upper_arm_length),
-            ("nominal forearm centroid", a.forearm_centroid),
-        ] {
-            if !(x.is_finite() && x >= 0.0) {
-                return Err(format!("{name} = {x} must be finite and non-negative"));
-            }
-        }
-        if a.forearm_with_load_inertia < a.forearm_inertia {
-            return Err("nominal I2f must not be smaller than I2".into());
-        }
+        self.arm
+            .validate()
+            .map_err(|e| format!("nominal arm: {e}"))?;
         for (i, m) in self.geometry.mounts.iter().enumerate() {
             m.validate()
                 .map_err(|e| format!("nominal mount {}: {e}", i + 1))?;

@@ -206,12 +206,7 @@ impl PlantConfig {
                 ));
             }
         }
-        if self.arm.forearm_with_load_inertia < self.arm.forearm_inertia {
-            return Err(format!(
-                "forearm_with_load_inertia ({}) must not be below forearm_inertia ({})",
-                self.arm.forearm_with_load_inertia, self.arm.forearm_inertia
-            ));
-        }
+        self.arm.validate()?;
         let half_stroke = 0.5 * table1::STROKE;
         for i in 0..2 {
             let n = i + 1;
