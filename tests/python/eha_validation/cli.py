@@ -33,7 +33,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         prog="eha-validation",
         description="Co-simulate EhaController.fmu with EhaArmPlant.fmu (fmpy), reproduce the paper's "
         "comparison (Guo et al. 2017, Section 4.2), compare with the native closed loop. "
-        "`eha-validation study STUDY.toml` runs a robustness study instead (see `eha-validation study --help`).",
+        "`eha-validation study STUDY.toml` runs a robustness study instead (see `eha-validation study --help`), "
+        "`eha-validation study-bench` measures the study's throughput.",
     )
     ap.add_argument("--out", type=Path, default=Path("target") / "validation", help="output folder (default: target/validation)")
     ap.add_argument(
@@ -153,6 +154,10 @@ def main(argv: list[str] | None = None) -> int:
         from .study.cli import main as study_main
 
         return study_main(argv[1:])
+    if argv and argv[0] == "study-bench":
+        from .study.bench import main as bench_main
+
+        return bench_main(argv[1:])
     return validate(argv)
 
 

@@ -251,7 +251,7 @@ def _append(path: Path, cols: list[str], rows: list[dict]) -> None:
             w.writerow([_format(r[c]) for c in cols])
 
 
-TIMING_COLUMNS = ["row_id", "worker", "reused_instances", "steps", "loop_s", "wall_s"]
+TIMING_COLUMNS = ["row_id", "worker", "reused_instances", "steps", "loop_s", "wall_s", "cpu_s"]
 
 
 def _merge_timing(path: Path, new: list[dict]) -> list[dict]:
@@ -260,24 +260,47 @@ def _merge_timing(path: Path, new: list[dict]) -> list[dict]:
     with open(path, newline="") as fh:
         rows = [r for r in csv.DictReader(fh) if None not in r.values()]
     for r in rows:
-        for k in ("steps",):
-            r[k] = int(r[k])
-        for k in ("loop_s", "wall_s"):
-            r[k] = float(r[k])
+        r["steps"] = int(r.get("steps") or 0)
+        for k in ("loop_s", "wall_s", "cpu_s"):
+            r[k] = float(r.get(k) or "nan")
         r["reused_instances"] = r["reused_instances"] == "True"
     return rows
 
 
+#: Dask's periodic work in each worker process (event-loop tick monitor every 20 ms, system and
+#: memory monitors every 0.5 s / 0.1 s by default) wakes a second thread that competes for the
+#: GIL with the run; a study's tasks are long and compute-bound, so the LocalCluster's workers
+#: look less often.
+QUIET_WORKERS = {
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
+def local_cluster(workers: int | None = None, security=None):
+    """A LocalCluster of `workers` single-threaded worker processes (default: one per core)."""
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set(QUIET_WORKERS):  # the nannies pass it on to their worker processes
+        return LocalCluster(
+            n_workers=workers or os.cpu_count() or 1,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=40,
+            security=security,
+        )
+
+
 def _client(scheduler, workers, security):
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler:
         client = Client(scheduler, security=security) if security is not None else Client(scheduler)
         return client, None
-    n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40, security=security
-    )
+    cluster = local_cluster(workers, security)
     return Client(cluster, security=security) if security is not None else Client(cluster), cluster
 
 
@@ -310,7 +333,7 @@ def _run_dask(spec, todo, blobs, journal, timing_path, scheduler, workers, secur
                 r = sampling.row(
                     spec, ci, i, sampling.draw(spec, i), "lost", f"{type(exc).__name__}: {str(exc)[:300]}", None
                 )
-                tm = {"row_id": r["row_id"], "worker": "", "reused_instances": False, "steps": 0, "loop_s": math.nan, "wall_s": math.nan}
+                tm = {"row_id": r["row_id"], "worker": "", "reused_instances": False, "steps": 0, "loop_s": math.nan, "wall_s": math.nan, "cpu_s": math.nan}
             fut.release()
             new_rows.append(r)
             timing_rows.append(tm)

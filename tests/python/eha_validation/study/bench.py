@@ -1,0 +1,153 @@
+"""``eha-validation study-bench``: the study's throughput, measured (a benchmark, not a test).
+
+For the same K runs (samples 0..K-1 of a study file's first combination, default the main job's
+study) it measures:
+
+* the bare co-simulation: the K runs one after another in this process through
+  :func:`cosim.run` (fresh instances each, no Dask) — wall time per run;
+* the study on a LocalCluster with 1 and with 2 worker processes (the cluster is started before
+  the clock starts; everything from submitting the first run to the last row written counts) —
+  runs per hour, the scaling from 1 to 2 workers, and the per-run overhead of the 1-worker study
+  over the bare co-simulation;
+* the native Rust closed loop (``eha-closed-loop``, the same controller and plant without FMI or
+  Python) — runs per hour on one core, the ceiling;
+* how many worker processes (cores) a 10 000-run study of this kind needs to finish within an hour,
+  from the 2-worker rate per worker.
+
+Writes the figures to stdout and ``<out>/bench.md``. The machine's load average is printed beside
+them: on a shared machine the numbers move with it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import os
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+from .. import cosim, native
+from ..fmu import ExtractedFmu, fmu_paths
+from . import load, sampling
+from .run import local_cluster, run_study
+from .worker import run_config
+
+RUNS_TARGET = 10_000
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="eha-validation study-bench", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--study", type=Path, default=Path("tests") / "python" / "studies" / "default.toml")
+    ap.add_argument("--runs", type=int, default=12, help="K, the runs of each measurement (default 12)")
+    ap.add_argument("--fmu-dir", type=Path, default=None)
+    ap.add_argument("--out", type=Path, default=Path("target") / "study")
+    ap.add_argument("--rounds", type=int, default=2, help="interleaved rounds; the best of each measurement is kept")
+    ap.add_argument("--no-native", action="store_true", help="skip the native closed loop")
+    return ap.parse_args(argv)
+
+
+def bare(spec, k: int, fmu_dir) -> tuple[float, float]:
+    """(wall, CPU) seconds per run of the bare co-simulation (fresh instances, this process)."""
+    c, p = fmu_paths(fmu_dir)
+    fmus = (ExtractedFmu.open(c), ExtractedFmu.open(p))
+    combo = spec.combos[0]
+    demand = spec.demand(combo)
+    try:
+        t0, c0 = time.perf_counter(), time.process_time()
+        for i in range(k):
+            try:
+                cosim.run(run_config(spec, combo, i, sampling.draw(spec, i), demand), *fmus)
+            except Exception:  # noqa: BLE001 - a refused sample costs what it costs, as in the study
+                pass
+        return (time.perf_counter() - t0) / k, (time.process_time() - c0) / k
+    finally:
+        for f in fmus:
+            f.close()
+
+
+def on_cluster(spec, workers: int, fmu_dir) -> tuple[float, float]:
+    """(wall seconds for the study's runs, CPU seconds per run inside the workers) on a
+    LocalCluster of `workers` processes."""
+    with local_cluster(workers) as cl:
+        with tempfile.TemporaryDirectory() as tmp:
+            res = run_study(spec, Path(tmp), fmu_dir, scheduler=cl.scheduler_address, progress=False, report=False, log=lambda *a, **k: None)
+    cpu = sum(t["cpu_s"] for t in res.timing) / max(len(res.timing), 1)
+    return res.wall, cpu
+
+
+def native_runs_per_hour() -> tuple[float, str]:
+    """Native closed-loop runs per hour on one core, and the command measured."""
+    exe = native.build()
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [str(exe), "--rate", "10000", "--cases", "2", "--threads", "1", "--duration", "10", "--out", tmp]
+        p = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    import re
+
+    m = re.search(r"(\d+) runs of ([\d.]+) s at ([\d.]+) Hz in ([\d.]+) s wall \(([\d.]+) s summed", p.stdout)
+    if not m:
+        raise RuntimeError(f"`{' '.join(cmd)}` printed no summary line:\n{p.stdout[-1500:]}\n{p.stderr[-1500:]}")
+    runs, summed = int(m[1]), float(m[5])
+    return 3600.0 * runs / summed, " ".join(["eha-closed-loop"] + cmd[1:-2])
+
+
+def main(argv: list[str]) -> int:
+    a = parse_args(argv)
+    spec = load(a.study, a.fmu_dir)
+    spec = dataclasses.replace(spec, name="bench", n=a.runs, combos=spec.combos[:1])
+    k = a.runs
+    load0 = os.getloadavg()[0]
+    print(f"{k} runs of {spec.combos[0].key}, {spec.stop_time:g} s each ({spec.source})", flush=True)
+    # Interleaved rounds, the best of each kept: on a shared machine the load moves between them.
+    bests: dict[str, tuple[float, float]] = {}
+    for rnd in range(1, a.rounds + 1):
+        for name, fn in (
+            ("bare", lambda: bare(spec, k, a.fmu_dir)),
+            ("1 worker", lambda: on_cluster(spec, 1, a.fmu_dir)),
+            ("2 workers", lambda: on_cluster(spec, 2, a.fmu_dir)),
+        ):
+            wall, cpu = fn()
+            per_run = wall if name == "bare" else wall / k
+            print(f"round {rnd}, {name}: {per_run:.3f} s/run wall ({3600 / per_run:.0f} runs/h), {cpu:.3f} s CPU/run", flush=True)
+            if name not in bests or wall < bests[name][0]:
+                bests[name] = (wall, cpu)
+    (t_bare, cpu_bare), (t1, cpu1), (t2, cpu2) = bests["bare"], bests["1 worker"], bests["2 workers"]
+    overhead = t1 / (k * t_bare) - 1.0
+    scaling = t1 / t2
+    per_worker = 3600 * k / t2 / 2
+    cores = math.ceil(RUNS_TARGET / per_worker)
+    cores_cpu = math.ceil(RUNS_TARGET * cpu1 / 3600)
+    lines = [
+        f"# Study throughput ({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.cpu_count()} cores)",
+        "",
+        f"K = {k} runs: samples 0..{k - 1} of `{spec.combos[0].key}` from `{spec.source}`, {spec.stop_time:g} s each "
+        f"at {spec.combos[0].control_rate:g} Hz. Command: `eha-validation study-bench --runs {k} --rounds {a.rounds}` (best of {a.rounds} interleaved rounds).",
+        "",
+        "| measurement | wall | runs/hour | CPU s per run |",
+        "|---|---|---|---|",
+        f"| bare co-simulation (this process, fresh instances, no Dask) | {t_bare:.3f} s/run | {3600 / t_bare:.0f} | {cpu_bare:.3f} |",
+        f"| study, LocalCluster, 1 worker | {t1:.1f} s | {3600 * k / t1:.0f} | {cpu1:.3f} (in the worker) |",
+        f"| study, LocalCluster, 2 workers | {t2:.1f} s | {3600 * k / t2:.0f} | {cpu2:.3f} (in the workers) |",
+    ]
+    if not a.no_native:
+        try:
+            nat, cmd = native_runs_per_hour()
+            lines.append(f"| native closed loop, 1 core (`{cmd}`) | {3600 / nat:.3f} s/run | {nat:.0f} | |")
+        except (native.NativeUnavailable, RuntimeError) as exc:
+            lines.append(f"| native closed loop | not measured ({str(exc).splitlines()[0]}) | | |")
+    lines += [
+        "",
+        f"- scaling 1 → 2 workers: {scaling:.2f}×",
+        f"- per-run overhead of the study (1 worker) over the bare co-simulation: {100 * overhead:+.1f} %",
+        f"- cores for {RUNS_TARGET} such runs within an hour at the 2-worker rate per worker ({per_worker:.0f} runs/h): {cores}; "
+        f"from the CPU time per run in a worker ({cpu1:.3f} s, what an unloaded core gives): {cores_cpu}",
+        f"- per-run CPU of the study worker over the bare co-simulation: {100 * (cpu1 / cpu_bare - 1):+.1f} %",
+        f"- 1-min load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end",
+    ]
+    text = "\n".join(lines) + "\n"
+    print(text)
+    a.out.mkdir(parents=True, exist_ok=True)
+    (a.out / "bench.md").write_text(text)
+    return 0
