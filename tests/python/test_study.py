@@ -302,3 +302,47 @@ def test_a_study_runs_on_a_tls_scheduler(tmp_path, mds):
         with dask.config.set(tls):
             result = study.run_study(spec, tmp_path / "out", packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
     assert [r["status"] for r in result.rows] == ["ok"]
+
+
+def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_study, tmp_path):
+    import os
+    import signal
+    import socket
+    import threading
+
+    from eha_validation.study.run import local_cluster
+
+    spec, result, _ = small_study
+    journal = tmp_path / "out" / spec.name / "results.csv"
+    killed: list[tuple[str, int, int]] = []  # (run it was doing, its pid, rows on disk then)
+
+    def kill_a_busy_worker(cluster):
+        # Once rows arrive, kill the process of a worker in the middle of a run.
+        for _ in range(2000):
+            threading.Event().wait(0.01)
+            if not (journal.is_file() and len(journal.read_text().splitlines()) >= 2):
+                continue
+            busy = [ws for ws in list(cluster.scheduler.workers.values()) if ws.processing]
+            if not busy:
+                continue
+            key = next(iter(busy[0].processing)).key
+            nanny = next(n for n in cluster.workers.values() if n.worker_address == busy[0].address)
+            pid = nanny.process.process.pid
+            killed.append((key, pid, len(journal.read_text().splitlines()) - 1))
+            os.kill(pid, signal.SIGKILL)
+            return
+
+    with local_cluster(2) as cluster:
+        killer = threading.Thread(target=kill_a_busy_worker, args=(cluster,))
+        killer.start()
+        retried = study.run_study(spec, tmp_path / "out", packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
+        killer.join()
+    assert killed, "no worker was killed"
+    key, pid, rows_then = killed[0]
+    assert rows_then < len(retried.rows)
+    # The run the killed worker was doing was done again by another worker process.
+    row_id = key.split("-", 2)[2]
+    timing = {t["row_id"]: t for t in retried.timing}
+    assert timing[row_id]["worker"] != f"{socket.gethostname()}:{pid}"
+    assert "lost" not in {r["status"] for r in retried.rows}
+    assert journal.read_text() == (result.folder / "results.csv").read_text()
