@@ -79,12 +79,32 @@ ensure_venv() {
     printf '%s\n' "$stamp" >"$venv/.eha-package"
 }
 
-# What the packager needs beyond cargo: target/tools, a venv with cargo-zigbuild and the zig
-# toolchain (the ziglang package), pinned by build/tools-requirements.txt, which link the
-# linux64 libraries against glibc 2.17's symbol versions.
+# What the packager needs beyond cargo:
+#  * target/tools, a venv with cargo-zigbuild and the zig toolchain (the ziglang package),
+#    pinned by build/tools-requirements.txt, which link the linux64 libraries against glibc
+#    2.17's symbol versions;
+#  * for the win64 DLLs, Rust's x86_64-pc-windows-gnu standard library (rustup) and Debian's
+#    mingw-w64 GCC as the linker.
 ensure_packaging_tools() {
     local root=$1
     ensure_pinned_venv "$root/target/tools" "$root/build/tools-requirements.txt"
+    if ! rustup target list --installed 2>/dev/null | grep -qx x86_64-pc-windows-gnu; then
+        command -v rustup >/dev/null || die "rustup not found: the win64 DLLs need \`rustup target add x86_64-pc-windows-gnu\`"
+        echo "adding the Rust target x86_64-pc-windows-gnu (win64 DLLs)"
+        rustup target add x86_64-pc-windows-gnu
+    fi
+    if ! command -v x86_64-w64-mingw32-gcc >/dev/null; then
+        echo "installing the mingw-w64 linker (win64 DLLs)"
+        apt_install gcc-mingw-w64-x86-64-posix binutils-mingw-w64-x86-64
+    fi
+}
+
+# wine, to run the win64 test host (tests/python/test_win64.py) on Linux.
+ensure_wine() {
+    if ! command -v wine64 >/dev/null && [ ! -x /usr/lib/wine/wine64 ]; then
+        echo "installing wine64 (the win64 DLLs' test under wine)"
+        apt_install wine64
+    fi
 }
 
 # The one packaging command: builds both shared libraries reproducibly and writes

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The test command (README's second command; .ci/run runs exactly this). Installs what a fresh
-# Debian machine lacks (libclang-dev for the rust-fmi importer test, python3-venv), then:
+# Debian machine lacks (libclang-dev for the rust-fmi importer test, python3-venv, wine for the
+# win64 DLLs' test; the packaging tools come with package_fmus), then:
 #   1. cargo fmt --check and cargo clippy -D warnings over the whole workspace,
 #   2. packages the FMUs (the one packaging command, into target/fmu),
 #   3. cargo test --workspace: unit, boundary and ABI tests, and the rust-fmi importer loading
@@ -17,6 +18,7 @@ source build/env.sh
 step "toolchain and system packages"
 require_cargo
 ensure_libclang
+ensure_wine
 
 step "cargo fmt --check"
 cargo fmt --all --check

@@ -69,6 +69,7 @@ ALLOWED_NEEDED = {"libc.so.6", "libm.so.6", "libpthread.so.0", "libdl.so.2", "ld
 def expected_entries(model_identifier: str) -> list[str]:
     return [
         f"binaries/linux64/{model_identifier}.so",
+        f"binaries/win64/{model_identifier}.dll",
         "documentation/index.html",
         "documentation/licenses/LICENSE-APACHE.txt",
         "documentation/licenses/LICENSE-MIT.txt",
@@ -165,7 +166,7 @@ def test_archive_holds_exactly_the_fmi_layout(fmu_path):
             assert i.date_time == (1980, 1, 1, 0, 0, 0), i.filename
             assert i.compress_type == zipfile.ZIP_DEFLATED, i.filename
             mode = (i.external_attr >> 16) & 0o777
-            assert mode == (0o755 if i.filename.endswith(".so") else 0o644), i.filename
+            assert mode == (0o755 if i.filename.startswith("binaries/") else 0o644), i.filename
         doc = z.read("documentation/index.html").decode()
         md = fmpy.read_model_description(str(fmu_path))
         for v in md.modelVariables:
@@ -203,9 +204,11 @@ def test_library_holds_no_build_machine_path(shared_libraries):
     home = Path(os.environ.get("CARGO_HOME", Path.home() / ".cargo")).resolve()
     forbidden = {str(REPO_ROOT), str(REPO_ROOT.resolve()), str(home)}
     for mid, lib in shared_libraries.items():
-        data = lib.read_bytes()
-        for p in forbidden:
-            assert p.encode() not in data, f"{mid}.so contains the build path {p}"
+        with zipfile.ZipFile(packaged_fmu(mid)) as z:
+            dll = z.read(f"binaries/win64/{mid}.dll")
+        for name, data in ((f"{mid}.so", lib.read_bytes()), (f"{mid}.dll", dll)):
+            for p in forbidden:
+                assert p.encode() not in data, f"{name} contains the build path {p}"
 
 
 def test_packaging_twice_gives_identical_bytes(tmp_path):

@@ -14,6 +14,10 @@
 //!   later glibc; a plain `cargo build` would bind to the build machine's newest versions
 //!   (glibc 2.35 on Debian 12: `hypot`, `pthread_key_create`). `cargo-zigbuild` and the
 //!   `ziglang` package it calls are installed by `build/env.sh` into `target/tools`.
+//! * `win64` is cross-compiled for `x86_64-pc-windows-gnu` and linked by the mingw-w64 GCC
+//!   driver ([`WINDOWS_LINKER`]); Rust links libgcc's unwinder statically for that target, so
+//!   the DLL imports nothing but Windows system libraries (KERNEL32, msvcrt, ntdll and an
+//!   api-ms-win-core API set). `build/env.sh` installs the target and the linker.
 
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
@@ -28,16 +32,20 @@ pub const OLDEST_GLIBC: (u32, u32) = (2, 17);
 pub enum Platform {
     /// x86-64 Linux, glibc ≥ [`OLDEST_GLIBC`].
     Linux64,
+    /// 64-bit Windows, built for `x86_64-pc-windows-gnu` with the mingw-w64 linker; the DLL
+    /// imports only Windows system libraries ([`crate::pe`] checks it).
+    Win64,
 }
 
 impl Platform {
     /// Every platform, in the order the archive and the documentation list them.
-    pub const ALL: [Platform; 1] = [Platform::Linux64];
+    pub const ALL: [Platform; 2] = [Platform::Linux64, Platform::Win64];
 
     /// The FMI platform folder name under `binaries/`.
     pub fn fmi_name(self) -> &'static str {
         match self {
             Platform::Linux64 => "linux64",
+            Platform::Win64 => "win64",
         }
     }
 
@@ -45,6 +53,7 @@ impl Platform {
     pub fn rust_target(self) -> &'static str {
         match self {
             Platform::Linux64 => "x86_64-unknown-linux-gnu",
+            Platform::Win64 => "x86_64-pc-windows-gnu",
         }
     }
 
@@ -52,6 +61,7 @@ impl Platform {
     pub fn fmu_library_name(self, model_identifier: &str) -> String {
         match self {
             Platform::Linux64 => format!("{model_identifier}.so"),
+            Platform::Win64 => format!("{model_identifier}.dll"),
         }
     }
 
@@ -68,6 +78,7 @@ impl Platform {
     fn cargo_library_name(self, lib_name: &str) -> String {
         match self {
             Platform::Linux64 => format!("lib{lib_name}.so"),
+            Platform::Win64 => format!("{lib_name}.dll"),
         }
     }
 }
@@ -176,7 +187,81 @@ fn platform_command(platform: Platform, tools: &Tools) -> Command {
             ]);
             cmd
         }
+        Platform::Win64 => {
+            let cargo = std::env::var_os("CARGO").unwrap_or_else(|| OsString::from("cargo"));
+            let mut cmd = Command::new(cargo);
+            cmd.arg("build")
+                .args(["--target", platform.rust_target()])
+                .env("CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER", WINDOWS_LINKER);
+            cmd
+        }
     }
+}
+
+/// The mingw-w64 C compiler driver that links the win64 DLLs (Debian's
+/// `gcc-mingw-w64-x86-64-posix`); Rust's own self-contained mingw objects and import
+/// libraries come with `rustup target add x86_64-pc-windows-gnu`.
+pub const WINDOWS_LINKER: &str = "x86_64-w64-mingw32-gcc";
+
+/// Platform-specific rustc flags on top of [`rustflags`]; `import_libs` is the folder made by
+/// [`link_import_libraries`] (win64).
+fn platform_rustflags(platform: Platform, import_libs: &Path) -> Vec<String> {
+    match platform {
+        Platform::Linux64 => Vec::new(),
+        Platform::Win64 => vec![
+            // GNU ld writes the link time into the PE header unless told not to: the same
+            // sources would give a different DLL every second.
+            "-Clink-arg=-Wl,--no-insert-timestamp".to_owned(),
+            format!("-Clink-arg=-L{}", import_libs.display()),
+        ],
+    }
+}
+
+/// The folder (inside the target directory) through which the win64 link finds mingw-w64's
+/// libraries: a symbolic link to each `lib*.a` of the toolchain's library folder.
+///
+/// Why: GNU ld's PE script orders the import directory by the *path* of the import library
+/// each entry comes from (`SORT(*)(.idata$2)`). Rust's standard library brings one import
+/// library of its own (for `api-ms-win-core-synch-l1-2-0.dll`), generated inside the target
+/// directory, while KERNEL32's and msvcrt's come from `/usr/x86_64-w64-mingw32/lib`: whether
+/// the target directory's path sorts before or after `/usr` decided the order of the DLL's
+/// import table, so a clone under `/tmp` gave a different DLL than one under `/work`. Through
+/// this folder both paths start with the target directory, and `win64-import-libs/` sorts
+/// before `x86_64-pc-windows-gnu/` wherever the build runs.
+fn link_import_libraries(target_dir: &Path) -> Result<PathBuf, String> {
+    let dir = target_dir.join("win64-import-libs");
+    let probe = Command::new(WINDOWS_LINKER)
+        .arg("-print-file-name=libkernel32.a")
+        .output()
+        .map_err(|e| {
+            format!(
+                "cannot run {WINDOWS_LINKER} ({e}): install the mingw-w64 linker with \
+                 `source build/env.sh && ensure_packaging_tools .`"
+            )
+        })?;
+    let kernel32 = PathBuf::from(String::from_utf8_lossy(&probe.stdout).trim());
+    let libs = kernel32
+        .parent()
+        .filter(|_| kernel32.is_file())
+        .ok_or_else(|| format!("{WINDOWS_LINKER} does not know libkernel32.a"))?;
+    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let entries =
+        std::fs::read_dir(libs).map_err(|e| format!("cannot list {}: {e}", libs.display()))?;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let n = name.to_string_lossy();
+        if !(n.starts_with("lib") && n.ends_with(".a")) {
+            continue;
+        }
+        let link = dir.join(&name);
+        if std::fs::read_link(&link).is_ok_and(|t| t == entry.path()) {
+            continue;
+        }
+        let _ = std::fs::remove_file(&link);
+        std::os::unix::fs::symlink(entry.path(), &link)
+            .map_err(|e| format!("cannot link {}: {e}", link.display()))?;
+    }
+    Ok(dir)
 }
 
 /// Runs the child build of `platform` and returns nothing but success: the caller knows where
@@ -185,6 +270,10 @@ pub fn build(plan: &BuildPlan, platform: Platform, tools: &Tools) -> Result<(), 
     std::fs::create_dir_all(plan.target_dir)
         .map_err(|e| format!("cannot create {}: {e}", plan.target_dir.display()))?;
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| OsString::from("cargo"));
+    let import_libs = match platform {
+        Platform::Win64 => link_import_libraries(plan.target_dir)?,
+        Platform::Linux64 => PathBuf::new(),
+    };
     let mut cmd = platform_command(platform, tools);
     cmd.current_dir(plan.workspace)
         .env("CARGO", &cargo)
@@ -197,7 +286,12 @@ pub fn build(plan: &BuildPlan, platform: Platform, tools: &Tools) -> Result<(), 
     }
     cmd.env("CARGO_TARGET_DIR", plan.target_dir)
         // The encoded form keeps paths with spaces intact; it also overrides any RUSTFLAGS.
-        .env("CARGO_ENCODED_RUSTFLAGS", rustflags(plan).join("\x1f"))
+        .env(
+            "CARGO_ENCODED_RUSTFLAGS",
+            [rustflags(plan), platform_rustflags(platform, &import_libs)]
+                .concat()
+                .join("\x1f"),
+        )
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_BUILD_RUSTFLAGS")
         .env_remove("CARGO_BUILD_TARGET")
@@ -264,6 +358,22 @@ mod tests {
             Platform::Linux64.fmu_library_path("EhaController"),
             "binaries/linux64/EhaController.so"
         );
+    }
+
+    #[test]
+    fn windows_library_names_follow_cargo_and_fmi() {
+        let p = library_path(Path::new("/t"), Platform::Win64, "EhaArmPlant");
+        assert_eq!(
+            p,
+            Path::new("/t/x86_64-pc-windows-gnu/release/EhaArmPlant.dll")
+        );
+        assert_eq!(
+            Platform::Win64.fmu_library_path("EhaArmPlant"),
+            "binaries/win64/EhaArmPlant.dll"
+        );
+        let flags = platform_rustflags(Platform::Win64, Path::new("/t/win64-import-libs"));
+        assert!(flags.iter().any(|f| f.contains("--no-insert-timestamp")));
+        assert!(flags.contains(&"-Clink-arg=-L/t/win64-import-libs".to_owned()));
     }
 
     #[test]

@@ -266,6 +266,14 @@ fn binaries_section(out: &mut String, model_identifier: &str, glibc: (u32, u32))
                     )
                 },
             ),
+            Platform::Win64 => (
+                "only Windows system libraries: KERNEL32, msvcrt, ntdll and the \
+                 api-ms-win-core-synch API set (the GCC runtime is linked in)"
+                    .to_owned(),
+                "64-bit Windows 10 or Windows Server 2016 and newer (the oldest Windows that \
+                 Rust's x86_64-pc-windows-gnu target supports)"
+                    .to_owned(),
+            ),
         };
         let _ = writeln!(
             out,
@@ -277,7 +285,9 @@ fn binaries_section(out: &mut String, model_identifier: &str, glibc: (u32, u32))
         );
     }
     out.push_str(
-        "</table>\n<p>Each binary exports only the <code>fmi2*</code> functions. The linux64 \
+        "</table>\n<p>Each binary exports only the <code>fmi2*</code> functions and computes the same \
+         results (the closed loop of the two win64 DLLs, run under wine, matches the linux64 one to \
+         rounding). The linux64 \
          library is linked against glibc's oldest symbol versions that still provide what it \
          calls (checked by the packager, which refuses a library that needs more), so it loads on \
          RHEL 7-era systems and on every newer one.</p>\n",

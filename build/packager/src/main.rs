@@ -7,7 +7,8 @@
 //!
 //! Packaging writes `DIR/EhaController.fmu` and `DIR/EhaArmPlant.fmu` (default DIR:
 //! `<workspace>/target/fmu`), each holding exactly one binary per platform of
-//! [`cargo_build::Platform`] (`binaries/linux64/<modelIdentifier>.so`, linked for glibc 2.17),
+//! [`cargo_build::Platform`] (`binaries/linux64/<modelIdentifier>.so`, linked for glibc 2.17,
+//! and `binaries/win64/<modelIdentifier>.dll`),
 //! `modelDescription.xml`, `documentation/index.html` and `documentation/licenses/`. The modelDescription is generated from the model's variable
 //! table by the same code that the library uses to check the GUID in `fmi2Instantiate`, and it
 //! must equal the checked-in `modelDescription/<modelIdentifier>.xml` (regenerated after a change
@@ -16,13 +17,14 @@
 //! The libraries are built by child cargo builds with a target directory of their own
 //! (`<workspace>/target/fmu-build`, or `--build-dir`), see [`cargo_build`]; `--no-build` packs
 //! the libraries already there. Before a library is packed, its binary is checked: a linux64
-//! library that needs a glibc symbol version newer than [`cargo_build::OLDEST_GLIBC`] is an
-//! error, not an FMU.
+//! library that needs a glibc symbol version newer than [`cargo_build::OLDEST_GLIBC`], or a
+//! win64 DLL that imports anything but Windows system libraries, is an error, not an FMU.
 
 mod archive;
 mod cargo_build;
 mod docs;
 mod elf;
+mod pe;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -259,6 +261,22 @@ fn linux_glibc_requirement(library: &[u8]) -> Result<(u32, u32), String> {
     Ok(glibc)
 }
 
+/// An error unless the win64 DLL imports only Windows system libraries.
+fn windows_system_imports_only(library: &[u8]) -> Result<(), String> {
+    let dlls = pe::imported_dlls(library)?;
+    let foreign: Vec<&String> = dlls
+        .iter()
+        .filter(|d| !pe::is_windows_system_dll(d))
+        .collect();
+    if dlls.is_empty() || !foreign.is_empty() {
+        return Err(format!(
+            "imports {foreign:?} (of {dlls:?}), which Windows does not ship: the DLL would not \
+             load without them beside it"
+        ));
+    }
+    Ok(())
+}
+
 fn package(o: &Options) -> Result<(), String> {
     let ws = o.workspace.as_path();
     let specs = fmus();
@@ -295,6 +313,8 @@ fn package(o: &Options) -> Result<(), String> {
                     glibc = linux_glibc_requirement(&library)
                         .map_err(|e| format!("{}: {e}", lib.display()))?;
                 }
+                Platform::Win64 => windows_system_imports_only(&library)
+                    .map_err(|e| format!("{}: {e}", lib.display()))?,
             }
             libraries.push((platform, library));
         }
@@ -339,6 +359,7 @@ mod tests {
             let id = f.model_identifier;
             let expected = [
                 format!("binaries/linux64/{id}.so"),
+                format!("binaries/win64/{id}.dll"),
                 "documentation/index.html".to_owned(),
                 "documentation/licenses/LICENSE-APACHE.txt".to_owned(),
                 "documentation/licenses/LICENSE-MIT.txt".to_owned(),

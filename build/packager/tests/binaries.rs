@@ -1,11 +1,14 @@
 //! The binaries inside the packaged FMUs (`target/fmu`, or `$EHA_FMU_DIR`) load where the FMU
 //! documentation says they do: the linux64 libraries need no glibc symbol version newer than
-//! 2.17 (RHEL/CentOS 7). Reads the archives the packager wrote; a missing FMU fails the test
-//! with the command that builds it.
+//! 2.17 (RHEL/CentOS 7), the win64 DLLs import only Windows system libraries. Reads the
+//! archives the packager wrote; a missing FMU fails the test with the command that builds it.
 
 #[allow(dead_code)]
 #[path = "../src/elf.rs"]
 mod elf;
+#[allow(dead_code)]
+#[path = "../src/pe.rs"]
+mod pe;
 
 use std::io::Read;
 use std::path::PathBuf;
@@ -70,11 +73,35 @@ fn linux64_libraries_need_no_glibc_newer_than_2_17() {
 }
 
 #[test]
+fn win64_dlls_import_only_windows_system_libraries() {
+    for id in MODEL_IDENTIFIERS {
+        let dll = fmu_entry(id, &format!("binaries/win64/{id}.dll"));
+        let imports = pe::imported_dlls(&dll).unwrap();
+        assert!(
+            imports
+                .iter()
+                .any(|d| d.eq_ignore_ascii_case("KERNEL32.dll")),
+            "{id}: {imports:?}"
+        );
+        let foreign: Vec<&String> = imports
+            .iter()
+            .filter(|d| !pe::is_windows_system_dll(d))
+            .collect();
+        assert!(
+            foreign.is_empty(),
+            "{id}.dll imports {foreign:?}, which a bare Windows does not have"
+        );
+    }
+}
+
+#[test]
 fn documentation_names_the_oldest_systems() {
     for id in MODEL_IDENTIFIERS {
         let html = String::from_utf8(fmu_entry(id, "documentation/index.html")).unwrap();
         assert!(html.contains("glibc 2.17 or newer"), "{id}");
         assert!(html.contains("RHEL/CentOS 7"), "{id}");
         assert!(html.contains(&format!("binaries/linux64/{id}.so")), "{id}");
+        assert!(html.contains(&format!("binaries/win64/{id}.dll")), "{id}");
+        assert!(html.contains("Windows 10"), "{id}");
     }
 }

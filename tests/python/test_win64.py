@@ -1,0 +1,157 @@
+"""The win64 DLLs of the packaged FMUs run in a Windows host and compute what the linux64
+libraries compute.
+
+A small C master (tests/host/eha_closed_loop_host.c) is built twice from the one source: with
+mingw-w64 for Windows, run under wine on the two DLLs taken from the packaged FMUs, and with the
+host's C compiler on the two linux64 libraries. Both run the closed loop of the paper's demand
+case 1 for 1 s at 10 kHz (Gauss-Seidel, controller first, every parameter at its start value) and
+print every sample with 17 significant digits. The two trajectories agree to 1e-9 of each
+signal's range: the Rust code is the same, the remaining difference comes from the C math
+libraries the binaries call (sin, cos, exp, hypot ... from glibc's libm on Linux, from msvcrt
+under wine), which round differently in the last bit.
+
+wine and the mingw-w64 compiler are installed by build/test.sh (build/env.sh: ensure_wine,
+ensure_packaging_tools); without them the test fails with the command that installs them.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+
+from conftest import REPO_ROOT, packaged_fmu
+from test_fmus import FMI2_CS_FUNCTIONS
+
+HOST_SOURCE = REPO_ROOT / "tests" / "host" / "eha_closed_loop_host.c"
+STOP_TIME, STEP = 1.0, 1e-4
+#: Agreement required between the linux64 and the win64 run, relative to each signal's range.
+RELATIVE_TOLERANCE = 1e-9
+
+MEASURED = ["y1", "v1", "pL1", "xv1", "y2", "v2", "pL2", "xv2"]
+DEMAND = ["y1_ref", "y2_ref", "y1_ref_der", "y2_ref_der", "y1_ref_der2", "y2_ref_der2"]
+CONTROLLER_OUT = ["u1", "u2", "e1", "e2"]
+PLANT_IN = DEMAND + ["u1", "u2"]
+INSTALL = "source build/env.sh && ensure_packaging_tools . && ensure_wine"
+
+
+def _tool(*names: str) -> str:
+    for n in names:
+        found = shutil.which(n) or (n if os.path.isabs(n) and os.access(n, os.X_OK) else None)
+        if found:
+            return found
+    pytest.fail(f"none of {names} found: install with `{INSTALL}`", pytrace=False)
+
+
+def _vrs(md, names: list[str]) -> str:
+    by_name = {v.name: v.valueReference for v in md.modelVariables}
+    return ",".join(str(by_name[n]) for n in names)
+
+
+def _file_uri(path: Path, windows: bool) -> str:
+    if windows:  # wine maps the Unix root to drive Z:
+        return "file:///Z:" + path.as_posix() + "/"
+    return path.as_uri() + "/"
+
+
+@pytest.fixture(scope="module")
+def unpacked(tmp_path_factory) -> dict[str, tuple[Path, object]]:
+    """Each FMU unpacked: its folder and its modelDescription."""
+    root = tmp_path_factory.mktemp("win64")
+    out = {}
+    for mid in ("EhaController", "EhaArmPlant"):
+        fmu = packaged_fmu(mid)
+        with zipfile.ZipFile(fmu) as z:
+            z.extractall(root / mid)
+        out[mid] = (root / mid, fmpy.read_model_description(str(fmu)))
+    return out
+
+
+def _run_host(exe: list[str], unpacked, platform: str, suffix: str, windows: bool, env=None):
+    (ctl_dir, ctl_md), (plant_dir, plant_md) = unpacked["EhaController"], unpacked["EhaArmPlant"]
+
+    def lib(d: Path, mid: str) -> str:
+        p = d / "binaries" / platform / f"{mid}{suffix}"
+        assert p.is_file(), f"the FMU has no {p.relative_to(d)}"
+        return "Z:" + str(p).replace("/", "\\") if windows else str(p)
+
+    args = [
+        lib(ctl_dir, "EhaController"),
+        ctl_md.guid,
+        _file_uri(ctl_dir / "resources", windows),
+        lib(plant_dir, "EhaArmPlant"),
+        plant_md.guid,
+        _file_uri(plant_dir / "resources", windows),
+        repr(STOP_TIME),
+        repr(STEP),
+        _vrs(ctl_md, MEASURED + DEMAND),
+        _vrs(ctl_md, CONTROLLER_OUT),
+        _vrs(plant_md, PLANT_IN),
+        _vrs(plant_md, MEASURED),
+    ]
+    r = subprocess.run(exe + args, capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, f"{platform} host failed ({r.returncode}): {r.stderr[-2000:]}"
+    rows = list(csv.reader(io.StringIO(r.stdout)))
+    assert rows[0] == ["t", "y1", "y2", "u1", "u2", "e1", "e2"], rows[0]
+    data = np.array([[float(x) if x else np.nan for x in row] for row in rows[1:]])
+    assert data.shape == (round(STOP_TIME / STEP) + 1, 7), data.shape
+    return data
+
+
+@pytest.fixture(scope="module")
+def runs(unpacked, tmp_path_factory):
+    """(linux64 run, win64 run under wine) of the same host source."""
+    build = tmp_path_factory.mktemp("host")
+    cc = _tool("cc", "gcc")
+    mingw = _tool("x86_64-w64-mingw32-gcc")
+    wine = _tool("wine64", "/usr/lib/wine/wine64", "wine")
+    linux_exe, win_exe = build / "host", build / "host.exe"
+    flags = ["-O2", "-Wall", "-Wextra", "-Werror"]
+    subprocess.run([cc, *flags, "-o", str(linux_exe), str(HOST_SOURCE), "-ldl", "-lm"], check=True)
+    # -static: the host itself needs no mingw runtime DLL either (the DLLs under test are what
+    # the import-table test checks).
+    subprocess.run([mingw, *flags, "-static", "-o", str(win_exe), str(HOST_SOURCE)], check=True)
+    env = dict(os.environ)
+    env.update(WINEPREFIX=str(REPO_ROOT / "target" / "wine"), WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=")
+    linux = _run_host([str(linux_exe)], unpacked, "linux64", ".so", windows=False)
+    win = _run_host([wine, str(win_exe)], unpacked, "win64", ".dll", windows=True, env=env)
+    return linux, win
+
+
+def test_win64_closed_loop_matches_linux64(runs):
+    linux, win = runs
+    names = ["t", "y1", "y2", "u1", "u2", "e1", "e2"]
+    worst = {}
+    for j, name in enumerate(names):
+        a, b = linux[:, j], win[:, j]
+        ok = ~np.isnan(a)
+        assert np.array_equal(ok, ~np.isnan(b)), name
+        assert np.all(np.isfinite(a[ok])) and np.all(np.isfinite(b[ok])), name
+        scale = np.ptp(a[ok])
+        assert scale > 0 or name == "t", f"{name} does not move: nothing compared"
+        worst[name] = float(np.max(np.abs(a[ok] - b[ok])) / scale) if scale > 0 else 0.0
+    print("win64 vs linux64, max |difference| / range:", {k: f"{v:.2e}" for k, v in worst.items()})
+    assert all(v <= RELATIVE_TOLERANCE for v in worst.values()), worst
+    # The loop tracks: the run compares a working closed loop, not two diverged ones.
+    assert np.nanmax(np.abs(linux[int(0.5 / STEP) :, 5:7])) < 1e-3
+
+
+
+def test_win64_dlls_export_exactly_the_fmi2_functions(unpacked):
+    objdump = _tool("x86_64-w64-mingw32-objdump")
+    for mid, (folder, _) in unpacked.items():
+        dll = folder / "binaries" / "win64" / f"{mid}.dll"
+        out = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True, check=True).stdout
+        table = out.split("[Ordinal/Name Pointer] Table", 1)[1].split("\n\n", 1)[0]
+        exported = {line.split()[-1] for line in table.splitlines() if line.strip().startswith("[")}
+        assert exported == FMI2_CS_FUNCTIONS, (
+            f"{mid}: extra {sorted(exported - FMI2_CS_FUNCTIONS)}, missing {sorted(FMI2_CS_FUNCTIONS - exported)}"
+        )
