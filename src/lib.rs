@@ -19,8 +19,10 @@
 //!   measurements, demands and *nominal* parameters, never the plant's true loads, and never
 //!   import the plant.
 //! * [`sim`] — the native closed loop (no FMI): demand cases, metrics, the results table.
-//! * [`fmi2`] — a model-agnostic FMI 2.0 Co-Simulation layer (ABI types, state machine, argument
-//!   checks, logging, FMU state, modelDescription generation). It never sees hydraulics.
+//! * [`fmi2`] — the model-agnostic FMI 2.0 Co-Simulation layer (ABI types, state machine,
+//!   argument checks, logging, FMU state, modelDescription generation): the workspace crate
+//!   `eha-fmi2` (`src/fmi2/`), which cannot see this crate. It lends the models its
+//!   [`fmi2::StateVisitor`].
 //! * [`fmu`] — the two FMU models (`EhaController`, `EhaArmPlant`): variable tables mapping value
 //!   references onto the library above. The shared libraries themselves are thin crates under
 //!   `build/fmus/` that only instantiate the export macro.
@@ -29,7 +31,10 @@
 
 pub mod arm_model;
 pub mod control;
-pub mod fmi2;
+/// The FMI 2.0 layer (the `eha-fmi2` crate), re-exported so that `eha::fmi2::...` paths work.
+pub use eha_fmi2 as fmi2;
+/// Exports one model's fmi2 symbols (see [`eha_fmi2::export_fmi2!`]).
+pub use eha_fmi2::export_fmi2;
 pub mod fmu;
 pub mod params;
 pub mod plant;

@@ -74,14 +74,9 @@ impl DemandCase {
     }
 }
 
-/// A visitor over the *dynamic* state of a component (integrator states, observer and filter
-/// states, held outputs, time): one function serves both directions, so saving and restoring
-/// can never drift apart. Parameters and configuration are not visited: whoever owns the
-/// component restores them through their own validated setters first.
-pub trait StateVisitor {
-    /// Visit one real-valued state. A saving visitor reads `*x`; a restoring visitor writes it.
-    fn real(&mut self, x: &mut f64);
-}
+/// The visitor over a component's dynamic state, defined by the FMI layer (which saves and
+/// restores FMU states through it); the library's components implement [`VisitState`] with it.
+pub use eha_fmi2::StateVisitor;
 
 /// Components whose dynamic state can be saved and restored through a [`StateVisitor`].
 pub trait VisitState {

@@ -1235,7 +1235,7 @@ status_fn!(
 );
 
 /// Defines the `#[no_mangle]` fmi2 symbols of a Co-Simulation FMU for one model type, each a
-/// one-line shim forwarding to the generic function of the same name in [`crate::fmi2::abi`].
+/// one-line shim forwarding to the generic function of the same name in [`crate::abi`].
 /// Invoke once per shared library: `eha::export_fmi2!(eha::fmu::EhaController);`
 #[macro_export]
 #[rustfmt::skip]
@@ -1243,8 +1243,8 @@ macro_rules! export_fmi2 {
     ($model:ty) => {
         const _: () = {
             use ::std::ffi::c_char;
-            use $crate::fmi2::abi as a;
-            use $crate::fmi2::types::*;
+            use $crate::abi as a;
+            use $crate::types::*;
             type Vr = *const fmi2ValueReference;
 
             #[no_mangle] pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char { a::get_types_platform() }

@@ -78,7 +78,7 @@ pub struct Instance<M: Model> {
 
 /// Tag of live instances of `M`.
 pub fn magic_of<M: Model>() -> u64 {
-    super::xml::fnv1a_64(M::info().model_identifier.as_bytes()) | 1
+    super::hash::fnv1a_64(M::info().model_identifier.as_bytes()) | 1
 }
 
 impl<M: Model> Instance<M> {

@@ -5,7 +5,14 @@
 //! variability, state machine, finiteness, min/max, enumeration items) *before* the model sees a
 //! value, so a model's setters only ever receive legal values.
 
-use crate::types::StateVisitor;
+/// A visitor over the *dynamic* state of a model (integrator states, observer and filter
+/// states, held outputs, time): one function serves both directions, so saving and restoring
+/// can never drift apart. Parameters and configuration are not visited: the layer restores them
+/// through their validated setters first.
+pub trait StateVisitor {
+    /// Visit one real-valued state. A saving visitor reads `*x`; a restoring visitor writes it.
+    fn real(&mut self, x: &mut f64);
+}
 
 /// Causality of a variable (FMI 2.0 §2.2.7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -14,11 +14,11 @@
 //! A truncated, extended or corrupted buffer fails the length or checksum test; a well-formed
 //! buffer whose values are illegal fails the same checks as fmi2SetXXX.
 
+use super::hash::fnv1a_64;
 use super::instance::{check_boolean, check_integer, check_real, Core, Snapshot};
+use super::model::StateVisitor;
 use super::model::{BaseType, Causality, Model};
 use super::state::State;
-use super::xml::fnv1a_64;
-use crate::types::StateVisitor;
 
 /// Magic bytes.
 pub const MAGIC: &[u8; 8] = b"FMI2RSST";

@@ -7,7 +7,7 @@
 //! into Rust enums: an out-of-range value from C must be an error, not undefined behaviour.
 #![allow(non_camel_case_types, non_upper_case_globals)]
 
-use std::ffi::{c_char, c_uint, c_void};
+use libc::{c_char, c_uint, c_void};
 
 /// Pointer to an FMU instance (opaque to the environment).
 pub type fmi2Component = *mut c_void;

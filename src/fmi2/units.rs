@@ -14,7 +14,8 @@ pub struct BaseUnit {
     pub factor: f64,
 }
 
-const NAMES: [&str; 8] = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
+/// Names of the exponents of [`BaseUnit::exp`], as the XML attributes spell them.
+pub const BASE_UNIT_NAMES: [&str; 8] = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
 
 impl BaseUnit {
     const ONE: BaseUnit = BaseUnit {
@@ -44,24 +45,6 @@ impl BaseUnit {
             exp,
             factor: self.factor.powi(n),
         }
-    }
-
-    /// The `<BaseUnit .../>` element.
-    pub fn to_xml(&self) -> String {
-        let mut s = String::from("<BaseUnit");
-        for (name, e) in NAMES.iter().zip(self.exp) {
-            if e != 0 {
-                s.push_str(&format!(" {name}=\"{e}\""));
-            }
-        }
-        if self.factor != 1.0 {
-            s.push_str(&format!(
-                " factor=\"{}\"",
-                super::xml::fmt_real(self.factor)
-            ));
-        }
-        s.push_str("/>");
-        s
     }
 }
 

@@ -5,10 +5,11 @@
 //! `fmi2Instantiate` recomputes the same function, so the XML and the binary cannot disagree.
 //! The output is deterministic (no dates, fixed order), byte-identical across runs.
 
+use super::hash::fnv1a_128;
 use super::model::{
     Causality, Dependencies, Initial, Model, TypeDefinition, VarType, Variability, Variable,
 };
-use super::units;
+use super::units::{self, BaseUnit};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
@@ -27,6 +28,21 @@ pub fn fmt_real(x: f64) -> String {
     }
 }
 
+/// The `<BaseUnit .../>` element of a unit.
+pub fn base_unit_xml(b: &BaseUnit) -> String {
+    let mut s = String::from("<BaseUnit");
+    for (name, e) in units::BASE_UNIT_NAMES.iter().zip(b.exp) {
+        if e != 0 {
+            let _ = write!(s, " {name}=\"{e}\"");
+        }
+    }
+    if b.factor != 1.0 {
+        let _ = write!(s, " factor=\"{}\"", fmt_real(b.factor));
+    }
+    s.push_str("/>");
+    s
+}
+
 /// Escapes text for an XML attribute value.
 pub fn escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
@@ -41,26 +57,6 @@ pub fn escape(s: &str) -> String {
         }
     }
     out
-}
-
-/// FNV-1a, 128 bit.
-pub fn fnv1a_128(data: &[u8]) -> u128 {
-    let mut h: u128 = 0x6c62272e07bb014262b821756295c58d;
-    for &b in data {
-        h ^= b as u128;
-        h = h.wrapping_mul(0x0000000001000000000000000000013B);
-    }
-    h
-}
-
-/// FNV-1a, 64 bit.
-pub fn fnv1a_64(data: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for &b in data {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    h
 }
 
 /// Log categories declared in every modelDescription, with their meaning.
@@ -315,7 +311,12 @@ pub fn model_description_with_guid<M: Model>(guid: &str) -> Result<String, Strin
     if !units.is_empty() {
         x.push_str("  <UnitDefinitions>\n");
         for (name, base) in &units {
-            let _ = writeln!(x, "    <Unit name=\"{}\">{}</Unit>", e(name), base.to_xml());
+            let _ = writeln!(
+                x,
+                "    <Unit name=\"{}\">{}</Unit>",
+                e(name),
+                base_unit_xml(base)
+            );
         }
         x.push_str("  </UnitDefinitions>\n");
     }

@@ -325,7 +325,7 @@ fn package(o: &Options) -> Result<(), String> {
             "wrote {} ({} bytes, fnv1a-64 {:016x})",
             path.display(),
             bytes.len(),
-            eha::fmi2::xml::fnv1a_64(&bytes)
+            eha::fmi2::hash::fnv1a_64(&bytes)
         );
     }
     Ok(())
