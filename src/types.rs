@@ -102,6 +102,19 @@ impl VisitState for bool {
     }
 }
 
+/// Whether every dynamic state of `component` is finite (a read-only visit, allocation-free).
+pub fn state_is_finite<T: VisitState + ?Sized>(component: &mut T) -> bool {
+    struct Finite(bool);
+    impl StateVisitor for Finite {
+        fn real(&mut self, x: &mut f64) {
+            self.0 &= x.is_finite();
+        }
+    }
+    let mut check = Finite(true);
+    component.visit_state(&mut check);
+    check.0
+}
+
 /// The dynamic state of `component` as a flat list, in visit order (tests, debugging, tools).
 pub fn save_state<T: VisitState + ?Sized>(component: &mut T) -> Vec<f64> {
     struct Save(Vec<f64>);

@@ -32,6 +32,8 @@ use crate::types::{Demand, StateVisitor, Vec2, VisitState};
 pub struct ChainObserver<const N: usize> {
     bandwidth: f64,
     gain: SVector<f64, N>,
+    /// Sampling period the gain was designed for (s); 0 until the first sample with a usable
+    /// period (a finite placeholder, so that every state serializes and restores).
     dt_design: f64,
     xi: SVector<f64, N>,
     started: bool,
@@ -62,7 +64,7 @@ impl<const N: usize> ChainObserver<N> {
         Ok(Self {
             bandwidth,
             gain: SVector::zeros(),
-            dt_design: f64::NAN,
+            dt_design: 0.0,
             xi: SVector::zeros(),
             started: false,
         })
@@ -128,7 +130,7 @@ impl<const N: usize> ChainObserver<N> {
             if !self.design(dt) {
                 return self.unscaled();
             }
-            if old.is_finite() {
+            if old > 0.0 {
                 let ratio = dt / old;
                 let mut f = 1.0;
                 for k in 0..N {
@@ -150,7 +152,7 @@ impl<const N: usize> ChainObserver<N> {
 
     fn unscaled(&self) -> SVector<f64, N> {
         let mut out = self.xi;
-        if self.dt_design.is_finite() {
+        if self.dt_design > 0.0 {
             let mut f = 1.0;
             for k in 1..N {
                 f /= self.dt_design;
@@ -173,9 +175,15 @@ impl<const N: usize> VisitState for ChainObserver<N> {
             v.real(&mut self.xi[k]);
         }
         // The scaled state is only meaningful with the period it was scaled by.
+        let designed = self.dt_design;
         v.real(&mut self.dt_design);
         self.started.visit_state(v);
-        if self.dt_design.is_finite() && self.dt_design > 0.0 {
+        // The gain is a function of (bandwidth, dt_design): redesign only when a restoring
+        // visitor changed the period, so that a visitor that only reads costs no design.
+        if self.dt_design.to_bits() != designed.to_bits()
+            && self.dt_design.is_finite()
+            && self.dt_design > 0.0
+        {
             let dt = self.dt_design;
             self.design(dt);
         }

@@ -161,10 +161,11 @@ pub unsafe extern "C" fn instantiate<M: Model>(
         };
         // SAFETY: NUL-terminated per the contract.
         let name = (!instance_name.is_null()).then(|| unsafe { CStr::from_ptr(instance_name) });
-        let Some(name) = name.filter(|n| !n.is_empty()) else {
+        // A blank name cannot identify the instance in a tool's log or GUI.
+        let Some(name) = name.filter(|n| !n.to_bytes().iter().all(u8::is_ascii_whitespace)) else {
             return fail(
                 c"",
-                format_args!("fmi2Instantiate: instanceName must be a non-empty string"),
+                format_args!("fmi2Instantiate: instanceName must be a non-empty string that is not only whitespace"),
             );
         };
         if fmu_type != fmi2CoSimulation {
@@ -204,6 +205,11 @@ pub unsafe extern "C" fn instantiate<M: Model>(
                 ),
             );
         }
+        let real_outputs: Vec<fmi2ValueReference> = M::variables()
+            .iter()
+            .filter(|v| v.causality == Causality::Output && matches!(v.ty, VarType::Real { .. }))
+            .map(|v| v.vr)
+            .collect();
         let inst = Box::new(Instance::<M> {
             magic: magic_of::<M>(),
             model: M::new(),
@@ -212,13 +218,9 @@ pub unsafe extern "C" fn instantiate<M: Model>(
             logger,
             initial_mask: logger.mask,
             snapshots: Vec::new(),
-            real_outputs: M::variables()
-                .iter()
-                .filter(|v| {
-                    v.causality == Causality::Output && matches!(v.ty, VarType::Real { .. })
-                })
-                .map(|v| v.vr)
-                .collect(),
+            held: vec![0.0; real_outputs.len()],
+            scratch: vec![0.0; real_outputs.len()],
+            real_outputs,
         });
         inst.trace(format_args!(
             "fmi2Instantiate: instance '{}' of {} created",
@@ -373,16 +375,20 @@ pub unsafe extern "C" fn enter_initialization_mode<M: Model>(c: fmi2Component) -
     }
 }
 
-fn check_outputs_finite<M: Model>(inst: &Instance<M>) -> Result<(), (&'static str, f64)> {
+/// Checks the Real outputs after a step or initialization; if all are finite they become the
+/// held outputs (see [`Core::outputs_held`]), else the held ones stay those of the last success.
+fn capture_outputs<M: Model>(inst: &mut Instance<M>) -> Result<(), (&'static str, f64)> {
     let vars = M::variables();
-    for &vr in &inst.real_outputs {
+    for (k, &vr) in inst.real_outputs.iter().enumerate() {
         if let Some(v) = vars.by_vr(vr) {
             let x = v.get_real(&inst.model);
             if !x.is_finite() {
                 return Err((v.name, x));
             }
+            inst.scratch[k] = x;
         }
     }
+    std::mem::swap(&mut inst.held, &mut inst.scratch);
     Ok(())
 }
 
@@ -404,7 +410,7 @@ pub unsafe extern "C" fn exit_initialization_mode<M: Model>(c: fmi2Component) ->
                     Ok(w) => w,
                     Err(e) => return inst.fail(format_args!("fmi2ExitInitializationMode: {e}")),
                 };
-                if let Err((name, x)) = check_outputs_finite(inst) {
+                if let Err((name, x)) = capture_outputs(inst) {
                     return inst.fail(format_args!(
                         "fmi2ExitInitializationMode: output '{name}' is {x} after initialization"
                     ));
@@ -457,6 +463,7 @@ pub unsafe extern "C" fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
             inst.trace(format_args!("fmi2Reset"));
             inst.model = M::new();
             inst.core = Core::fresh();
+            inst.held.fill(0.0);
             inst.logger.mask = inst.initial_mask;
             fmi2OK
         })
@@ -486,6 +493,11 @@ trait Channel {
     const SET: &'static str;
     /// Reads the value of `v` (of this channel's type) from `m`.
     fn get<M: Model>(v: &Variable<M>, m: &M) -> Self::C;
+    /// The value fmi2Get* answers for `v`: [`Channel::get`] unless the channel says otherwise.
+    #[inline]
+    fn answer<M: Model>(v: &Variable<M>, inst: &Instance<M>) -> Result<Self::C, String> {
+        Ok(Self::get(v, &inst.model))
+    }
     /// Checks a value against the table (range, enumeration items, legal fmi2Boolean).
     fn check<M: Model>(v: &Variable<M>, x: Self::C) -> Result<(), String>;
     /// Stores a checked value.
@@ -503,6 +515,25 @@ impl Channel for RealChannel {
     fn get<M: Model>(v: &Variable<M>, m: &M) -> fmi2Real {
         v.get_real(m)
     }
+    /// After a discarded step the Real outputs are those of the last successful step; a
+    /// non-finite value is never answered (a model bug is reported instead).
+    #[inline]
+    fn answer<M: Model>(v: &Variable<M>, inst: &Instance<M>) -> Result<fmi2Real, String> {
+        let held = if inst.core.outputs_held {
+            inst.real_outputs.iter().position(|&r| r == v.vr)
+        } else {
+            None
+        };
+        let x = match held {
+            Some(k) => inst.held[k],
+            None => v.get_real(&inst.model),
+        };
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(non_finite_value(v, x))
+        }
+    }
     #[inline]
     fn check<M: Model>(v: &Variable<M>, x: fmi2Real) -> Result<(), String> {
         check_real(v, x)
@@ -511,6 +542,12 @@ impl Channel for RealChannel {
     fn set<M: Model>(v: &Variable<M>, m: &mut M, x: fmi2Real) -> Result<(), String> {
         v.set_real(m, x)
     }
+}
+
+#[cold]
+#[inline(never)]
+fn non_finite_value<M: Model>(v: &Variable<M>, x: f64) -> String {
+    format!("'{}' (value reference {}) is {x}: not returned", v.name, v.vr)
 }
 
 /// `fmi2GetInteger` / `fmi2SetInteger` (also Enumerations: only declared items are accepted).
@@ -578,8 +615,8 @@ unsafe fn get_values<M: Model, K: Channel>(
                 return s;
             }
             for (o, &r) in out.iter_mut().zip(vrs) {
-                match lookup::<M>(r, K::BASE) {
-                    Ok(v) => *o = K::get(v, &inst.model),
+                match lookup::<M>(r, K::BASE).and_then(|v| K::answer(v, inst)) {
+                    Ok(x) => *o = x,
                     Err(e) => return inst.fail(format_args!("{fname}: {e}")),
                 }
             }
@@ -802,6 +839,7 @@ pub unsafe extern "C" fn get_fmu_state<M: Model>(
             let snap = Snapshot {
                 model: inst.model.clone(),
                 core: inst.core,
+                held: inst.held.clone(),
             };
             let cur = *fmu_state;
             if cur.is_null() {
@@ -840,6 +878,7 @@ pub unsafe extern "C" fn set_fmu_state<M: Model>(
             let snap = &*(fmu_state as *const Snapshot<M>);
             inst.model = snap.model.clone();
             inst.core = snap.core;
+            inst.held.clone_from(&snap.held);
             fmi2OK
         })
     }
@@ -1072,7 +1111,8 @@ pub unsafe extern "C" fn get_real_output_derivatives<M: Model>(
 /// `fmi2DoStep`: `currentCommunicationPoint` must continue the last communication point (within
 /// 1e-9·max(1, |t|)), the step must be finite and positive, and must not pass a defined stop
 /// time. A model failure or a non-finite output answers fmi2Discard (state StepFailed,
-/// fmi2LastSuccessfulTime = t, fmi2Terminated = true). No heap allocation on success.
+/// fmi2LastSuccessfulTime = t, fmi2Terminated = true); from then on fmi2GetReal answers the
+/// outputs of the last successful step ([`Core::outputs_held`]). No heap allocation on success.
 ///
 /// # Safety
 /// See the module docs.
@@ -1117,7 +1157,7 @@ pub unsafe extern "C" fn do_step<M: Model>(
                 );
                 return discard(inst, t);
             }
-            if let Err((name, x)) = check_outputs_finite(inst) {
+            if let Err((name, x)) = capture_outputs(inst) {
                 inst.log(
                     fmi2Discard,
                     Category::Discard,
@@ -1139,6 +1179,7 @@ fn discard<M: Model>(inst: &mut Instance<M>, t: f64) -> fmi2Status {
     inst.core.state = State::StepFailed;
     inst.core.last_successful_time = t;
     inst.core.terminate_requested = true;
+    inst.core.outputs_held = true;
     fmi2Discard
 }
 

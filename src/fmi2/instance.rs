@@ -28,6 +28,10 @@ pub struct Core {
     pub dirty: bool,
     /// fmi2ExitInitializationMode succeeded since instantiation or reset.
     pub initialized: bool,
+    /// A step was discarded: the model may hold the failed step's values (even non-finite
+    /// ones), GetReal answers the Real outputs from [`Instance::held`] (the last successful
+    /// step's), and the instance cannot step again until fmi2Reset or fmi2SetFMUstate.
+    pub outputs_held: bool,
 }
 
 impl Core {
@@ -42,6 +46,7 @@ impl Core {
             terminate_requested: false,
             dirty: true,
             initialized: false,
+            outputs_held: false,
         }
     }
 }
@@ -53,6 +58,8 @@ pub struct Snapshot<M> {
     pub model: M,
     /// The layer state.
     pub core: Core,
+    /// [`Instance::held`] at the time.
+    pub held: Vec<f64>,
 }
 
 /// An instance behind an `fmi2Component`.
@@ -74,6 +81,11 @@ pub struct Instance<M: Model> {
     /// Value references of the Real outputs, checked for finiteness after every step (taken
     /// from the table once, so a step does not scan the parameters).
     pub real_outputs: Vec<fmi2ValueReference>,
+    /// The Real outputs (in `real_outputs` order) after the last successful step or
+    /// initialization: what GetReal answers while [`Core::outputs_held`].
+    pub held: Vec<f64>,
+    /// Where a step's outputs are checked before they become `held` (swapped, no allocation).
+    pub scratch: Vec<f64>,
 }
 
 /// Tag of live instances of `M`.

@@ -2,7 +2,10 @@
 //!
 //! Messages are formatted in Rust into a fixed stack buffer (truncated beyond
 //! [`MESSAGE_CAPACITY`] bytes, marked with "..."), every '%' is doubled because the logger is
-//! printf-like, interior NULs are replaced, and the string is passed with no variadic arguments.
+//! printf-like, every '#' is doubled because FMI 2.0 §2.1.5 reserves it for value references
+//! (`#r12#`: none of our messages uses one, so every '#' is literal text, e.g. from an instance
+//! name or a category name the environment passed), interior NULs are replaced, and the string
+//! is passed with no variadic arguments.
 //!
 //! Filtering (decided from FMI 2.0 §2.1.3/§2.1.5, documented in the README):
 //! * fmi2Error and fmi2Fatal messages are always sent: the standard ties these return codes to
@@ -137,13 +140,15 @@ impl MessageBuf {
             if end > 0 && self.buf[end - 1] >= 0xC0 {
                 end -= 1;
             }
-            let pct = self.buf[..end]
-                .iter()
-                .rev()
-                .take_while(|&&b| b == b'%')
-                .count();
-            if pct % 2 == 1 {
-                end -= 1;
+            if let Some(&last) = self.buf[..end].last().filter(|&&b| is_escaped(b)) {
+                let run = self.buf[..end]
+                    .iter()
+                    .rev()
+                    .take_while(|&&b| b == last)
+                    .count();
+                if run % 2 == 1 {
+                    end -= 1;
+                }
             }
             self.buf[end..end + 3].copy_from_slice(b"...");
             end += 3;
@@ -159,16 +164,22 @@ impl MessageBuf {
     }
 }
 
+/// Bytes written twice: '%' (the logger is printf-like) and '#' (FMI 2.0 §2.1.5 reserves it
+/// for value references, `#r12#`; a literal '#' is written "##").
+fn is_escaped(b: u8) -> bool {
+    b == b'%' || b == b'#'
+}
+
 impl fmt::Write for MessageBuf {
     fn write_str(&mut self, s: &str) -> fmt::Result {
         for &b in s.as_bytes() {
             let ok = match b {
-                b'%' => {
+                b'%' | b'#' => {
                     if self.len + 5 >= MESSAGE_CAPACITY {
                         self.truncated = true;
                         false
                     } else {
-                        self.push(b'%') && self.push(b'%')
+                        self.push(b) && self.push(b)
                     }
                 }
                 0 => self.push(b'?'),
@@ -265,8 +276,15 @@ mod tests {
     }
 
     #[test]
+    fn hash_is_doubled() {
+        let mut m = MessageBuf::new();
+        write!(m, "instance 'arm#1' #r3#").unwrap();
+        assert_eq!(m.as_cstr().to_bytes(), b"instance 'arm##1' ##r3##");
+    }
+
+    #[test]
     fn long_messages_are_truncated_without_splitting_escapes_or_utf8() {
-        for filler in ["%", "é", "x"] {
+        for filler in ["%", "#", "é", "x"] {
             let mut m = MessageBuf::new();
             for _ in 0..2000 {
                 m.write_str(filler).unwrap();
@@ -276,7 +294,9 @@ mod tests {
             assert!(s.ends_with(b"..."));
             let body = &s[..s.len() - 3];
             assert!(std::str::from_utf8(body).is_ok());
-            assert_eq!(body.iter().filter(|&&b| b == b'%').count() % 2, 0);
+            for c in [b'%', b'#'] {
+                assert_eq!(body.iter().filter(|&&b| b == c).count() % 2, 0);
+            }
         }
     }
 

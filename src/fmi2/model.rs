@@ -675,7 +675,10 @@ pub trait Model: Clone + 'static {
     /// derives from them. `Ok(warnings)`: usable (each warning is logged, the call answers
     /// fmi2Warning); `Err`: unusable configuration.
     fn exit_initialization(&mut self, start_time: f64) -> Result<Vec<String>, String>;
-    /// Advances over [t, t+h] (s). Must not allocate when it succeeds.
+    /// Advances over [t, t+h] (s). Must not allocate when it succeeds. On `Err` (answered
+    /// fmi2Discard) the instance can only be reset or restored to an FMU state: the model may be
+    /// left anywhere, since the layer answers GetReal on the outputs with the values of the last
+    /// successful step from then on.
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String>;
 
     /// Rebuilds what derives from the parameters after they were restored from a serialized
@@ -685,4 +688,12 @@ pub trait Model: Clone + 'static {
     /// Visits every dynamic state (and every model-private flag not reachable through the value
     /// references), in a fixed order that may depend only on parameter values.
     fn visit_state(&mut self, v: &mut dyn StateVisitor);
+
+    /// Checks a dynamic state just restored by [`Model::visit_state`] from a serialized FMU
+    /// state against the range the model can reach (finiteness is checked by the layer). A model
+    /// whose `do_step` can leave that range must fail the step instead, so that every state it
+    /// reaches passes. Default: no range beyond finiteness.
+    fn check_state(&self) -> Result<(), String> {
+        Ok(())
+    }
 }

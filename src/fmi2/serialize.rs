@@ -9,10 +9,15 @@
 //! | 8  | FNV-1a 64 of the model's GUID (a state of another model or build is rejected) |
 //! | 8  | payload length |
 //! | 8  | FNV-1a 64 of the payload |
-//! | .. | payload: layer state; every parameter and input by value reference (restored through the validated setters); the model's dynamic state via `StateVisitor` |
+//! | .. | payload: layer state; every parameter and input by value reference (restored through the validated setters); the model's dynamic state via `StateVisitor`; the held outputs ([`Core::outputs_held`] flag, count, values) |
 //!
 //! A truncated, extended or corrupted buffer fails the length or checksum test; a well-formed
-//! buffer whose values are illegal fails the same checks as fmi2SetXXX.
+//! buffer whose values are illegal fails the same checks as fmi2SetXXX, and its dynamic state
+//! must be finite and pass [`Model::check_state`] (the range the model can reach). The one
+//! exception is a state saved after a discarded step (`outputs_held`): its dynamic state is the
+//! failed step's, possibly non-finite, and is restored as it is, because from there the
+//! instance can only be reset or restored to another state, and GetReal answers the held
+//! outputs of the last successful step (which are checked).
 
 use super::hash::fnv1a_64;
 use super::instance::{check_boolean, check_integer, check_real, Core, Snapshot};
@@ -23,7 +28,7 @@ use super::state::State;
 /// Magic bytes.
 pub const MAGIC: &[u8; 8] = b"FMI2RSST";
 /// Format version of the payload.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// Header length (bytes).
 pub const HEADER_LEN: usize = 8 + 4 + 8 + 8 + 8;
 
@@ -82,8 +87,11 @@ impl StateVisitor for StateReader<'_, '_> {
         }
         self.remaining -= 1;
         match self.r.f64() {
-            Some(v) if v.is_finite() => *x = v,
-            Some(_) => self.non_finite = true,
+            Some(v) => {
+                // Kept bit for bit (a held state restores its non-finite values as they were).
+                self.non_finite |= !v.is_finite();
+                *x = v;
+            }
             None => {}
         }
     }
@@ -126,6 +134,11 @@ pub fn serialize<M: Model>(snap: &mut Snapshot<M>, guid: &str) -> Vec<u8> {
     snap.model.visit_state(&mut w);
     let k = w.1;
     p[count_pos..count_pos + 4].copy_from_slice(&k.to_le_bytes());
+    p.push(c.outputs_held as u8);
+    p.extend_from_slice(&(snap.held.len() as u32).to_le_bytes());
+    for x in &snap.held {
+        p.extend_from_slice(&x.to_bits().to_le_bytes());
+    }
 
     let mut out = Vec::with_capacity(HEADER_LEN + p.len());
     out.extend_from_slice(MAGIC);
@@ -200,7 +213,7 @@ pub fn deserialize<M: Model>(data: &[u8], guid: &str) -> Result<Snapshot<M>, Str
     {
         return Err(bad());
     }
-    let core = Core {
+    let mut core = Core {
         state,
         time,
         start_time,
@@ -209,6 +222,7 @@ pub fn deserialize<M: Model>(data: &[u8], guid: &str) -> Result<Snapshot<M>, Str
         terminate_requested: term == 1,
         dirty: dirty == 1,
         initialized: init == 1,
+        outputs_held: false,
     };
     let mut model = M::new();
     let n = r.u32().ok_or_else(bad)?;
@@ -254,13 +268,41 @@ pub fn deserialize<M: Model>(data: &[u8], guid: &str) -> Result<Snapshot<M>, Str
     };
     model.visit_state(&mut sr);
     let (left, non_finite) = (sr.remaining, sr.non_finite);
-    if r.failed || left != 0 || r.pos != payload.len() {
+    if r.failed || left != 0 {
         return Err(format!(
             "serialized dynamic state does not fit the model ({k} values stored)"
         ));
     }
-    if non_finite {
-        return Err("serialized dynamic state holds non-finite values".into());
+    let held_flag = r.u8().ok_or_else(bad)?;
+    let n_held = r.u32().ok_or_else(bad)? as usize;
+    let n_outputs = M::variables()
+        .iter()
+        .filter(|v| v.causality == Causality::Output && v.ty.base() == BaseType::Real)
+        .count();
+    if held_flag > 1 || n_held != n_outputs {
+        return Err(format!(
+            "serialized held outputs do not fit the model ({n_held} stored, {n_outputs} Real outputs)"
+        ));
     }
-    Ok(Snapshot { model, core })
+    let mut held = Vec::with_capacity(n_held);
+    for _ in 0..n_held {
+        let x = r.f64().ok_or_else(bad)?;
+        if !x.is_finite() {
+            return Err("serialized held outputs hold non-finite values".into());
+        }
+        held.push(x);
+    }
+    if r.pos != payload.len() {
+        return Err(bad());
+    }
+    core.outputs_held = held_flag == 1;
+    if !core.outputs_held {
+        if non_finite {
+            return Err("serialized dynamic state holds non-finite values".into());
+        }
+        model
+            .check_state()
+            .map_err(|e| format!("serialized dynamic state is outside the model's range: {e}"))?;
+    }
+    Ok(Snapshot { model, core, held })
 }

@@ -23,7 +23,7 @@ use crate::fmi2::{
     positions, positions_len, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
     Variability, Variable, VariableTable,
 };
-use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
+use crate::types::{state_is_finite, Demand, Measurement, StateVisitor, Vec2, VisitState};
 
 macro_rules! items {
     ($($name:literal = $v:literal : $d:literal),+ $(,)?) => { &[$(EnumItem { name: $name, value: $v, description: $d }),+] };
@@ -227,6 +227,13 @@ impl Model for EhaController {
         };
         self.out = c.step(h, &self.meas, &self.demand);
         self.error = self.meas.position - self.demand.position;
+        // Saturated outputs can stay finite while an internal state overflowed (e.g. an input
+        // of 1e308): such a step fails rather than leave a state that cannot be continued.
+        if !state_is_finite(c) {
+            return Err(format!(
+                "the controller's internal state became non-finite in this step (an input or the step size h = {h} s is beyond what the controller can process)"
+            ));
+        }
         Ok(())
     }
 

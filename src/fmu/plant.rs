@@ -72,6 +72,7 @@ const OWN: [Variable<EhaArmPlant>; 25] = [
         |m| m.cfg.load_model as i32,
         |m, x| {
             m.cfg.load_model = LoadModel::from_i32(x).ok_or_else(|| format!("load_model {x} is not a LoadModel"))?;
+            m.refresh();
             Ok(())
         }),
 ];
@@ -82,7 +83,10 @@ static VARIABLES: [Variable<EhaArmPlant>; OWN.len() + PlantConfig::parameters().
         OWN,
         PlantConfig::parameters(),
         |m, i| (PlantConfig::parameters()[i].get)(&m.cfg),
-        |m, i, x| (PlantConfig::parameters()[i].set)(&mut m.cfg, x),
+        |m, i, x| {
+            (PlantConfig::parameters()[i].set)(&mut m.cfg, x);
+            m.refresh();
+        },
     );
 static POSITIONS: [u16; positions_len(&VARIABLES)] = positions(&VARIABLES);
 static TABLE: VariableTable<EhaArmPlant> = VariableTable::new(&VARIABLES, &POSITIONS);
@@ -104,6 +108,17 @@ impl EhaArmPlant {
         self.out = p.outputs();
         self.plant = Some(p);
         Ok(())
+    }
+
+    /// Before initialization the plant (and so the outputs) is a function of the parameters
+    /// alone: rebuilt after every parameter change, absent (outputs zero) while the parameters
+    /// are not a usable combination (fmi2ExitInitializationMode then says why). This keeps an FMU
+    /// state saved at any point before initialization reproducible from its parameters.
+    fn refresh(&mut self) {
+        if self.build().is_err() {
+            self.plant = None;
+            self.out = PlantOutputs::default();
+        }
     }
 }
 
@@ -159,8 +174,14 @@ impl Model for EhaArmPlant {
         Ok(())
     }
 
-    fn rebuild(&mut self, _initialized: bool) -> Result<(), String> {
-        self.build()
+    fn rebuild(&mut self, initialized: bool) -> Result<(), String> {
+        if initialized {
+            // Validated by fmi2ExitInitializationMode when the state was saved.
+            self.build()
+        } else {
+            self.refresh();
+            Ok(())
+        }
     }
 
     fn visit_state(&mut self, v: &mut dyn StateVisitor) {
@@ -169,6 +190,10 @@ impl Model for EhaArmPlant {
             // Outputs are a function of the (possibly just restored) state.
             self.out = p.outputs();
         }
+    }
+
+    fn check_state(&self) -> Result<(), String> {
+        self.plant.as_ref().map_or(Ok(()), Plant::check_state)
     }
 }
 

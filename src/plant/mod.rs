@@ -79,17 +79,43 @@ const V: usize = 2;
 const P: usize = 4;
 const XV: usize = 6;
 
-/// Most substeps one [`Plant::step`] may take (guards against a huge `h` hanging the caller).
-pub const MAX_SUBSTEPS: u32 = 50_000_000;
+/// Most RK4 substeps one [`Plant::step`] may take: a step that needs more (h / internal_step
+/// above this) is refused with [`PlantError::TooManySubsteps`] before any work, so a host that
+/// passes a huge step by mistake gets an answer within a bounded time (about 40 ms of work at
+/// ~0.4 µs per substep), not a hang. At the default internal_step of 50 µs steps up to 5 s pass.
+pub const MAX_SUBSTEPS: u32 = 100_000;
+
+/// Largest speed (m/s) the plant state may hold: far beyond any hydraulic cylinder (the
+/// arm's are below 1 m/s), so only a diverging integration or a crafted FMU state gets there.
+pub const MAX_SPEED: f64 = 100.0;
+
+/// Largest load pressure, as a multiple of the supply pressure: a load can push the pressure
+/// above p_s, but not by orders of magnitude without bursting the cylinder.
+pub const MAX_PRESSURE_RATIO: f64 = 100.0;
+
+/// Largest spool travel, as a multiple of K_sv·voltage_limit (the first-order valve never
+/// exceeds 1×, from a start within it).
+pub const MAX_SPOOL_RATIO: f64 = 10.0;
 
 /// Why a [`Plant::step`] was refused. The plant is left exactly as it was before the call.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum PlantError {
-    /// The step size is not finite and positive, or needs more than [`MAX_SUBSTEPS`] substeps.
+    /// The step size (s) is not finite and positive.
     InvalidStep(f64),
+    /// The step of `h` (s) needs `needed` substeps of at most `internal_step` (s), more than
+    /// [`MAX_SUBSTEPS`].
+    TooManySubsteps {
+        /// Communication step (s).
+        h: f64,
+        /// Substeps it would need.
+        needed: f64,
+        /// The internal_step parameter (s).
+        internal_step: f64,
+    },
     /// A voltage, or a demand used by the paper load model, is NaN or infinite.
     NonFiniteInput,
-    /// The integration produced a non-finite state (at the given start time of the step).
+    /// The integration produced a non-finite state, or one outside the physical range of
+    /// [`Plant::check_state`] (at the given start time of the step).
     Diverged(f64),
 }
 
@@ -97,6 +123,11 @@ impl std::fmt::Display for PlantError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::InvalidStep(h) => write!(f, "invalid plant step size {h} s"),
+            Self::TooManySubsteps { h, needed, internal_step } => write!(
+                f,
+                "a step of {h} s needs {needed:.3e} RK4 substeps of internal_step = {internal_step} s, more than the {MAX_SUBSTEPS} one step may take: use a communication step of at most {} s, or a larger internal_step",
+                MAX_SUBSTEPS as f64 * internal_step
+            ),
             Self::NonFiniteInput => write!(f, "non-finite valve voltage or demand input"),
             Self::Diverged(t) => write!(f, "plant integration diverged in the step from t = {t} s"),
         }
@@ -215,6 +246,9 @@ impl Plant {
             LoadModel::Coupled => Vec2::zeros(),
         };
         plant.reset();
+        plant
+            .check_state()
+            .map_err(|e| format!("the start equilibrium is outside the plant's range: {e}"))?;
         Ok(plant)
     }
 
@@ -260,8 +294,12 @@ impl Plant {
             return Err(PlantError::InvalidStep(h));
         }
         let n = integrator::substeps(h, self.cfg.internal_step);
-        if n >= MAX_SUBSTEPS {
-            return Err(PlantError::InvalidStep(h));
+        if n > MAX_SUBSTEPS {
+            return Err(PlantError::TooManySubsteps {
+                h,
+                needed: (h / self.cfg.internal_step).ceil(),
+                internal_step: self.cfg.internal_step,
+            });
         }
         if !(u[0].is_finite() && u[1].is_finite()) {
             return Err(PlantError::NonFiniteInput);
@@ -290,13 +328,63 @@ impl Plant {
                 x = integrator::rk4_step(&mut f, &x, dt);
             }
         }
-        if !x.iter().all(|v| v.is_finite()) {
+        if self.check_state_vector(&x).is_err() {
             return Err(PlantError::Diverged(self.t));
         }
         self.x = x;
         self.t += h;
         self.u = u;
         self.paper_load = load;
+        Ok(())
+    }
+
+    /// Checks the state against the physical range the plant can reach: positions strictly
+    /// between the mount's dead points (where the geometry, and so every load, is defined),
+    /// |v| ≤ [`MAX_SPEED`], |p_L| ≤ [`MAX_PRESSURE_RATIO`]·p_s, |x_v| ≤
+    /// [`MAX_SPOOL_RATIO`]·K_sv·voltage_limit, every value finite. [`Plant::step`] refuses to
+    /// leave this range (as [`PlantError::Diverged`]), so every state the plant reaches passes;
+    /// a restored FMU state is checked with it.
+    pub fn check_state(&self) -> Result<(), String> {
+        if !self.t.is_finite() {
+            return Err(format!("plant time {} s is not finite", self.t));
+        }
+        let held = [self.u[0], self.u[1], self.paper_load[0], self.paper_load[1]];
+        if !held.iter().all(|x| x.is_finite()) {
+            return Err("held voltage or paper load is not finite".into());
+        }
+        let lim = self.cfg.voltage_limit;
+        if self.u.iter().any(|u| u.abs() > lim) {
+            return Err(format!(
+                "held voltage {:?} V exceeds voltage_limit = {lim} V",
+                [self.u[0], self.u[1]]
+            ));
+        }
+        self.check_state_vector(&self.x)
+    }
+
+    fn check_state_vector(&self, x: &State) -> Result<(), String> {
+        for i in 0..2 {
+            let n = i + 1;
+            let h = &self.cfg.hydraulics[i];
+            let (lo, hi) = self.cfg.geometry.mounts[i].dead_points();
+            let (y, v, p, xv) = (x[Y + i], x[V + i], x[P + i], x[XV + i]);
+            if !(y > lo && y < hi) {
+                return Err(format!(
+                    "position y{n} = {y} m is not between the mount's dead points ({lo} m, {hi} m)"
+                ));
+            }
+            if !(v.abs() <= MAX_SPEED) {
+                return Err(format!("velocity v{n} = {v} m/s exceeds {MAX_SPEED} m/s"));
+            }
+            let p_max = MAX_PRESSURE_RATIO * h.supply_pressure;
+            if !(p.abs() <= p_max) {
+                return Err(format!("load pressure pL{n} = {p} Pa exceeds {p_max} Pa ({MAX_PRESSURE_RATIO} x supply_pressure{n})"));
+            }
+            let xv_max = MAX_SPOOL_RATIO * h.valve_gain * self.cfg.voltage_limit;
+            if !(xv.abs() <= xv_max) {
+                return Err(format!("spool position xv{n} = {xv} m exceeds {xv_max} m ({MAX_SPOOL_RATIO} x valve_gain{n} x voltage_limit)"));
+            }
+        }
         Ok(())
     }
 
