@@ -751,14 +751,6 @@ fn generic_suite_controller() {
 // Model-specific rules of the two FMUs.
 // ---------------------------------------------------------------------------------------------
 
-fn vr_of<M: eha::fmi2::Model>(name: &str) -> u32 {
-    M::variables()
-        .iter()
-        .find(|v| v.name == name)
-        .unwrap_or_else(|| panic!("no variable {name}"))
-        .vr
-}
-
 mod controller_fmu {
     use super::*;
     use eha::control::{AnyController, Controller, ControllerConfig, ControllerKind, Preset};

@@ -38,10 +38,10 @@
 mod fmi2_common;
 
 use eha::fmi2::types::*;
-use eha::fmi2::xml::{fnv1a_64, LOG_CATEGORIES};
+use eha::fmi2::xml::LOG_CATEGORIES;
 use eha::fmi2::{BaseType, Causality, TypeDefinition, VarType, Variable};
 use eha::rng::NormalRng;
-use fmi2_common::{recording_logger, Sink};
+use fmi2_common::{recording_logger, serialized, Sink};
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::fmt::Write as _;
 use std::io::Read;
@@ -50,7 +50,7 @@ use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// Sequences per FMU in the default test run.
-const DEFAULT_SEQUENCES: usize = 1500;
+const DEFAULT_SEQUENCES: usize = 2000;
 /// Seed of the default run.
 const DEFAULT_SEED: u64 = 0x0915_5eed;
 /// Time limit of one sequence (a loaded 2-core CI machine; a sequence takes milliseconds).
@@ -330,7 +330,7 @@ impl Target {
         match self.vars.get(vr as usize).map(|v| v.ty) {
             Some(VarType::Enumeration(_)) => self.enum_items(vr).contains(&x),
             Some(VarType::Integer { min, max }) => {
-                !min.is_some_and(|m| x < m) && !max.is_some_and(|m| x > m)
+                min.is_none_or(|m| x >= m) && max.is_none_or(|m| x <= m)
             }
             _ => true,
         }
@@ -822,7 +822,7 @@ impl<'t> Exec<'t> {
                 logging as fmi2Boolean,
             )
         };
-        (!c.is_null()).then(|| Instance {
+        (!c.is_null()).then_some(Instance {
             c,
             sink,
             _callbacks: callbacks,
@@ -1649,30 +1649,8 @@ impl<'t> Exec<'t> {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Serialized-state surgery (the layout of eha::fmi2::serialize, documented there).
+// Serialized-state surgery (fmi2_common::serialized knows the layout).
 // ---------------------------------------------------------------------------------------------
-
-const HEADER: usize = 36;
-/// Bytes of the layer's core state at the start of the payload.
-const CORE: usize = 37;
-
-fn read_u32(b: &[u8], at: usize) -> Option<usize> {
-    b.get(at..at + 4)
-        .map(|s| u32::from_le_bytes(s.try_into().unwrap()) as usize)
-}
-
-/// Offsets (into the whole buffer) of the parameter entries' values and of the dynamic state.
-fn layout(b: &[u8]) -> Option<(Vec<usize>, Vec<usize>)> {
-    let n = read_u32(b, HEADER + CORE)?;
-    let params: Vec<usize> = (0..n).map(|i| HEADER + CORE + 4 + 13 * i + 5).collect();
-    let at = HEADER + CORE + 4 + 13 * n;
-    let k = read_u32(b, at)?;
-    let dynamic: Vec<usize> = (0..k)
-        .map(|i| at + 4 + 8 * i)
-        .filter(|&o| o + 8 <= b.len())
-        .collect();
-    Some((params, dynamic))
-}
 
 /// `bytes` altered by `m`; value replacements keep the header's length and checksum right.
 fn mutate(bytes: &[u8], m: Mutation) -> Vec<u8> {
@@ -1700,32 +1678,27 @@ fn mutate(bytes: &[u8], m: Mutation) -> Vec<u8> {
             return b;
         }
         Mutation::Dynamic { idx, bits } => {
-            if let Some((_, d)) = layout(&b) {
+            if let Some((_, d)) = serialized::layout(&b) {
                 if !d.is_empty() {
                     put(&mut b, d[idx as usize % d.len()], bits);
                 }
             }
         }
         Mutation::Param { idx, bits } => {
-            if let Some((p, _)) = layout(&b) {
+            if let Some((p, _)) = serialized::layout(&b) {
                 if !p.is_empty() {
                     put(&mut b, p[idx as usize % p.len()], bits);
                 }
             }
         }
-        Mutation::Time(bits) => put(&mut b, HEADER + 1, bits),
+        Mutation::Time(bits) => put(&mut b, serialized::HEADER + 1, bits),
         Mutation::MachineState(s) => {
-            if b.len() > HEADER {
-                b[HEADER] = s;
+            if b.len() > serialized::HEADER {
+                b[serialized::HEADER] = s;
             }
         }
     }
-    if b.len() >= HEADER {
-        let len = (b.len() - HEADER) as u64;
-        b[20..28].copy_from_slice(&len.to_le_bytes());
-        let sum = fnv1a_64(&b[HEADER..]);
-        b[28..36].copy_from_slice(&sum.to_le_bytes());
-    }
+    serialized::seal(&mut b);
     b
 }
 
@@ -2429,7 +2402,8 @@ fn minimise(
         let len = best.0.len();
         let chunk = len.div_ceil(n);
         let mut reduced = false;
-        for i in 0..n {
+        let chunks = n;
+        for i in 0..chunks {
             let (a, b) = (i * chunk, ((i + 1) * chunk).min(len));
             if a >= b {
                 continue;

@@ -86,13 +86,10 @@ impl StateVisitor for StateReader<'_, '_> {
             return;
         }
         self.remaining -= 1;
-        match self.r.f64() {
-            Some(v) => {
-                // Kept bit for bit (a held state restores its non-finite values as they were).
-                self.non_finite |= !v.is_finite();
-                *x = v;
-            }
-            None => {}
+        if let Some(v) = self.r.f64() {
+            // Kept bit for bit (a held state restores its non-finite values as they were).
+            self.non_finite |= !v.is_finite();
+            *x = v;
         }
     }
 }
@@ -275,10 +272,12 @@ pub fn deserialize<M: Model>(data: &[u8], guid: &str) -> Result<Snapshot<M>, Str
     }
     let held_flag = r.u8().ok_or_else(bad)?;
     let n_held = r.u32().ok_or_else(bad)? as usize;
-    let n_outputs = M::variables()
+    let real_outputs: Vec<u32> = M::variables()
         .iter()
         .filter(|v| v.causality == Causality::Output && v.ty.base() == BaseType::Real)
-        .count();
+        .map(|v| v.vr)
+        .collect();
+    let n_outputs = real_outputs.len();
     if held_flag > 1 || n_held != n_outputs {
         return Err(format!(
             "serialized held outputs do not fit the model ({n_held} stored, {n_outputs} Real outputs)"
@@ -303,6 +302,19 @@ pub fn deserialize<M: Model>(data: &[u8], guid: &str) -> Result<Snapshot<M>, Str
         model
             .check_state()
             .map_err(|e| format!("serialized dynamic state is outside the model's range: {e}"))?;
+        if core.initialized {
+            // Outside a failed step the held outputs are the current ones: taken from the
+            // restored model, not from the buffer, so the two cannot disagree.
+            for (h, &vr) in held.iter_mut().zip(&real_outputs) {
+                let x = model.get_real(vr);
+                if !x.is_finite() {
+                    return Err(format!(
+                        "serialized dynamic state gives a non-finite output (value reference {vr})"
+                    ));
+                }
+                *h = x;
+            }
+        }
     }
     Ok(Snapshot { model, core, held })
 }

@@ -363,6 +363,8 @@ impl Plant {
     }
 
     fn check_state_vector(&self, x: &State) -> Result<(), String> {
+        // False for NaN, which no range admits.
+        let within = |x: f64, max: f64| x.abs() <= max;
         for i in 0..2 {
             let n = i + 1;
             let h = &self.cfg.hydraulics[i];
@@ -373,15 +375,15 @@ impl Plant {
                     "position y{n} = {y} m is not between the mount's dead points ({lo} m, {hi} m)"
                 ));
             }
-            if !(v.abs() <= MAX_SPEED) {
+            if !within(v, MAX_SPEED) {
                 return Err(format!("velocity v{n} = {v} m/s exceeds {MAX_SPEED} m/s"));
             }
             let p_max = MAX_PRESSURE_RATIO * h.supply_pressure;
-            if !(p.abs() <= p_max) {
+            if !within(p, p_max) {
                 return Err(format!("load pressure pL{n} = {p} Pa exceeds {p_max} Pa ({MAX_PRESSURE_RATIO} x supply_pressure{n})"));
             }
             let xv_max = MAX_SPOOL_RATIO * h.valve_gain * self.cfg.voltage_limit;
-            if !(xv.abs() <= xv_max) {
+            if !within(xv, xv_max) {
                 return Err(format!("spool position xv{n} = {xv} m exceeds {xv_max} m ({MAX_SPOOL_RATIO} x valve_gain{n} x voltage_limit)"));
             }
         }

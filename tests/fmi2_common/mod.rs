@@ -363,6 +363,15 @@ pub struct Fmu<M: Model> {
     _m: std::marker::PhantomData<M>,
 }
 
+/// The value reference of the variable called `name` (panics if there is none).
+pub fn vr_of<M: Model>(name: &str) -> u32 {
+    M::variables()
+        .iter()
+        .find(|v| v.name == name)
+        .unwrap_or_else(|| panic!("no variable {name}"))
+        .vr
+}
+
 pub fn guid_c<M: Model>() -> CString {
     CString::new(eha::fmi2::guid::<M>().unwrap()).unwrap()
 }
@@ -688,4 +697,54 @@ pub fn boundary_suite<M: Model>(d: &Drive) {
     }
     assert_eq!(ra, ea);
     assert_eq!(rb, eb);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Serialized FMU states, taken apart (the layout documented in eha::fmi2::serialize), for tests
+// that craft states the FMU must refuse.
+// ---------------------------------------------------------------------------------------------
+
+pub mod serialized {
+    /// Header bytes: magic, version, GUID hash, payload length (at 20), checksum (at 28).
+    pub const HEADER: usize = 36;
+    /// Bytes of the layer's core state at the start of the payload.
+    const CORE: usize = 37;
+
+    fn read_u32(b: &[u8], at: usize) -> Option<usize> {
+        b.get(at..at + 4)
+            .map(|s| u32::from_le_bytes(s.try_into().unwrap()) as usize)
+    }
+
+    /// Offsets (into the whole buffer) of the parameter/input values and of the dynamic-state
+    /// values (f64, little endian).
+    pub fn layout(b: &[u8]) -> Option<(Vec<usize>, Vec<usize>)> {
+        let n = read_u32(b, HEADER + CORE)?;
+        let params = (0..n).map(|i| HEADER + CORE + 4 + 13 * i + 5).collect();
+        let at = HEADER + CORE + 4 + 13 * n;
+        let k = read_u32(b, at)?;
+        let dynamic = (0..k)
+            .map(|i| at + 4 + 8 * i)
+            .filter(|&o| o + 8 <= b.len())
+            .collect();
+        Some((params, dynamic))
+    }
+
+    /// Rewrites the header's payload length and checksum to fit the (altered) payload.
+    pub fn seal(b: &mut [u8]) {
+        if b.len() >= HEADER {
+            let len = (b.len() - HEADER) as u64;
+            b[20..28].copy_from_slice(&len.to_le_bytes());
+            let sum = eha::fmi2::xml::fnv1a_64(&b[HEADER..]);
+            b[28..36].copy_from_slice(&sum.to_le_bytes());
+        }
+    }
+
+    /// `b` with dynamic-state value `i` replaced by `x`, sealed.
+    pub fn with_dynamic(b: &[u8], i: usize, x: f64) -> Vec<u8> {
+        let mut b = b.to_vec();
+        let (_, d) = layout(&b).expect("a serialized state");
+        b[d[i]..d[i] + 8].copy_from_slice(&x.to_bits().to_le_bytes());
+        seal(&mut b);
+        b
+    }
 }

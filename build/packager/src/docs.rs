@@ -346,7 +346,25 @@ pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> 
          therefore adds no delay: the loop is exactly a controller sampled at 1/<i>h</i>. A Jacobi master \
          (both stepped on the values of <i>t</i>) delays <code>u</code> by one step.</p>\n\
          <p>Both FMUs accept a variable communication step size; each step must start where the previous \
-         one ended and be positive and finite.</p>\n<h2 id=\"variables\">Variables</h2>\n\
+         one ended and be positive and finite.</p>\n",
+    );
+    let _ = writeln!(
+        out,
+        "<p>A step that fails answers <code>fmi2Discard</code> with a logged reason; the outputs then \
+         keep the values of the last successful step (or of initialization), \
+         <code>fmi2GetRealStatus(fmi2LastSuccessfulTime)</code> is the start of the failed step, and the \
+         instance continues only from a restored FMU state (<code>fmi2SetFMUstate</code>) or after \
+         <code>fmi2Reset</code>. <code>EhaArmPlant</code> refuses, before any work, a step that would need \
+         more than {max} RK4 substeps of <code>internal_step</code> ({max_h} s at the default {dt} s): \
+         use a shorter communication step or a larger <code>internal_step</code>. FMU states are \
+         checked when deserialized: a corrupted buffer, illegal parameter values or a plant state \
+         outside the range the plant can reach are refused.</p>",
+        max = eha::plant::MAX_SUBSTEPS,
+        max_h = eha::plant::MAX_SUBSTEPS as f64 * eha::plant::PlantConfig::default().internal_step,
+        dt = eha::plant::PlantConfig::default().internal_step
+    );
+    out.push_str(
+        "<h2 id=\"variables\">Variables</h2>\n\
          <p>All values in SI units. Positions <code>y</code> are measured from mid-stroke. Parameters are \
          set after <code>fmi2Instantiate</code> and before <code>fmi2ExitInitializationMode</code> \
          (tunable ones also between steps); a value outside [min, max], a non-finite value, or a set of \
