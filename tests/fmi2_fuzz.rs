@@ -39,7 +39,7 @@ mod fmi2_common;
 
 use eha::fmi2::types::*;
 use eha::fmi2::xml::LOG_CATEGORIES;
-use eha::fmi2::{BaseType, Causality, TypeDefinition, VarType, Variable};
+use eha::fmi2::{BaseType, Causality, Model, TypeDefinition, VarType, Variable};
 use eha::rng::NormalRng;
 use fmi2_common::{recording_logger, serialized, Sink};
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -218,10 +218,19 @@ impl Api {
     }
 }
 
+/// What the fuzzer needs to know of one variable (from the model's table).
+struct VarInfo {
+    name: &'static str,
+    ty: VarType,
+}
+
 /// One FMU under test: its library and what its variable table says.
 struct Target {
     id: &'static str,
-    vars: &'static [Variable],
+    /// By value reference.
+    vars: std::collections::BTreeMap<u32, VarInfo>,
+    /// Every value reference, in table order.
+    all: Vec<u32>,
     types: &'static [TypeDefinition],
     guid: CString,
     api: Api,
@@ -242,12 +251,10 @@ fn fmu_dir() -> PathBuf {
 impl Target {
     /// Unpacks `<id>.fmu`'s linux64 binary, checks it is the build of this source tree (same
     /// GUID as the library's variable table) and loads it.
-    fn open(
-        id: &'static str,
-        vars: &'static [Variable],
-        types: &'static [TypeDefinition],
-        guid: String,
-    ) -> Target {
+    fn open<M: Model>() -> Target {
+        let id = M::info().model_identifier;
+        let types = M::type_definitions();
+        let guid = eha::fmi2::guid::<M>().unwrap();
         let path = fmu_dir().join(format!("{id}.fmu"));
         let file = std::fs::File::open(&path).unwrap_or_else(|e| {
             panic!(
@@ -285,13 +292,29 @@ impl Target {
         // SAFETY: the library exports the FMI 2.0 CS functions (the importer test checks the
         // signatures against the standard's headers).
         let api = unsafe { Api::load(lib) };
-        let of = |f: &dyn Fn(&Variable) -> bool| -> Vec<u32> {
-            vars.iter().filter(|v| f(v)).map(|v| v.vr).collect()
+        let of = |f: &dyn Fn(&Variable<M>) -> bool| -> Vec<u32> {
+            M::variables()
+                .iter()
+                .filter(|v| f(v))
+                .map(|v| v.vr)
+                .collect()
         };
-        let base = |v: &Variable| v.ty.base();
+        let base = |v: &Variable<M>| v.ty.base();
         Target {
             id,
-            vars,
+            vars: M::variables()
+                .iter()
+                .map(|v| {
+                    (
+                        v.vr,
+                        VarInfo {
+                            name: v.name,
+                            ty: v.ty,
+                        },
+                    )
+                })
+                .collect(),
+            all: of(&|_| true),
             types,
             guid: CString::new(guid).unwrap(),
             api,
@@ -307,11 +330,11 @@ impl Target {
     }
 
     fn name(&self, vr: u32) -> &str {
-        self.vars.get(vr as usize).map_or("?", |v| v.name)
+        self.vars.get(&vr).map_or("?", |v| v.name)
     }
 
     fn enum_items(&self, vr: u32) -> Vec<i32> {
-        let Some(VarType::Enumeration(t)) = self.vars.get(vr as usize).map(|v| v.ty) else {
+        let Some(VarType::Enumeration(t)) = self.vars.get(&vr).map(|v| v.ty) else {
             return Vec::new();
         };
         self.types
@@ -327,7 +350,7 @@ impl Target {
 
     /// Whether an Integer value returned for `vr` is one the table allows.
     fn integer_legal(&self, vr: u32, x: i32) -> bool {
-        match self.vars.get(vr as usize).map(|v| v.ty) {
+        match self.vars.get(&vr).map(|v| v.ty) {
             Some(VarType::Enumeration(_)) => self.enum_items(vr).contains(&x),
             Some(VarType::Integer { min, max }) => {
                 min.is_none_or(|m| x >= m) && max.is_none_or(|m| x <= m)
@@ -936,7 +959,7 @@ impl<'t> Exec<'t> {
             .iter()
             .enumerate()
             .map(|(i, &vr)| {
-                let unit = match self.t.vars[vr as usize].ty {
+                let unit = match self.t.vars[&vr].ty {
                     VarType::Real { unit, .. } => unit,
                     _ => "",
                 };
@@ -1782,7 +1805,7 @@ impl Exec<'_> {
         if g.chance(0.03) {
             return self.hostile_real(g);
         }
-        let unit = match self.t.vars[vr as usize].ty {
+        let unit = match self.t.vars[&vr].ty {
             VarType::Real { unit, .. } => unit,
             _ => "",
         };
@@ -1797,7 +1820,7 @@ impl Exec<'_> {
     }
 
     fn param_value(&self, g: &mut Rng, vr: u32) -> f64 {
-        let (lo, hi) = match self.t.vars[vr as usize].ty {
+        let (lo, hi) = match self.t.vars[&vr].ty {
             VarType::Real { min, max, .. } => (min.unwrap_or(-1e6), max.unwrap_or(1e6)),
             _ => (-1.0, 1.0),
         };
@@ -1957,14 +1980,15 @@ impl Exec<'_> {
 
     /// Any call at all, with hostile arguments.
     fn hostile(&self, g: &mut Rng, slot: usize) -> Call {
-        let n_vars = self.t.vars.len() as u32;
+        let beyond = self.t.all.iter().max().map_or(0, |m| m + 1);
         let mut vrs = [0u32; MAXV];
         let n = g.below(MAXV + 1);
         for v in vrs.iter_mut().take(n) {
             *v = match g.below(8) {
-                0 => n_vars + g.below(5) as u32,
+                0 => beyond + g.below(5) as u32,
                 1 => u32::MAX,
-                _ => g.below(n_vars as usize) as u32,
+                2 => g.below(beyond as usize) as u32,
+                _ => g.pick(&self.t.all),
             };
         }
         if n > 1 && g.chance(0.3) {
@@ -2505,24 +2529,12 @@ fn fuzz(t: &Target) {
 
 #[test]
 fn fuzz_ehacontroller() {
-    use eha::fmi2::Model;
-    let t = Target::open(
-        "EhaController",
-        eha::fmu::controller_variables(),
-        eha::fmu::EhaController::type_definitions(),
-        eha::fmu::controller_guid().unwrap(),
-    );
+    let t = Target::open::<eha::fmu::EhaController>();
     fuzz(&t);
 }
 
 #[test]
 fn fuzz_ehaarmplant() {
-    use eha::fmi2::Model;
-    let t = Target::open(
-        "EhaArmPlant",
-        eha::fmu::plant_variables(),
-        eha::fmu::EhaArmPlant::type_definitions(),
-        eha::fmu::plant_guid().unwrap(),
-    );
+    let t = Target::open::<eha::fmu::EhaArmPlant>();
     fuzz(&t);
 }

@@ -547,7 +547,10 @@ impl Channel for RealChannel {
 #[cold]
 #[inline(never)]
 fn non_finite_value<M: Model>(v: &Variable<M>, x: f64) -> String {
-    format!("'{}' (value reference {}) is {x}: not returned", v.name, v.vr)
+    format!(
+        "'{}' (value reference {}) is {x}: not returned",
+        v.name, v.vr
+    )
 }
 
 /// `fmi2GetInteger` / `fmi2SetInteger` (also Enumerations: only declared items are accepted).

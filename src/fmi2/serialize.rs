@@ -272,10 +272,9 @@ pub fn deserialize<M: Model>(data: &[u8], guid: &str) -> Result<Snapshot<M>, Str
     }
     let held_flag = r.u8().ok_or_else(bad)?;
     let n_held = r.u32().ok_or_else(bad)? as usize;
-    let real_outputs: Vec<u32> = M::variables()
+    let real_outputs: Vec<_> = M::variables()
         .iter()
         .filter(|v| v.causality == Causality::Output && v.ty.base() == BaseType::Real)
-        .map(|v| v.vr)
         .collect();
     let n_outputs = real_outputs.len();
     if held_flag > 1 || n_held != n_outputs {
@@ -305,11 +304,12 @@ pub fn deserialize<M: Model>(data: &[u8], guid: &str) -> Result<Snapshot<M>, Str
         if core.initialized {
             // Outside a failed step the held outputs are the current ones: taken from the
             // restored model, not from the buffer, so the two cannot disagree.
-            for (h, &vr) in held.iter_mut().zip(&real_outputs) {
-                let x = model.get_real(vr);
+            for (h, v) in held.iter_mut().zip(&real_outputs) {
+                let x = v.get_real(&model);
                 if !x.is_finite() {
                     return Err(format!(
-                        "serialized dynamic state gives a non-finite output (value reference {vr})"
+                        "serialized dynamic state gives a non-finite output '{}'",
+                        v.name
                     ));
                 }
                 *h = x;
