@@ -49,8 +49,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
-def bare(spec, k: int, fmu_dir) -> tuple[float, float]:
-    """(wall, CPU) seconds per run of the bare co-simulation (fresh instances, this process)."""
+def bare(spec, k: int, fmu_dir) -> tuple[float, float, float]:
+    """(wall, CPU, CPU) seconds per run of the bare co-simulation (fresh instances, this process)."""
     c, p = fmu_paths(fmu_dir)
     fmus = (ExtractedFmu.open(c), ExtractedFmu.open(p))
     combo = spec.combos[0]
@@ -62,20 +62,21 @@ def bare(spec, k: int, fmu_dir) -> tuple[float, float]:
                 cosim.run(run_config(spec, combo, i, sampling.draw(spec, i), demand), *fmus)
             except Exception:  # noqa: BLE001 - a refused sample costs what it costs, as in the study
                 pass
-        return (time.perf_counter() - t0) / k, (time.process_time() - c0) / k
+        cpu = (time.process_time() - c0) / k
+        return (time.perf_counter() - t0) / k, cpu, cpu
     finally:
         for f in fmus:
             f.close()
 
 
-def on_cluster(spec, workers: int, fmu_dir) -> tuple[float, float]:
-    """(wall seconds for the study's runs, CPU seconds per run inside the workers) on a
-    LocalCluster of `workers` processes."""
+def on_cluster(spec, workers: int, fmu_dir) -> tuple[float, float, float]:
+    """(wall seconds for the study's runs, CPU seconds per run of the worker process, of the run's
+    own thread) on a LocalCluster of `workers` processes."""
     with local_cluster(workers) as cl:
         with tempfile.TemporaryDirectory() as tmp:
             res = run_study(spec, Path(tmp), fmu_dir, scheduler=cl.scheduler_address, progress=False, report=False, log=lambda *a, **k: None)
-    cpu = sum(t["cpu_s"] for t in res.timing) / max(len(res.timing), 1)
-    return res.wall, cpu
+    n = max(len(res.timing), 1)
+    return res.wall, sum(t["cpu_s"] for t in res.timing) / n, sum(t["thread_cpu_s"] for t in res.timing) / n
 
 
 def native_runs_per_hour() -> tuple[float, str]:
@@ -101,19 +102,23 @@ def main(argv: list[str]) -> int:
     load0 = os.getloadavg()[0]
     print(f"{k} runs of {spec.combos[0].key}, {spec.stop_time:g} s each ({spec.source})", flush=True)
     # Interleaved rounds, the best of each kept: on a shared machine the load moves between them.
-    bests: dict[str, tuple[float, float]] = {}
+    bests: dict[str, tuple[float, float, float]] = {}
     for rnd in range(1, a.rounds + 1):
         for name, fn in (
             ("bare", lambda: bare(spec, k, a.fmu_dir)),
             ("1 worker", lambda: on_cluster(spec, 1, a.fmu_dir)),
             ("2 workers", lambda: on_cluster(spec, 2, a.fmu_dir)),
         ):
-            wall, cpu = fn()
+            wall, cpu, thread = fn()
             per_run = wall if name == "bare" else wall / k
-            print(f"round {rnd}, {name}: {per_run:.3f} s/run wall ({3600 / per_run:.0f} runs/h), {cpu:.3f} s CPU/run", flush=True)
+            print(
+                f"round {rnd}, {name}: {per_run:.3f} s/run wall ({3600 / per_run:.0f} runs/h), "
+                f"{cpu:.3f} s CPU/run ({thread:.3f} in the run's thread)",
+                flush=True,
+            )
             if name not in bests or wall < bests[name][0]:
-                bests[name] = (wall, cpu)
-    (t_bare, cpu_bare), (t1, cpu1), (t2, cpu2) = bests["bare"], bests["1 worker"], bests["2 workers"]
+                bests[name] = (wall, cpu, thread)
+    (t_bare, cpu_bare, _), (t1, cpu1, th1), (t2, cpu2, th2) = bests["bare"], bests["1 worker"], bests["2 workers"]
     overhead = t1 / (k * t_bare) - 1.0
     scaling = t1 / t2
     per_worker = 3600 * k / t2 / 2
@@ -125,11 +130,11 @@ def main(argv: list[str]) -> int:
         f"K = {k} runs: samples 0..{k - 1} of `{spec.combos[0].key}` from `{spec.source}`, {spec.stop_time:g} s each "
         f"at {spec.combos[0].control_rate:g} Hz. Command: `eha-validation study-bench --runs {k} --rounds {a.rounds}` (best of {a.rounds} interleaved rounds).",
         "",
-        "| measurement | wall | runs/hour | CPU s per run |",
+        "| measurement | wall | runs/hour | CPU s per run (process / the run's thread) |",
         "|---|---|---|---|",
         f"| bare co-simulation (this process, fresh instances, no Dask) | {t_bare:.3f} s/run | {3600 / t_bare:.0f} | {cpu_bare:.3f} |",
-        f"| study, LocalCluster, 1 worker | {t1:.1f} s | {3600 * k / t1:.0f} | {cpu1:.3f} (in the worker) |",
-        f"| study, LocalCluster, 2 workers | {t2:.1f} s | {3600 * k / t2:.0f} | {cpu2:.3f} (in the workers) |",
+        f"| study, LocalCluster, 1 worker | {t1:.1f} s | {3600 * k / t1:.0f} | {cpu1:.3f} / {th1:.3f} |",
+        f"| study, LocalCluster, 2 workers | {t2:.1f} s | {3600 * k / t2:.0f} | {cpu2:.3f} / {th2:.3f} |",
     ]
     if not a.no_native:
         try:
@@ -143,7 +148,8 @@ def main(argv: list[str]) -> int:
         f"- per-run overhead of the study (1 worker) over the bare co-simulation: {100 * overhead:+.1f} %",
         f"- cores for {RUNS_TARGET} such runs within an hour at the 2-worker rate per worker ({per_worker:.0f} runs/h): {cores}; "
         f"from the CPU time per run in a worker ({cpu1:.3f} s, what an unloaded core gives): {cores_cpu}",
-        f"- per-run CPU of the study worker over the bare co-simulation: {100 * (cpu1 / cpu_bare - 1):+.1f} %",
+        f"- per-run CPU of the study worker over the bare co-simulation: {100 * (cpu1 / cpu_bare - 1):+.1f} % "
+        f"(the run's own thread: {100 * (th1 / cpu_bare - 1):+.1f} %)",
         f"- 1-min load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end",
     ]
     text = "\n".join(lines) + "\n"

@@ -251,7 +251,7 @@ def _append(path: Path, cols: list[str], rows: list[dict]) -> None:
             w.writerow([_format(r[c]) for c in cols])
 
 
-TIMING_COLUMNS = ["row_id", "worker", "reused_instances", "steps", "loop_s", "wall_s", "cpu_s"]
+TIMING_COLUMNS = ["row_id", "worker", "reused_instances", "steps", "loop_s", "wall_s", "cpu_s", "thread_cpu_s"]
 
 
 def _merge_timing(path: Path, new: list[dict]) -> list[dict]:
@@ -261,7 +261,7 @@ def _merge_timing(path: Path, new: list[dict]) -> list[dict]:
         rows = [r for r in csv.DictReader(fh) if None not in r.values()]
     for r in rows:
         r["steps"] = int(r.get("steps") or 0)
-        for k in ("loop_s", "wall_s", "cpu_s"):
+        for k in ("loop_s", "wall_s", "cpu_s", "thread_cpu_s"):
             r[k] = float(r.get(k) or "nan")
         r["reused_instances"] = r["reused_instances"] == "True"
     return rows
@@ -333,7 +333,7 @@ def _run_dask(spec, todo, blobs, journal, timing_path, scheduler, workers, secur
                 r = sampling.row(
                     spec, ci, i, sampling.draw(spec, i), "lost", f"{type(exc).__name__}: {str(exc)[:300]}", None
                 )
-                tm = {"row_id": r["row_id"], "worker": "", "reused_instances": False, "steps": 0, "loop_s": math.nan, "wall_s": math.nan, "cpu_s": math.nan}
+                tm = {"row_id": r["row_id"], "worker": "", "reused_instances": False, "steps": 0, "loop_s": math.nan, "wall_s": math.nan, "cpu_s": math.nan, "thread_cpu_s": math.nan}
             fut.release()
             new_rows.append(r)
             timing_rows.append(tm)

@@ -34,6 +34,10 @@
     distribution = "choice"
     values = ["coupled", "paper"]
 
+A sensing table names its model and overrides any of position_noise_rms (m), pressure_noise_rms
+(Pa), position_quantum (m) and velocity_measured; what it does not give is the realistic sensing's
+(1 µm, 0.05 bar, 1 µm, false).
+
 Every run of the study is one sample i under one combination of controller × preset × demand ×
 sensing × control rate, so the controllers meet the same plants. Checks (each a
 :class:`StudyError` naming the file and the key): unknown keys, names the modelDescriptions do not

@@ -130,7 +130,7 @@ def run_config(spec: StudySpec, combo: Combo, index: int, values: dict, demand: 
 
 def run_row(spec: StudySpec, combo_index: int, index: int, blobs: tuple[bytes, bytes]) -> tuple[dict, dict]:
     """Run sample `index` under combination `combo_index`: (results row, timing row)."""
-    t0, cpu0 = time.perf_counter(), time.process_time()
+    t0, cpu0, thread0 = time.perf_counter(), time.process_time(), time.thread_time()
     st = state(blobs)
     combo = spec.combos[combo_index]
     values = sampling.draw(spec, index)
@@ -162,7 +162,8 @@ def run_row(spec: StudySpec, combo_index: int, index: int, blobs: tuple[bytes, b
         "steps": steps,
         "loop_s": loop_s,
         "wall_s": time.perf_counter() - t0,
-        "cpu_s": time.process_time() - cpu0,
+        "cpu_s": time.process_time() - cpu0,  # the whole worker process while the run ran
+        "thread_cpu_s": time.thread_time() - thread0,  # the run's own thread
     }
     return row, timing
 
