@@ -734,7 +734,7 @@ pub mod serialized {
         if b.len() >= HEADER {
             let len = (b.len() - HEADER) as u64;
             b[20..28].copy_from_slice(&len.to_le_bytes());
-            let sum = eha::fmi2::xml::fnv1a_64(&b[HEADER..]);
+            let sum = eha::fmi2::hash::fnv1a_64(&b[HEADER..]);
             b[28..36].copy_from_slice(&sum.to_le_bytes());
         }
     }
