@@ -36,16 +36,16 @@
 #![allow(non_upper_case_globals)]
 
 mod fmi2_common;
+mod fmi2_packaged;
 
 use eha::fmi2::types::*;
 use eha::fmi2::xml::LOG_CATEGORIES;
 use eha::fmi2::{BaseType, Causality, Model, TypeDefinition, VarType, Variable};
 use eha::rng::NormalRng;
 use fmi2_common::{recording_logger, serialized, Sink};
-use std::ffi::{c_char, c_void, CStr, CString};
+use fmi2_packaged::{packaged_library, Api};
+use std::ffi::{c_void, CStr, CString};
 use std::fmt::Write as _;
-use std::io::Read;
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
@@ -65,158 +65,6 @@ const PROBE_H: f64 = 1e-4;
 // ---------------------------------------------------------------------------------------------
 // The library, through its exported symbols.
 // ---------------------------------------------------------------------------------------------
-
-type FInstantiate = unsafe extern "C" fn(
-    fmi2String,
-    fmi2Type,
-    fmi2String,
-    fmi2String,
-    *const fmi2CallbackFunctions,
-    fmi2Boolean,
-    fmi2Boolean,
-) -> fmi2Component;
-type FComp = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
-type FFree = unsafe extern "C" fn(fmi2Component);
-type FDebug =
-    unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
-type FSetup = unsafe extern "C" fn(
-    fmi2Component,
-    fmi2Boolean,
-    fmi2Real,
-    fmi2Real,
-    fmi2Boolean,
-    fmi2Real,
-) -> fmi2Status;
-type FGet<T> =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut T) -> fmi2Status;
-type FSet<T> =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const T) -> fmi2Status;
-type FGetState = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
-type FSetState = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
-type FSize = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status;
-type FSerialize =
-    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
-type FDeSerialize =
-    unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
-type FDirectional = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2Real,
-    *mut fmi2Real,
-) -> fmi2Status;
-type FInputDer = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2Integer,
-    *const fmi2Real,
-) -> fmi2Status;
-type FOutputDer = unsafe extern "C" fn(
-    fmi2Component,
-    *const fmi2ValueReference,
-    usize,
-    *const fmi2Integer,
-    *mut fmi2Real,
-) -> fmi2Status;
-type FStep = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
-type FStatus<T> = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut T) -> fmi2Status;
-type FText = unsafe extern "C" fn() -> *const c_char;
-
-/// The exported fmi2 functions of one loaded library.
-struct Api {
-    types_platform: FText,
-    version: FText,
-    instantiate: FInstantiate,
-    free_instance: FFree,
-    debug_logging: FDebug,
-    setup: FSetup,
-    enter: FComp,
-    exit: FComp,
-    terminate: FComp,
-    reset: FComp,
-    get_real: FGet<fmi2Real>,
-    get_integer: FGet<fmi2Integer>,
-    get_boolean: FGet<fmi2Boolean>,
-    get_string: FGet<fmi2String>,
-    set_real: FSet<fmi2Real>,
-    set_integer: FSet<fmi2Integer>,
-    set_boolean: FSet<fmi2Boolean>,
-    set_string: FSet<fmi2String>,
-    get_state: FGetState,
-    set_state: FSetState,
-    free_state: FGetState,
-    state_size: FSize,
-    serialize: FSerialize,
-    deserialize: FDeSerialize,
-    directional: FDirectional,
-    input_derivatives: FInputDer,
-    output_derivatives: FOutputDer,
-    do_step: FStep,
-    cancel_step: FComp,
-    status: FStatus<fmi2Status>,
-    real_status: FStatus<fmi2Real>,
-    integer_status: FStatus<fmi2Integer>,
-    boolean_status: FStatus<fmi2Boolean>,
-    string_status: FStatus<fmi2String>,
-}
-
-/// # Safety
-/// `lib` is a handle from dlopen and `T` the function-pointer type of the symbol.
-unsafe fn sym<T: Copy>(lib: *mut c_void, name: &CStr) -> T {
-    let p = unsafe { libc::dlsym(lib, name.as_ptr()) };
-    assert!(!p.is_null(), "symbol {name:?} not exported");
-    assert_eq!(std::mem::size_of::<T>(), std::mem::size_of::<*mut c_void>());
-    // SAFETY: a non-NULL exported function of the declared C signature.
-    unsafe { std::mem::transmute_copy(&p) }
-}
-
-impl Api {
-    /// # Safety
-    /// `lib` is a dlopen handle of an FMI 2.0 Co-Simulation library.
-    unsafe fn load(lib: *mut c_void) -> Api {
-        unsafe {
-            Api {
-                types_platform: sym(lib, c"fmi2GetTypesPlatform"),
-                version: sym(lib, c"fmi2GetVersion"),
-                instantiate: sym(lib, c"fmi2Instantiate"),
-                free_instance: sym(lib, c"fmi2FreeInstance"),
-                debug_logging: sym(lib, c"fmi2SetDebugLogging"),
-                setup: sym(lib, c"fmi2SetupExperiment"),
-                enter: sym(lib, c"fmi2EnterInitializationMode"),
-                exit: sym(lib, c"fmi2ExitInitializationMode"),
-                terminate: sym(lib, c"fmi2Terminate"),
-                reset: sym(lib, c"fmi2Reset"),
-                get_real: sym(lib, c"fmi2GetReal"),
-                get_integer: sym(lib, c"fmi2GetInteger"),
-                get_boolean: sym(lib, c"fmi2GetBoolean"),
-                get_string: sym(lib, c"fmi2GetString"),
-                set_real: sym(lib, c"fmi2SetReal"),
-                set_integer: sym(lib, c"fmi2SetInteger"),
-                set_boolean: sym(lib, c"fmi2SetBoolean"),
-                set_string: sym(lib, c"fmi2SetString"),
-                get_state: sym(lib, c"fmi2GetFMUstate"),
-                set_state: sym(lib, c"fmi2SetFMUstate"),
-                free_state: sym(lib, c"fmi2FreeFMUstate"),
-                state_size: sym(lib, c"fmi2SerializedFMUstateSize"),
-                serialize: sym(lib, c"fmi2SerializeFMUstate"),
-                deserialize: sym(lib, c"fmi2DeSerializeFMUstate"),
-                directional: sym(lib, c"fmi2GetDirectionalDerivative"),
-                input_derivatives: sym(lib, c"fmi2SetRealInputDerivatives"),
-                output_derivatives: sym(lib, c"fmi2GetRealOutputDerivatives"),
-                do_step: sym(lib, c"fmi2DoStep"),
-                cancel_step: sym(lib, c"fmi2CancelStep"),
-                status: sym(lib, c"fmi2GetStatus"),
-                real_status: sym(lib, c"fmi2GetRealStatus"),
-                integer_status: sym(lib, c"fmi2GetIntegerStatus"),
-                boolean_status: sym(lib, c"fmi2GetBooleanStatus"),
-                string_status: sym(lib, c"fmi2GetStringStatus"),
-            }
-        }
-    }
-}
 
 /// What the fuzzer needs to know of one variable (from the model's table).
 struct VarInfo {
@@ -242,12 +90,6 @@ struct Target {
     integer_params: Vec<u32>,
 }
 
-fn fmu_dir() -> PathBuf {
-    std::env::var_os("EHA_FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu"))
-}
-
 impl Target {
     /// Unpacks `<id>.fmu`'s linux64 binary, checks it is the build of this source tree (same
     /// GUID as the library's variable table) and loads it.
@@ -255,35 +97,8 @@ impl Target {
         let id = M::info().model_identifier;
         let types = M::type_definitions();
         let guid = eha::fmi2::guid::<M>().unwrap();
-        let path = fmu_dir().join(format!("{id}.fmu"));
-        let file = std::fs::File::open(&path).unwrap_or_else(|e| {
-            panic!(
-                "{}: {e}: package the FMUs first with `cargo run --release -p eha-packager` \
-                 (or point EHA_FMU_DIR at the folder that holds them)",
-                path.display()
-            )
-        });
-        let mut zip = zip::ZipArchive::new(file).expect("an FMU is a zip archive");
-        let mut md = String::new();
-        zip.by_name("modelDescription.xml")
-            .expect("modelDescription.xml")
-            .read_to_string(&mut md)
-            .unwrap();
-        assert!(
-            md.contains(&format!("guid=\"{guid}\"")),
-            "{} is not a build of this source tree (GUID differs): re-package with \
-             `cargo run --release -p eha-packager`",
-            path.display()
-        );
-        let mut so = Vec::new();
-        zip.by_name(&format!("binaries/linux64/{id}.so"))
-            .expect("linux64 binary")
-            .read_to_end(&mut so)
-            .unwrap();
         let dir = std::env::temp_dir().join(format!("eha-fuzz-{}-{id}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let lib_path = dir.join(format!("{id}.so"));
-        std::fs::write(&lib_path, &so).unwrap();
+        let lib_path = packaged_library::<M>(&dir);
         let c_path = CString::new(lib_path.to_str().unwrap()).unwrap();
         // SAFETY: loading a shared library; its initialisers are Rust's (none with side effects).
         let lib = unsafe { libc::dlopen(c_path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
