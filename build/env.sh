@@ -108,7 +108,7 @@ ensure_wine() {
 }
 
 # The one packaging command: builds both shared libraries reproducibly and writes
-# target/fmu/EhaController.fmu and target/fmu/EhaArmPlant.fmu.
+# target/fmu/EhaController.fmu, EhaArmPlant.fmu and EhaDemand.fmu (and the SSP, target/ssp).
 package_fmus() {
     local root=$1
     ensure_packaging_tools "$root"

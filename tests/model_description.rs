@@ -15,7 +15,7 @@
 //! if a recorded value reference changed (that cannot be regenerated away).
 
 use eha::fmi2::{model_description_xml, Model};
-use eha::fmu::{EhaArmPlant, EhaController};
+use eha::fmu::{EhaArmPlant, EhaController, EhaDemand};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -149,6 +149,16 @@ fn controller_value_references_are_recorded() {
 }
 
 #[test]
+fn demand_value_references_are_recorded() {
+    check_registry::<EhaDemand>();
+}
+
+#[test]
+fn demand_model_description_is_committed() {
+    check_xml::<EhaDemand>();
+}
+
+#[test]
 fn plant_model_description_is_committed() {
     check_xml::<EhaArmPlant>();
 }
@@ -178,6 +188,7 @@ fn generated_xml_is_well_formed_and_names_every_variable_once() {
     for xml in [
         model_description_xml::<EhaArmPlant>().unwrap(),
         model_description_xml::<EhaController>().unwrap(),
+        model_description_xml::<EhaDemand>().unwrap(),
     ] {
         // Balanced elements (the generator writes one element per line or self-closing ones).
         let opens = xml.matches("<ScalarVariable").count();

@@ -18,6 +18,7 @@ use super::instance::{
 };
 use super::log::{Category, LogMask, Logger};
 use super::model::{BaseType, Causality, Model, VarType, Variable};
+use super::resource;
 use super::serialize;
 use super::state::{self, State};
 use super::types::*;
@@ -140,7 +141,7 @@ pub unsafe extern "C" fn instantiate<M: Model>(
     instance_name: fmi2String,
     fmu_type: fmi2Type,
     fmu_guid: fmi2String,
-    _fmu_resource_location: fmi2String,
+    fmu_resource_location: fmi2String,
     functions: *const fmi2CallbackFunctions,
     _visible: fmi2Boolean,
     logging_on: fmi2Boolean,
@@ -210,9 +211,18 @@ pub unsafe extern "C" fn instantiate<M: Model>(
             .filter(|v| v.causality == Causality::Output && matches!(v.ty, VarType::Real { .. }))
             .map(|v| v.vr)
             .collect();
+        // An unusable location is no error here: a model that needs its resources says so
+        // when it reads them (at initialisation), naming what it got.
+        let resources = (!fmu_resource_location.is_null())
+            // SAFETY: non-NULL, NUL-terminated per the contract.
+            .then(|| unsafe { CStr::from_ptr(fmu_resource_location) })
+            .and_then(|uri| resource::directory_from_uri(&uri.to_string_lossy()).ok());
+        let mut model = M::new();
+        model.set_resources(resources.clone());
         let inst = Box::new(Instance::<M> {
             magic: magic_of::<M>(),
-            model: M::new(),
+            model,
+            resources,
             core: Core::fresh(),
             name: name.to_owned(),
             logger,
@@ -461,7 +471,7 @@ pub unsafe extern "C" fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2Reset", state::FREE_RESET, |inst| {
             inst.trace(format_args!("fmi2Reset"));
-            inst.model = M::new();
+            inst.model = inst.fresh_model();
             inst.core = Core::fresh();
             inst.held.fill(0.0);
             inst.logger.mask = inst.initial_mask;
@@ -1025,7 +1035,10 @@ pub unsafe extern "C" fn de_serialize_fmu_state<M: Model>(
             if !cur.is_null() && !inst.owns(cur) {
                 return inst.fail(format_args!("fmi2DeSerializeFMUstate: *FMUstate is neither NULL nor a live FMU state of this instance"));
             }
-            let snap = match xml::guid::<M>().and_then(|g| serialize::deserialize::<M>(bytes, &g)) {
+            let fresh = inst.fresh_model();
+            let snap = match xml::guid::<M>()
+                .and_then(|g| serialize::deserialize::<M>(bytes, &g, fresh))
+            {
                 Ok(s) => s,
                 Err(e) => return inst.fail(format_args!("fmi2DeSerializeFMUstate: {e}")),
             };

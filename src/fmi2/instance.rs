@@ -68,6 +68,9 @@ pub struct Instance<M: Model> {
     pub magic: u64,
     /// The model.
     pub model: M,
+    /// The FMU's resources folder, decoded from fmi2Instantiate's fmuResourceLocation (None if
+    /// the importer gave none or no local `file:` URI); handed to every fresh model.
+    pub resources: Option<std::path::PathBuf>,
     /// The layer state.
     pub core: Core,
     /// instanceName.
@@ -94,6 +97,14 @@ pub fn magic_of<M: Model>() -> u64 {
 }
 
 impl<M: Model> Instance<M> {
+    /// A model at its start values that knows the instance's resources folder (fmi2Reset,
+    /// fmi2DeSerializeFMUstate).
+    pub fn fresh_model(&self) -> M {
+        let mut m = M::new();
+        m.set_resources(self.resources.clone());
+        m
+    }
+
     /// Logs a message through the filter (no allocation).
     pub fn log(&self, status: fmi2Status, category: Category, args: fmt::Arguments<'_>) {
         self.logger.log(&self.name, status, category, args);

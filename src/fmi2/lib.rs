@@ -31,6 +31,7 @@ pub mod hash;
 pub mod instance;
 pub mod log;
 pub mod model;
+pub mod resource;
 pub mod serialize;
 pub mod state;
 pub mod types;

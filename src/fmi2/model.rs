@@ -667,6 +667,10 @@ pub trait Model: Clone + 'static {
     }
     /// A fresh instance holding every start value.
     fn new() -> Self;
+    /// The FMU's `resources` folder (decoded from `fmi2Instantiate`'s `fmuResourceLocation`),
+    /// given right after [`Model::new`]; `None` when the importer passed no usable location.
+    /// Models that read no resources ignore it.
+    fn set_resources(&mut self, _resources: Option<std::path::PathBuf>) {}
 
     /// Makes the initial unknowns (outputs, calculated parameters) consistent with the values set
     /// so far, so that they can be read during Initialization Mode.

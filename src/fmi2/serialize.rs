@@ -147,8 +147,9 @@ pub fn serialize<M: Model>(snap: &mut Snapshot<M>, guid: &str) -> Vec<u8> {
     out
 }
 
-/// Rebuilds a snapshot from bytes written by [`serialize`] for the same model and GUID.
-pub fn deserialize<M: Model>(data: &[u8], guid: &str) -> Result<Snapshot<M>, String> {
+/// Rebuilds a snapshot from bytes written by [`serialize`] for the same model and GUID, into
+/// `model`: a fresh model of the instance (start values, its resources folder).
+pub fn deserialize<M: Model>(data: &[u8], guid: &str, model: M) -> Result<Snapshot<M>, String> {
     if data.len() < HEADER_LEN {
         return Err(format!(
             "serialized state too short: {} bytes, the header alone is {HEADER_LEN}",
@@ -221,7 +222,7 @@ pub fn deserialize<M: Model>(data: &[u8], guid: &str) -> Result<Snapshot<M>, Str
         initialized: init == 1,
         outputs_held: false,
     };
-    let mut model = M::new();
+    let mut model = model;
     let n = r.u32().ok_or_else(bad)?;
     if n as usize != settable::<M>().count() {
         return Err(format!(

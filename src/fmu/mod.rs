@@ -1,9 +1,11 @@
-//! The two FMU models behind the [`crate::fmi2`] layer: each is one file holding its variable
+//! The three FMU models behind the [`crate::fmi2`] layer: each is one file holding its variable
 //! table (name, explicit value reference, type, causality, variability, unit, description, range
 //! and an accessor into the model) and the behaviour the layer calls; nothing else.
 //!
 //! * [`EhaArmPlant`] — the arm with its two actuators ([`crate::plant::Plant`]).
 //! * [`EhaController`] — the four controllers ([`crate::control::AnyController`]).
+//! * [`EhaDemand`] — the position demand: the paper's cases or a table from the FMU's resources
+//!   (the demand source of the SSP system `EhaArmClosedLoop`).
 //!
 //! Value references are a public contract and never change: an FMU's own variables carry
 //! explicit ones below [`table::PARAMETER_VR_BASE`]; the Real parameters of a library
@@ -27,9 +29,11 @@
 //!    `build/packager`.
 
 pub mod controller;
+pub mod demand;
 pub mod plant;
 pub mod table;
 
 pub use controller::EhaController;
+pub use demand::EhaDemand;
 pub use plant::EhaArmPlant;
 pub use table::REAL_TYPES;

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-MODEL_IDENTIFIERS = ("EhaController", "EhaArmPlant")
+MODEL_IDENTIFIERS = ("EhaController", "EhaArmPlant", "EhaDemand")
 
 
 def packaged_fmu_dir() -> Path:

@@ -75,7 +75,7 @@ def expected_entries(model_identifier: str) -> list[str]:
         "documentation/licenses/LICENSE-MIT.txt",
         "documentation/licenses/license.txt",
         "modelDescription.xml",
-    ]
+    ] + (["resources/demand.csv"] if model_identifier == "EhaDemand" else [])
 
 
 def run_packager(*args: str, **kw) -> subprocess.CompletedProcess:

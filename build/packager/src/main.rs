@@ -5,7 +5,7 @@
 //! cargo run --release -p eha-packager [-- --out DIR]
 //! ```
 //!
-//! Packaging writes `DIR/EhaController.fmu` and `DIR/EhaArmPlant.fmu` (default DIR:
+//! Packaging writes `DIR/EhaController.fmu`, `DIR/EhaArmPlant.fmu` and `DIR/EhaDemand.fmu` (default DIR:
 //! `<workspace>/target/fmu`), each holding exactly one binary per platform of
 //! [`cargo_build::Platform`] (`binaries/linux64/<modelIdentifier>.so`, linked for glibc 2.17,
 //! and `binaries/win64/<modelIdentifier>.dll`),
@@ -25,6 +25,7 @@ mod cargo_build;
 mod docs;
 mod elf;
 mod pe;
+mod ssp;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -50,6 +51,8 @@ struct FmuSpec {
     model_identifier: &'static str,
     /// The generated modelDescription.xml.
     model_description: fn() -> Result<String, String>,
+    /// Files under `resources/`: (name, contents).
+    resources: &'static [(&'static str, &'static [u8])],
     /// The generated documentation/index.html, given the modelDescription and the newest glibc
     /// symbol version the linux64 binary needs.
     documentation: fn(&str, (u32, u32)) -> String,
@@ -64,23 +67,32 @@ fn spec<M: Model>(package: &'static str) -> FmuSpec {
         package,
         model_identifier: M::info().model_identifier,
         model_description: eha::fmi2::model_description_xml::<M>,
+        resources: &[],
         documentation: documentation::<M>,
     }
 }
+
+/// The demand table `EhaDemand` ships (`source = table`): the validation's example user demand.
+const DEMAND_TABLE: &[u8] = include_bytes!("../../../tests/python/data/pick_and_place.csv");
 
 /// The hand-written part of each FMU's documentation.
 fn prose(model_identifier: &str) -> &'static str {
     match model_identifier {
         "EhaController" => include_str!("../doc/EhaController.html"),
         "EhaArmPlant" => include_str!("../doc/EhaArmPlant.html"),
+        "EhaDemand" => include_str!("../doc/EhaDemand.html"),
         _ => "",
     }
 }
 
-fn fmus() -> [FmuSpec; 2] {
+fn fmus() -> [FmuSpec; 3] {
     [
         spec::<eha::fmu::EhaController>("eha-controller-fmu"),
         spec::<eha::fmu::EhaArmPlant>("eha-plant-fmu"),
+        FmuSpec {
+            resources: &[(eha::fmu::demand::TABLE_FILE, DEMAND_TABLE)],
+            ..spec::<eha::fmu::EhaDemand>("eha-demand-fmu")
+        },
     ]
 }
 
@@ -97,6 +109,7 @@ at your option. SPDX-License-Identifier: MIT OR Apache-2.0
 struct Options {
     workspace: PathBuf,
     out: PathBuf,
+    ssp_out: PathBuf,
     build_dir: PathBuf,
     tools: PathBuf,
     build: bool,
@@ -106,8 +119,10 @@ const USAGE: &str = "\
 usage: cargo run --release -p eha-packager -- [--out DIR] [--build-dir DIR] [--no-build]
                                               [--workspace DIR] [--tools DIR]
 
-  --out DIR                    where to write EhaController.fmu and EhaArmPlant.fmu
+  --out DIR                    where to write EhaController.fmu, EhaArmPlant.fmu, EhaDemand.fmu
                                (default <workspace>/target/fmu)
+  --ssp-out DIR                where to write EhaArmClosedLoop.ssp (default
+                               <workspace>/target/ssp)
   --build-dir DIR              target directory of the FMU library build
                                (default <workspace>/target/fmu-build)
   --no-build                   pack the libraries already in the build directory
@@ -121,6 +136,7 @@ usage: cargo run --release -p eha-packager -- [--out DIR] [--build-dir DIR] [--n
 fn parse_args() -> Result<Option<Options>, String> {
     let mut workspace = None;
     let mut out = None;
+    let mut ssp_out = None;
     let mut build_dir = None;
     let mut tools = None;
     let mut build = true;
@@ -134,6 +150,7 @@ fn parse_args() -> Result<Option<Options>, String> {
         match a.to_str() {
             Some("--workspace") => workspace = Some(value("--workspace")?),
             Some("--out") => out = Some(value("--out")?),
+            Some("--ssp-out") => ssp_out = Some(value("--ssp-out")?),
             Some("--build-dir") => build_dir = Some(value("--build-dir")?),
             Some("--tools") => tools = Some(value("--tools")?),
             Some("--no-build") => build = false,
@@ -154,6 +171,7 @@ fn parse_args() -> Result<Option<Options>, String> {
     }
     Ok(Some(Options {
         out: absolute(out.unwrap_or_else(|| workspace.join("target").join("fmu"))),
+        ssp_out: absolute(ssp_out.unwrap_or_else(|| workspace.join("target").join("ssp"))),
         build_dir: absolute(
             build_dir.unwrap_or_else(|| workspace.join("target").join("fmu-build")),
         ),
@@ -220,6 +238,9 @@ fn fmu_archive(
         a.add_executable(&platform.fmu_library_path(id), library)?;
     }
     a.add_file("modelDescription.xml", xml.as_bytes().to_vec())?;
+    for (name, data) in f.resources {
+        a.add_file(&format!("resources/{name}"), data.to_vec())?;
+    }
     a.add_file("documentation/index.html", html.into_bytes())?;
     a.add_file(
         "documentation/licenses/license.txt",
@@ -277,6 +298,15 @@ fn windows_system_imports_only(library: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
+fn report(path: &Path, bytes: &[u8]) {
+    println!(
+        "wrote {} ({} bytes, fnv1a-64 {:016x})",
+        path.display(),
+        bytes.len(),
+        eha::fmi2::hash::fnv1a_64(bytes)
+    );
+}
+
 fn package(o: &Options) -> Result<(), String> {
     let ws = o.workspace.as_path();
     let specs = fmus();
@@ -297,6 +327,7 @@ fn package(o: &Options) -> Result<(), String> {
             cargo_build::build(&plan, platform, &tools)?;
         }
     }
+    let mut packaged = Vec::new();
     for (f, xml) in specs.iter().zip(&xmls) {
         let mut libraries = Vec::new();
         let mut glibc = cargo_build::OLDEST_GLIBC;
@@ -321,13 +352,29 @@ fn package(o: &Options) -> Result<(), String> {
         let bytes = fmu_archive(f, xml, libraries, glibc)?.to_zip()?;
         let path = o.out.join(format!("{}.fmu", f.model_identifier));
         write_atomically(&path, &bytes)?;
-        println!(
-            "wrote {} ({} bytes, fnv1a-64 {:016x})",
-            path.display(),
-            bytes.len(),
-            eha::fmi2::hash::fnv1a_64(&bytes)
-        );
+        report(&path, &bytes);
+        packaged.push((f.model_identifier, bytes));
     }
+    let mut fmu = |id: &str| {
+        packaged
+            .iter()
+            .position(|(i, _)| *i == id)
+            .map(|k| packaged.swap_remove(k).1)
+            .ok_or_else(|| format!("{id} was not packaged"))
+    };
+    let components = [
+        ssp::Component::new::<eha::fmu::EhaDemand>("demand", fmu("EhaDemand")?, "source")?,
+        ssp::Component::new::<eha::fmu::EhaController>(
+            "controller",
+            fmu("EhaController")?,
+            "preset",
+        )?,
+        ssp::Component::new::<eha::fmu::EhaArmPlant>("plant", fmu("EhaArmPlant")?, "load_model")?,
+    ];
+    let bytes = ssp::archive(&components)?.to_zip()?;
+    let path = o.ssp_out.join(format!("{}.ssp", ssp::SYSTEM_NAME));
+    write_atomically(&path, &bytes)?;
+    report(&path, &bytes);
     Ok(())
 }
 
@@ -357,7 +404,7 @@ mod tests {
             let libraries = Platform::ALL.map(|p| (p, b"\x7fELF".to_vec())).to_vec();
             let a = fmu_archive(&f, &xml, libraries, (2, 17)).unwrap();
             let id = f.model_identifier;
-            let expected = [
+            let mut expected = vec![
                 format!("binaries/linux64/{id}.so"),
                 format!("binaries/win64/{id}.dll"),
                 "documentation/index.html".to_owned(),
@@ -366,6 +413,9 @@ mod tests {
                 "documentation/licenses/license.txt".to_owned(),
                 "modelDescription.xml".to_owned(),
             ];
+            if id == "EhaDemand" {
+                expected.push("resources/demand.csv".to_owned());
+            }
             assert_eq!(a.paths().collect::<Vec<_>>(), expected);
             assert_eq!(a.to_zip().unwrap(), a.to_zip().unwrap());
         }
@@ -382,6 +432,10 @@ mod tests {
             assert!(html.contains(docs::guid_of(&xml).unwrap()));
             let names: Vec<&str> = match f.model_identifier {
                 "EhaController" => <eha::fmu::EhaController as Model>::variables()
+                    .iter()
+                    .map(|v| v.name)
+                    .collect(),
+                "EhaDemand" => <eha::fmu::EhaDemand as Model>::variables()
                     .iter()
                     .map(|v| v.name)
                     .collect(),
@@ -414,7 +468,7 @@ mod tests {
                 _ => [].iter(),
             });
             word.starts_with("fmi2")
-                || ["EhaController", "EhaArmPlant"].contains(&word)
+                || ["EhaController", "EhaArmPlant", "EhaDemand"].contains(&word)
                 || vars
                     .iter()
                     .any(|v| v.name == word || v.name.replacen(['1', '2'], "", 1) == word)
@@ -426,6 +480,7 @@ mod tests {
                 known::<eha::fmu::EhaController> as fn(&str) -> bool,
             ),
             ("EhaArmPlant", known::<eha::fmu::EhaArmPlant>),
+            ("EhaDemand", known::<eha::fmu::EhaDemand>),
         ] {
             let text = prose(id);
             let mut checked = 0;
@@ -463,6 +518,6 @@ mod tests {
     #[test]
     fn model_identifiers_match_the_cdylib_names() {
         let ids: Vec<&str> = fmus().iter().map(|f| f.model_identifier).collect();
-        assert_eq!(ids, ["EhaController", "EhaArmPlant"]);
+        assert_eq!(ids, ["EhaController", "EhaArmPlant", "EhaDemand"]);
     }
 }

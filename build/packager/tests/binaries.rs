@@ -13,7 +13,7 @@ mod pe;
 use std::io::Read;
 use std::path::PathBuf;
 
-const MODEL_IDENTIFIERS: [&str; 2] = ["EhaController", "EhaArmPlant"];
+const MODEL_IDENTIFIERS: [&str; 3] = ["EhaController", "EhaArmPlant", "EhaDemand"];
 
 fn fmu_path(model_identifier: &str) -> PathBuf {
     let dir = std::env::var_os("EHA_FMU_DIR")

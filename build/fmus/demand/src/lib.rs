@@ -1,0 +1,4 @@
+//! EhaDemand FMU shared library: the fmi2 symbols for [`eha::fmu::EhaDemand`].
+#![allow(non_snake_case)] // the library is named after the modelIdentifier, as FMI requires
+
+eha::export_fmi2!(eha::fmu::EhaDemand);
