@@ -31,6 +31,8 @@ else
     if [ "$#" -eq 0 ]; then
         step "robustness study tests/python/studies/default.toml (target/study/default)"
         "$root/target/venv/bin/eha-validation" study tests/python/studies/default.toml
+        step "second engine: the SSP (target/ssp/EhaArmClosedLoop.ssp) in libcosim beside fmpy"
+        "$root/target/venv/bin/python" "$root/tests/python/ssp_engines.py"
     fi
 fi
 
