@@ -50,17 +50,6 @@ impl Category {
         }
     }
 
-    /// Category of a message with this status (debug messages use [`Category::Calls`]).
-    pub fn for_status(status: fmi2Status) -> Category {
-        match status {
-            fmi2Warning => Category::Warning,
-            fmi2Discard => Category::Discard,
-            fmi2Error => Category::Error,
-            fmi2Fatal => Category::Fatal,
-            _ => Category::Calls,
-        }
-    }
-
     /// Parses a category name given to fmi2SetDebugLogging; `logAll` yields every bit.
     pub fn mask_of(name: &[u8]) -> Option<LogMask> {
         let all = [

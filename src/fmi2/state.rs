@@ -104,8 +104,6 @@ pub const FMU_STATE: u16 = FREE_RESET;
 pub const OUTPUT_DERIVATIVES: u16 = SC | SF | SCAN | TERM | ERR;
 /// fmi2DoStep.
 pub const DO_STEP: u16 = SC;
-/// fmi2CancelStep.
-pub const CANCEL_STEP: u16 = SIP;
 /// fmi2GetStatus and fmi2GetReal/Integer/Boolean/StringStatus.
 pub const STATUS: u16 = SC | SIP | SF | TERM;
 

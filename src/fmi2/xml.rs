@@ -523,3 +523,25 @@ pub fn guid<M: Model>() -> Result<String, String> {
 pub fn model_description_xml<M: Model>() -> Result<String, String> {
     model_description_with_guid::<M>(&guid::<M>()?)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn escapes_markup_and_quotes() {
+        assert_eq!(
+            escape("a<b & \"c\">'d'"),
+            "a&lt;b &amp; &quot;c&quot;&gt;&apos;d&apos;"
+        );
+    }
+
+    #[test]
+    fn reals_round_trip_in_the_shortest_form() {
+        for x in [0.0, 1.0, -2.5, 1e-7, 4.91e-4, 7e8, f64::MIN_POSITIVE] {
+            assert_eq!(fmt_real(x).parse::<f64>().unwrap(), x);
+        }
+        assert_eq!(fmt_real(1e-7), "1e-7");
+        assert_eq!(fmt_real(2200.0), "2200");
+    }
+}

@@ -5,25 +5,11 @@
 
 use std::fmt::Write as _;
 
-use eha::fmi2::xml::{fmt_real, LOG_CATEGORIES};
+// The XML escaping serves HTML text and attribute values as well (one copy of it).
+use eha::fmi2::xml::{escape as esc, fmt_real, LOG_CATEGORIES};
 use eha::fmi2::{Causality, Model, TypeDefinition, VarType, Variable};
 
 use crate::cargo_build::{Platform, OLDEST_GLIBC};
-
-/// HTML text escaping (element content and attribute values).
-pub fn esc(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            _ => out.push(c),
-        }
-    }
-    out
-}
 
 /// The attributes of the `<CoSimulation>` element of a generated modelDescription, in order,
 /// so the documentation states exactly the capability flags the XML declares.
@@ -426,11 +412,6 @@ pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn escapes_markup() {
-        assert_eq!(esc("a<b & \"c\">"), "a&lt;b &amp; &quot;c&quot;&gt;");
-    }
 
     #[test]
     fn reads_the_cosimulation_element() {
