@@ -13,8 +13,8 @@
 //! environment passes can make these functions misbehave.
 
 use super::instance::{
-    check_boolean, check_integer, check_real, check_settable, lookup, magic_of, Core, Instance,
-    Snapshot,
+    check_boolean, check_integer, check_real, check_settable, lookup, magic_of, real_in_range,
+    settable, Core, Instance, Snapshot,
 };
 use super::log::{Category, LogMask, Logger};
 use super::model::{BaseType, Causality, Model, VarType, Variable};
@@ -510,6 +510,12 @@ trait Channel {
     }
     /// Checks a value against the table (range, enumeration items, legal fmi2Boolean).
     fn check<M: Model>(v: &Variable<M>, x: Self::C) -> Result<(), String>;
+    /// Whether `x` may be stored into `v` in `state`: the answer of [`check_settable`] and
+    /// [`Channel::check`] without building their messages (the per-value hot path of fmi2Set*).
+    #[inline]
+    fn legal<M: Model>(v: &Variable<M>, x: Self::C, state: State) -> bool {
+        v.ty.base() == Self::BASE && check_settable(v, state).is_ok() && Self::check(v, x).is_ok()
+    }
     /// Stores a checked value.
     fn set<M: Model>(v: &Variable<M>, m: &mut M, x: Self::C) -> Result<(), String>;
 }
@@ -547,6 +553,10 @@ impl Channel for RealChannel {
     #[inline]
     fn check<M: Model>(v: &Variable<M>, x: fmi2Real) -> Result<(), String> {
         check_real(v, x)
+    }
+    #[inline]
+    fn legal<M: Model>(v: &Variable<M>, x: fmi2Real, state: State) -> bool {
+        real_in_range(v, x) && settable(v, state)
     }
     #[inline]
     fn set<M: Model>(v: &Variable<M>, m: &mut M, x: fmi2Real) -> Result<(), String> {
@@ -736,17 +746,28 @@ unsafe fn set_values<M: Model, K: Channel>(
             let Some(vals) = slice(value, nvr) else {
                 return inst.fail(format_args!("{fname}: value[] is NULL but nvr = {nvr}"));
             };
-            for (&r, &x) in vrs.iter().zip(vals) {
-                let checked = lookup::<M>(r, K::BASE).and_then(|v| {
-                    check_settable(v, inst.core.state)?;
-                    K::check(v, x)
-                });
-                if let Err(e) = checked {
-                    return inst.fail(format_args!("{fname}: {e}; nothing was set"));
+            let vars = M::variables();
+            let state = inst.core.state;
+            let legal =
+                |(&r, &x): (&u32, &K::C)| vars.by_vr(r).is_some_and(|v| K::legal(v, x, state));
+            if !vrs.iter().zip(vals).all(legal) {
+                // The first rejected value, with the detailed checks' message.
+                for (&r, &x) in vrs.iter().zip(vals) {
+                    let checked = lookup::<M>(r, K::BASE).and_then(|v| {
+                        check_settable(v, state)?;
+                        K::check(v, x)
+                    });
+                    if let Err(e) = checked {
+                        return inst.fail(format_args!("{fname}: {e}; nothing was set"));
+                    }
                 }
             }
             for (&r, &x) in vrs.iter().zip(vals) {
-                let stored = lookup::<M>(r, K::BASE).and_then(|v| K::set(v, &mut inst.model, x));
+                // Every reference was found and checked above.
+                let stored = match vars.by_vr(r) {
+                    Some(v) => K::set(v, &mut inst.model, x),
+                    None => Err(format!("unknown value reference {r}")),
+                };
                 if let Err(e) = stored {
                     return inst.fail(format_args!("{fname}: {e}"));
                 }

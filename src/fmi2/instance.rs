@@ -173,6 +173,21 @@ pub fn check_settable<M>(v: &Variable<M>, state: State) -> Result<(), String> {
     check_settable_table(v, state)
 }
 
+/// [`check_settable`] as a predicate (no message).
+#[inline]
+pub fn settable<M>(v: &Variable<M>, state: State) -> bool {
+    if v.causality == Causality::Input
+        && v.variability != Variability::Constant
+        && matches!(
+            state,
+            State::Instantiated | State::InitializationMode | State::StepComplete
+        )
+    {
+        return true;
+    }
+    check_settable_table(v, state).is_ok()
+}
+
 #[inline(never)]
 fn check_settable_table<M>(v: &Variable<M>, state: State) -> Result<(), String> {
     let what = match (v.causality, v.variability) {
@@ -210,12 +225,21 @@ fn check_settable_table<M>(v: &Variable<M>, state: State) -> Result<(), String> 
 /// Checks a Real value against the table: finite, within [min, max].
 #[inline]
 pub fn check_real<M>(v: &Variable<M>, x: f64) -> Result<(), String> {
-    if let VarType::Real { min, max, .. } = v.ty {
-        if x.is_finite() && !min.is_some_and(|lo| x < lo) && !max.is_some_and(|hi| x > hi) {
-            return Ok(());
-        }
+    if real_in_range(v, x) {
+        return Ok(());
     }
     real_error(v, x)
+}
+
+/// [`check_real`] as a predicate (no message): `v` is a Real and `x` finite within its bounds.
+#[inline]
+pub fn real_in_range<M>(v: &Variable<M>, x: f64) -> bool {
+    match v.ty {
+        VarType::Real { min, max, .. } => {
+            x.is_finite() && !min.is_some_and(|lo| x < lo) && !max.is_some_and(|hi| x > hi)
+        }
+        _ => false,
+    }
 }
 
 #[cold]
