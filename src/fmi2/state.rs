@@ -58,20 +58,21 @@ impl State {
         }
     }
 
+    /// Every state a saved FMU state can hold, in code order (Fatal is never saved).
+    pub const SAVABLE: [State; 8] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::StepComplete,
+        State::StepInProgress,
+        State::StepFailed,
+        State::StepCanceled,
+        State::Terminated,
+        State::Error,
+    ];
+
     /// Decodes a serialized state (Fatal is never saved).
     pub fn from_u8(x: u8) -> Option<State> {
-        [
-            State::Instantiated,
-            State::InitializationMode,
-            State::StepComplete,
-            State::StepInProgress,
-            State::StepFailed,
-            State::StepCanceled,
-            State::Terminated,
-            State::Error,
-        ]
-        .get(x as usize)
-        .copied()
+        Self::SAVABLE.get(x as usize).copied()
     }
 }
 
@@ -109,17 +110,7 @@ pub const STATUS: u16 = SC | SIP | SF | TERM;
 
 /// Names of the states in `mask`, for messages.
 pub fn describe(mask: u16) -> String {
-    let all = [
-        State::Instantiated,
-        State::InitializationMode,
-        State::StepComplete,
-        State::StepInProgress,
-        State::StepFailed,
-        State::StepCanceled,
-        State::Terminated,
-        State::Error,
-    ];
-    let names: Vec<&str> = all
+    let names: Vec<&str> = State::SAVABLE
         .iter()
         .filter(|s| mask & s.bit() != 0)
         .map(|s| s.name())

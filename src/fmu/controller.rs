@@ -14,7 +14,7 @@
 //! Gains that violate Theorem 2's sufficient conditions are reported as fmi2Warning (logged) by
 //! fmi2ExitInitializationMode; an unusable configuration is an fmi2Error.
 
-use super::table::{enumeration, input, output, with_catalogue, with_real_types};
+use super::table::{enumeration, input, model_info, output, with_catalogue, with_real_types};
 use crate::control::{
     AnyController, ControlOutput, Controller, ControllerConfig, ControllerKind, DerivativeMethod,
     Preset, ReferenceSource, VelocitySource,
@@ -175,15 +175,10 @@ impl EhaController {
 
 impl Model for EhaController {
     fn info() -> ModelInfo {
-        ModelInfo {
-            model_identifier: "EhaController",
-            model_name: "EhaController",
-            description: "Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step",
-            author: "eha contributors",
-            version: env!("CARGO_PKG_VERSION"),
-            copyright: "eha contributors",
-            license: "MIT OR Apache-2.0",
-        }
+        model_info(
+            "EhaController",
+            "Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step",
+        )
     }
 
     fn variables() -> &'static VariableTable<Self> {

@@ -10,7 +10,7 @@
 
 use std::path::PathBuf;
 
-use super::table::{output, with_real_types};
+use super::table::{model_info, output, with_real_types};
 use crate::demand_table::DemandTable;
 use crate::fmi2::{
     positions, positions_len, Access, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
@@ -116,15 +116,10 @@ impl EhaDemand {
 
 impl Model for EhaDemand {
     fn info() -> ModelInfo {
-        ModelInfo {
-            model_identifier: "EhaDemand",
-            model_name: "EhaDemand",
-            description: "Position demand of the two cylinders: the paper's case 1 or 2 (Guo et al., ISA Transactions 2017, Section 4.2) or a table from the FMU's resources",
-            author: "eha contributors",
-            version: env!("CARGO_PKG_VERSION"),
-            copyright: "eha contributors",
-            license: "MIT OR Apache-2.0",
-        }
+        model_info(
+            "EhaDemand",
+            "Position demand of the two cylinders: the paper's case 1 or 2 (Guo et al., ISA Transactions 2017, Section 4.2) or a table from the FMU's resources",
+        )
     }
 
     fn variables() -> &'static VariableTable<Self> {

@@ -8,7 +8,7 @@
 //! first and the plant second without an algebraic loop. Before the first step the outputs show
 //! the start equilibrium (at rest at `y1_start`, `y2_start`, the pressures holding gravity).
 
-use super::table::{enumeration, input, output, with_catalogue, with_real_types};
+use super::table::{enumeration, input, model_info, output, with_catalogue, with_real_types};
 use crate::fmi2::{
     positions, positions_len, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
     Variability, Variable, VariableTable,
@@ -124,15 +124,10 @@ impl EhaArmPlant {
 
 impl Model for EhaArmPlant {
     fn info() -> ModelInfo {
-        ModelInfo {
-            model_identifier: "EhaArmPlant",
-            model_name: "EhaArmPlant",
-            description: "2-DOF arm driven by two electro-hydraulic servo actuators (Guo et al., ISA Transactions 2017, eq. 1-2, Tables 1-2), coupled or paper load model",
-            author: "eha contributors",
-            version: env!("CARGO_PKG_VERSION"),
-            copyright: "eha contributors",
-            license: "MIT OR Apache-2.0",
-        }
+        model_info(
+            "EhaArmPlant",
+            "2-DOF arm driven by two electro-hydraulic servo actuators (Guo et al., ISA Transactions 2017, eq. 1-2, Tables 1-2), coupled or paper load model",
+        )
     }
 
     fn variables() -> &'static VariableTable<Self> {

@@ -3,13 +3,29 @@
 //! fixed Real parameters. Everything is `const`, so each table is a `static` (no heap, nothing
 //! built at first use).
 
-use crate::fmi2::{Access, Dependencies, TypeDefinition, VarType, Variability, Variable};
+use crate::fmi2::{
+    Access, Dependencies, ModelInfo, TypeDefinition, VarType, Variability, Variable,
+};
 use crate::types::ParamSpec;
 
 /// Value reference of a catalogue's first parameter; entry `i` of the catalogue has
 /// `PARAMETER_VR_BASE + i`. An FMU's own variables (inputs, outputs, enumerations) take explicit
 /// value references below it, so neither kind can renumber the other.
 pub const PARAMETER_VR_BASE: u32 = 100;
+
+/// The identity block of one of this project's FMUs: `model_identifier` (also the model name),
+/// its one-line `description`, and the authorship, version and licence they all share.
+pub const fn model_info(model_identifier: &'static str, description: &'static str) -> ModelInfo {
+    ModelInfo {
+        model_identifier,
+        model_name: model_identifier,
+        description,
+        author: "eha contributors",
+        version: env!("CARGO_PKG_VERSION"),
+        copyright: "eha contributors",
+        license: "MIT OR Apache-2.0",
+    }
+}
 
 /// Real SimpleTypes shared by both FMUs (the signals that connect them carry the same types).
 pub static REAL_TYPES: [TypeDefinition; 7] = [
