@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{73ff6f75-ab20-810a-1ab2-79a03c046653}"
+  guid="{f4f82a28-3db4-d358-114e-5b8eda56f301}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -80,8 +80,9 @@
     </SimpleType>
     <SimpleType name="Preset" description="gain set">
       <Enumeration>
-        <Item name="coupled_arm" value="1" description="designed for the physically coupled arm (equivalent mass, retuned gains); the default"/>
+        <Item name="coupled_arm" value="1" description="designed for the physically coupled arm with perfect sensors (equivalent mass, retuned gains, measured velocity)"/>
         <Item name="paper" value="2" description="the paper&apos;s gains and masses, as printed (with the documented readings)"/>
+        <Item name="bench" value="3" description="for a real rig, the default: tuned over the robustness envelope with sensor noise, velocity estimated, dsc, start-up ramp-in"/>
       </Enumeration>
     </SimpleType>
     <SimpleType name="ReferenceSource" description="where the demand&apos;s derivatives come from">
@@ -313,11 +314,11 @@
     <ScalarVariable
       name="preset"
       valueReference="21"
-      description="Gain set: 1 coupled_arm (default), 2 paper; explicitly set gains override the preset&apos;s values"
+      description="Gain set: 1 coupled_arm, 2 paper, 3 bench (default); explicitly set gains, derivative_method and velocity_source override the preset&apos;s values"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Enumeration declaredType="Preset" start="1"/>
+      <Enumeration declaredType="Preset" start="3"/>
     </ScalarVariable>
     <!-- index="23" -->
     <ScalarVariable
@@ -333,21 +334,21 @@
     <ScalarVariable
       name="derivative_method"
       valueReference="23"
-      description="Virtual-control derivatives: 1 difference, 2 dsc"
+      description="Virtual-control derivatives: 1 difference, 2 dsc (default: the preset&apos;s, dsc for bench)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Enumeration declaredType="DerivativeMethod" start="1"/>
+      <Enumeration declaredType="DerivativeMethod" start="2"/>
     </ScalarVariable>
     <!-- index="25" -->
     <ScalarVariable
       name="velocity_source"
       valueReference="24"
-      description="Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions and load pressures"
+      description="Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions and load pressures (default: the preset&apos;s, estimated for bench)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Enumeration declaredType="VelocitySource" start="1"/>
+      <Enumeration declaredType="VelocitySource" start="2"/>
     </ScalarVariable>
     <!-- index="26" -->
     <ScalarVariable
@@ -367,7 +368,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s" min="1e-9" max="1e7" start="120"/>
+      <Real unit="1/s" min="1e-9" max="1e7" start="60"/>
     </ScalarVariable>
     <!-- index="28" -->
     <ScalarVariable
@@ -377,7 +378,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s" min="1e-9" max="1e7" start="120"/>
+      <Real unit="1/s" min="1e-9" max="1e7" start="60"/>
     </ScalarVariable>
     <!-- index="29" -->
     <ScalarVariable
@@ -407,7 +408,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s" min="1e-9" max="1e7" start="120"/>
+      <Real unit="1/s" min="1e-9" max="1e7" start="60"/>
     </ScalarVariable>
     <!-- index="32" -->
     <ScalarVariable
@@ -417,7 +418,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s" min="1e-9" max="1e7" start="120"/>
+      <Real unit="1/s" min="1e-9" max="1e7" start="60"/>
     </ScalarVariable>
     <!-- index="33" -->
     <ScalarVariable
@@ -497,7 +498,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="s" min="1e-7" max="1" start="5e-3"/>
+      <Real unit="s" min="1e-7" max="1" start="2e-3"/>
     </ScalarVariable>
     <!-- index="41" -->
     <ScalarVariable
@@ -997,7 +998,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s3" min="-1e12" max="1e12" start="100"/>
+      <Real unit="1/s3" min="-1e12" max="1e12" start="512000"/>
     </ScalarVariable>
     <!-- index="91" -->
     <ScalarVariable
@@ -1007,7 +1008,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s2" min="-1e12" max="1e12" start="5e3"/>
+      <Real unit="1/s2" min="-1e12" max="1e12" start="6400"/>
     </ScalarVariable>
     <!-- index="92" -->
     <ScalarVariable
@@ -1017,7 +1018,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s" min="-1e9" max="1e9" start="500"/>
+      <Real unit="1/s" min="-1e9" max="1e9" start="160"/>
     </ScalarVariable>
     <!-- index="93" -->
     <ScalarVariable
@@ -1027,7 +1028,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s" min="-1e9" max="1e9" start="50"/>
+      <Real unit="1/s" min="-1e9" max="1e9" start="300"/>
     </ScalarVariable>
     <!-- index="94" -->
     <ScalarVariable
@@ -1037,7 +1038,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s" min="-1e9" max="1e9" start="100"/>
+      <Real unit="1/s" min="-1e9" max="1e9" start="80"/>
     </ScalarVariable>
     <!-- index="95" -->
     <ScalarVariable
@@ -1047,7 +1048,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="s" min="1e-7" max="1" start="2e-4"/>
+      <Real unit="s" min="1e-7" max="1" start="1e-3"/>
     </ScalarVariable>
     <!-- index="96" -->
     <ScalarVariable
@@ -1197,7 +1198,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="rad/s" min="1e-3" max="1e7" start="1e3"/>
+      <Real unit="rad/s" min="1e-3" max="1e7" start="300"/>
     </ScalarVariable>
     <!-- index="111" -->
     <ScalarVariable
@@ -1208,6 +1209,16 @@
       variability="fixed"
       initial="exact">
       <Real unit="1" min="0" max="1" start="1"/>
+    </ScalarVariable>
+    <!-- index="112" -->
+    <ScalarVariable
+      name="startup_ramp_time"
+      valueReference="186"
+      description="Start-up ramp-in T_r: over the first T_r the demand is blended from the position measured at the first sample by a quintic smoothstep (0: none; bench: 1 s)"
+      causality="parameter"
+      variability="fixed"
+      initial="exact">
+      <Real unit="s" min="0" max="1e3" start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -48,14 +48,21 @@ impl DemandSource {
     }
 }
 
-/// Gaussian sensor noise added to what the controller sees (the bench measures positions and
-/// pressures; velocities and spool positions are passed through unchanged).
+/// The realistic sensor model: what the controller sees at each sample (the bench measures
+/// positions and pressures). At every controller sample, Gaussian noise of RMS `position_rms` is
+/// added to each position y_i and of RMS `pressure_rms` to each load pressure p_L,i (independent
+/// draws, positions first: y1, pL1, y2, pL2), then each noisy position is quantised to the nearest
+/// multiple of `position_quantum` (an encoder's count). Velocities and spool positions are passed
+/// through unchanged: a controller meant for a rig estimates the velocity
+/// (`velocity_source = estimated`) and never reads it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SensorNoise {
     /// RMS of the position noise (m). Default 1 µm.
     pub position_rms: f64,
     /// RMS of the load-pressure noise (Pa). Default 0.05 bar.
     pub pressure_rms: f64,
+    /// Position quantum (m); 0 for none. Default 1 µm.
+    pub position_quantum: f64,
     /// Seed of the deterministic generator.
     pub seed: u64,
 }
@@ -65,8 +72,25 @@ impl Default for SensorNoise {
         Self {
             position_rms: 1e-6,
             pressure_rms: 5e3,
+            position_quantum: 1e-6,
             seed: 0x5eed_ea4a,
         }
+    }
+}
+
+impl SensorNoise {
+    /// What the controller sees of `exact`, drawing the noise from `rng` (see the type's docs).
+    pub fn measure(&self, exact: &Measurement, rng: &mut NormalRng) -> Measurement {
+        let mut m = *exact;
+        for i in 0..2 {
+            m.position[i] += self.position_rms * rng.normal();
+            m.load_pressure[i] += self.pressure_rms * rng.normal();
+            if self.position_quantum > 0.0 {
+                m.position[i] =
+                    (m.position[i] / self.position_quantum).round() * self.position_quantum;
+            }
+        }
+        m
     }
 }
 
@@ -129,6 +153,10 @@ pub struct ActuatorMetrics {
     pub max_pressure_bar: f64,
     /// Percentage of samples in end-stop contact (%).
     pub stop_contact_pct: f64,
+    /// max|y| over the *whole* run, start-up included (mm).
+    pub max_abs_position_mm: f64,
+    /// Samples in end-stop contact over the whole run, start-up included.
+    pub stop_contact_samples: usize,
 }
 
 /// Recorded signals at the recorded sample instants (SI units).
@@ -212,6 +240,13 @@ impl std::fmt::Display for SimError {
 
 impl std::error::Error for SimError {}
 
+/// What is watched over the whole run, start-up included.
+#[derive(Clone, Copy, Default)]
+struct WholeRun {
+    max_y: f64,
+    n_stop: usize,
+}
+
 #[derive(Clone, Copy, Default)]
 struct Accumulator {
     max_e: f64,
@@ -255,20 +290,22 @@ pub fn run_with<C: Controller>(
     let n = (cfg.duration * cfg.control_rate).round() as usize;
     let mut rng = cfg.noise.map(|nz| NormalRng::new(nz.seed));
     let mut acc = [Accumulator::default(); 2];
+    let mut startup = [WholeRun::default(); 2];
     let mut samples = 0usize;
     let mut series = (cfg.record_every > 0).then(TimeSeries::default);
     for k in 0..n {
         let t = k as f64 * tc;
         let out = plant.outputs();
         let demand = cfg.demand.at(t);
-        let mut meas: Measurement = out.measurement;
-        if let (Some(nz), Some(rng)) = (cfg.noise.as_ref(), rng.as_mut()) {
-            for i in 0..2 {
-                meas.position[i] += nz.position_rms * rng.normal();
-                meas.load_pressure[i] += nz.pressure_rms * rng.normal();
-            }
-        }
+        let meas: Measurement = match (cfg.noise.as_ref(), rng.as_mut()) {
+            (Some(nz), Some(rng)) => nz.measure(&out.measurement, rng),
+            _ => out.measurement,
+        };
         let u = ctrl.step(tc, &meas, &demand);
+        for (i, s) in startup.iter_mut().enumerate() {
+            s.max_y = s.max_y.max(out.measurement.position[i].abs());
+            s.n_stop += usize::from(out.stop_force[i] != 0.0);
+        }
         if t >= cfg.metrics_start - 1e-9 * tc {
             samples += 1;
             for (i, a) in acc.iter_mut().enumerate() {
@@ -300,7 +337,7 @@ pub fn run_with<C: Controller>(
             .map_err(|error| SimError::Plant { t, error })?;
     }
     let m = samples.max(1) as f64;
-    let metrics = acc.map(|a| ActuatorMetrics {
+    let mut metrics = acc.map(|a| ActuatorMetrics {
         max_error_mm: a.max_e * 1e3,
         rms_error_mm: (a.sum_e2 / m).sqrt() * 1e3,
         max_voltage: a.max_u,
@@ -309,7 +346,12 @@ pub fn run_with<C: Controller>(
         rms_observer_error: (a.sum_obs2 / m).sqrt(),
         max_pressure_bar: a.max_p * 1e-5,
         stop_contact_pct: 100.0 * a.n_stop as f64 / m,
+        ..ActuatorMetrics::default()
     });
+    for (m, s) in metrics.iter_mut().zip(startup) {
+        m.max_abs_position_mm = s.max_y * 1e3;
+        m.stop_contact_samples = s.n_stop;
+    }
     Ok(RunResult {
         metrics,
         samples,
@@ -333,6 +375,7 @@ pub fn preset_name(p: Preset) -> &'static str {
     match p {
         Preset::CoupledArm => "coupled_arm",
         Preset::Paper => "paper",
+        Preset::Bench => "bench",
     }
 }
 

@@ -730,14 +730,16 @@ fn controller_drive() -> Drive {
                 _ => 0.1 * w,
             }
         },
+        // k11 rather than u_max: the default (bench) preset ramps the demand in, so the first
+        // samples stay far below any voltage limit, while k11 enters u at every sample.
         param: (
             eha::fmu::EhaController::variables()
                 .iter()
-                .find(|v| v.name == "u_max")
+                .find(|v| v.name == "k11")
                 .unwrap()
                 .vr,
             0.0,
-            5.0,
+            200.0,
         ),
     }
 }
@@ -753,12 +755,46 @@ fn generic_suite_controller() {
 
 mod controller_fmu {
     use super::*;
-    use eha::control::{AnyController, Controller, ControllerConfig, ControllerKind, Preset};
+    use eha::control::{
+        AnyController, Controller, ControllerConfig, ControllerKind, DerivativeMethod, Preset,
+        VelocitySource,
+    };
     use eha::fmu::EhaController as C;
     use eha::types::{Demand, Measurement, Vec2};
 
     fn param(cfg: &ControllerConfig, name: &str) -> f64 {
         (ControllerConfig::parameter(name).unwrap().get)(cfg)
+    }
+
+    /// The default preset is `bench` (code 3), with its Enumeration defaults (dsc, estimated
+    /// velocity); another preset brings its own defaults back unless the user set them.
+    #[test]
+    fn the_default_preset_is_bench_and_carries_its_enumeration_defaults() {
+        let (preset, dm, vs) = (
+            vr_of::<C>("preset"),
+            vr_of::<C>("derivative_method"),
+            vr_of::<C>("velocity_source"),
+        );
+        let f = Fmu::<C>::new("c", false);
+        assert_eq!(f.enter(), fmi2OK);
+        assert_eq!(f.integer(preset), (fmi2OK, Preset::Bench as i32));
+        assert_eq!(f.integer(dm), (fmi2OK, DerivativeMethod::Dsc as i32));
+        assert_eq!(f.integer(vs), (fmi2OK, VelocitySource::Estimated as i32));
+        let bench = ControllerConfig::default();
+        assert_eq!(bench.preset, Preset::Bench);
+        assert_eq!(f.get_real(vr_of::<C>("k11")), param(&bench, "k11"));
+        assert_eq!(f.get_real(vr_of::<C>("startup_ramp_time")), 1.0);
+        assert_eq!(f.set_integer(preset, Preset::CoupledArm as i32), fmi2OK);
+        assert_eq!(f.integer(dm), (fmi2OK, DerivativeMethod::Difference as i32));
+        assert_eq!(f.integer(vs), (fmi2OK, VelocitySource::Measured as i32));
+        assert_eq!(f.get_real(vr_of::<C>("startup_ramp_time")), 0.0);
+        // An explicit velocity_source survives any preset change; derivative_method follows.
+        assert_eq!(f.set_integer(vs, VelocitySource::Measured as i32), fmi2OK);
+        assert_eq!(f.set_integer(preset, Preset::Bench as i32), fmi2OK);
+        assert_eq!(f.integer(dm), (fmi2OK, DerivativeMethod::Dsc as i32));
+        assert_eq!(f.integer(vs), (fmi2OK, VelocitySource::Measured as i32));
+        init_ok_after_enter(&f);
+        assert_eq!(f.integer(vs), (fmi2OK, VelocitySource::Measured as i32));
     }
 
     #[test]
@@ -779,14 +815,17 @@ mod controller_fmu {
             init_ok_after_enter(&f);
             assert_eq!(f.get_reals(&[k11, k12]), [123.0, param(&paper, "k12")]);
         }
-        // Switching back to the default preset restores its values, but keeps the explicit one.
-        let f = Fmu::<C>::new("c", false);
-        let coupled = ControllerConfig::default();
-        assert_eq!(f.set_real(k11, 7.0), fmi2OK);
-        assert_eq!(f.set_integer(preset, 2), fmi2OK);
-        assert_eq!(f.set_integer(preset, 1), fmi2OK);
-        assert_eq!(f.enter(), fmi2OK);
-        assert_eq!(f.get_reals(&[k11, k12]), [7.0, param(&coupled, "k12")]);
+        // Switching back to the default preset (bench) restores its values, but keeps the
+        // explicit one; so does switching to coupled_arm.
+        for back in [Preset::Bench, Preset::CoupledArm] {
+            let f = Fmu::<C>::new("c", false);
+            let expected = ControllerConfig::new(ControllerKind::CdobBackstepping, back);
+            assert_eq!(f.set_real(k11, 7.0), fmi2OK);
+            assert_eq!(f.set_integer(preset, 2), fmi2OK);
+            assert_eq!(f.set_integer(preset, back as i32), fmi2OK);
+            assert_eq!(f.enter(), fmi2OK);
+            assert_eq!(f.get_reals(&[k11, k12]), [7.0, param(&expected, "k12")]);
+        }
     }
 
     fn init_ok_after_enter(f: &Fmu<C>) {
@@ -829,7 +868,8 @@ mod controller_fmu {
         for (name, bad) in [
             ("controller", 5),
             ("controller", 0),
-            ("preset", 3),
+            ("preset", 4),
+            ("preset", 0),
             ("reference_source", 0),
             ("derivative_method", 3),
             ("velocity_source", -1),
@@ -857,7 +897,7 @@ mod controller_fmu {
             assert_eq!(f.get_reals(&out), [0.0, 0.0, 0.0, 0.0, -0.004, 0.0]);
             init_ok_after_enter(&f);
             let mut native =
-                AnyController::new(&ControllerConfig::new(kind, Preset::CoupledArm)).unwrap();
+                AnyController::new(&ControllerConfig::new(kind, Preset::Bench)).unwrap();
             let h = 1e-4;
             for i in 0..200 {
                 let t = i as f64 * h;
@@ -1015,9 +1055,17 @@ mod closed_loop {
     fn gauss_seidel_coupling_equals_the_native_loop_bit_for_bit() {
         let (h, n, l_max) = (1e-4, 3000, eha::params::table1::STROKE);
         let mut plant = Plant::new(PlantConfig::default()).unwrap();
-        let mut ctrl = AnyController::new(&ControllerConfig::default()).unwrap();
+        // The default (bench) preset without its 1 s start-up ramp-in, so that the 0.3 s run can
+        // show that the loop tracks the demand itself (the ramp is compared sample by sample in
+        // `do_step_samples_the_inputs_at_t_and_holds_the_control_over_the_step`).
+        let mut ctrl = AnyController::new(&ControllerConfig {
+            startup_ramp_time: 0.0,
+            ..ControllerConfig::default()
+        })
+        .unwrap();
         let c = Fmu::<C>::new("ctrl", false);
         let p = Fmu::<P>::new("plant", false);
+        assert_eq!(c.set_real(vr_of::<C>("startup_ramp_time"), 0.0), fmi2OK);
         init_ok(&c);
         init_ok(&p);
         let meas_names = ["y1", "y2", "v1", "v2", "pL1", "pL2", "xv1", "xv2"];

@@ -5,12 +5,20 @@
 //! 1. **Demand** ([`ReferenceSource`]): `inputs` passes the demand through; `filtered` keeps the
 //!    position demand y_ref as given and replaces its derivatives by those of the command filter
 //!    ([`CommandFilter`]), which sees y_ref alone.
-//! 2. **Velocity** ([`VelocitySource`]): `measured` passes the measured velocity through;
+//! 2. **Start-up ramp-in** (`startup_ramp_time` T_r > 0, the `bench` preset): over the first T_r
+//!    the demand y_d is replaced by the blend `y0 + s·(y_d − y0)` from the position y0 measured
+//!    at the first sample, s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ with τ = t/T_r (the quintic smoothstep: s, ṡ, s̈
+//!    go from 0, 0, 0 to 1, 0, 0), with the blend's exact derivatives
+//!    `ṡ·(y_d − y0) + s·ẏ_d` and `s̈·(y_d − y0) + 2ṡ·ẏ_d + s·ÿ_d`. The blend stays between y0 and
+//!    y_d, so a demand inside the stroke never asks for a position outside it, and the demanded
+//!    velocity starts at zero instead of a step (case 2 starts at 0.18 m/s). t counts the sample
+//!    periods since the first sample.
+//! 3. **Velocity** ([`VelocitySource`]): `measured` passes the measured velocity through;
 //!    `estimated` replaces it by the [`VelocityEstimator`]'s estimate from the measured positions,
 //!    aided by the hydraulic model acceleration w·(A_p·p_L − K·y − b·v̂)/m with the design mass m
 //!    when `velocity_estimator_model_weight` w > 0 (the default, w = 1), purely kinematic when
 //!    w = 0.
-//! 3. **Law**: CDOB/HDOB + backstepping ([`Backstepping`]), flatness + PIDOB ([`FlatnessPidob`]) or
+//! 4. **Law**: CDOB/HDOB + backstepping ([`Backstepping`]), flatness + PIDOB ([`FlatnessPidob`]) or
 //!    H∞ ([`RobustHinf`]). The flatness law gets the design mass of the [`EquivalentMass`](super::equivalent_mass::EquivalentMass) model
 //!    every sample (the lumped m_i with the `paper` preset), and its PIDOB estimate, which is per
 //!    design mass, is converted to the plant's convention d_i = F_L,i/m_i exactly as the
@@ -29,7 +37,7 @@ use super::nominal::NominalActuator;
 use super::reference_filter::CommandFilter;
 use super::velocity_estimator::{VelocityEstimator, VelocityModel};
 use super::{ControlOutput, Controller, ControllerKind, ReferenceSource, VelocitySource};
-use crate::types::{Demand, Measurement, StateVisitor, VisitState};
+use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
 
 /// The control laws.
 // The variants differ in size by design: the controller lives in one inline value (an FMU
@@ -55,11 +63,77 @@ struct VelocityFromPosition {
     nominal: [NominalActuator; 2],
 }
 
+/// The start-up ramp-in of the demand (module docs, step 2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartupRamp {
+    /// T_r (s), positive.
+    duration: f64,
+    /// Time since the first sample (s).
+    elapsed: f64,
+    /// Position measured at the first sample (m).
+    origin: Vec2,
+    /// 1.0 once the first sample is taken (f64 so that it is visited).
+    started: f64,
+}
+
+impl StartupRamp {
+    /// A ramp of `duration` (s); `None` unless it is positive and finite.
+    pub fn new(duration: f64) -> Option<Self> {
+        (duration.is_finite() && duration > 0.0).then_some(Self {
+            duration,
+            elapsed: 0.0,
+            origin: Vec2::zeros(),
+            started: 0.0,
+        })
+    }
+
+    /// The demand to track at this sample, `elapsed` (s) after the previous one; `position` is
+    /// the measured position (m), used at the first sample only.
+    pub fn apply(&mut self, elapsed: f64, position: &Vec2, demand: &Demand) -> Demand {
+        if self.started == 0.0 {
+            self.started = 1.0;
+            self.origin = *position;
+        } else if elapsed.is_finite() && elapsed > 0.0 {
+            self.elapsed += elapsed;
+        }
+        let tau = self.elapsed / self.duration;
+        if tau >= 1.0 {
+            return *demand;
+        }
+        let t = self.duration;
+        let s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+        let s1 = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / t;
+        let s2 = 60.0 * tau * (1.0 + tau * (-3.0 + 2.0 * tau)) / (t * t);
+        let gap = demand.position - self.origin;
+        Demand {
+            position: self.origin + gap * s,
+            velocity: gap * s1 + demand.velocity * s,
+            acceleration: gap * s2 + demand.velocity * (2.0 * s1) + demand.acceleration * s,
+        }
+    }
+
+    /// Back to before the first sample.
+    pub fn reset(&mut self) {
+        self.elapsed = 0.0;
+        self.origin = Vec2::zeros();
+        self.started = 0.0;
+    }
+}
+
+impl VisitState for StartupRamp {
+    fn visit_state(&mut self, v: &mut dyn StateVisitor) {
+        v.real(&mut self.elapsed);
+        self.origin.visit_state(v);
+        v.real(&mut self.started);
+    }
+}
+
 /// The controller selected by a [`ControllerConfig`].
 #[derive(Clone, Debug)]
 pub struct AnyController {
     law: Law,
     command_filter: Option<CommandFilter>,
+    startup_ramp: Option<StartupRamp>,
     velocity_estimator: Option<VelocityFromPosition>,
     /// The period passed at the previous sample (s); 0 before the first one.
     last_period: f64,
@@ -115,6 +189,7 @@ impl AnyController {
         Ok(Self {
             law,
             command_filter,
+            startup_ramp: StartupRamp::new(cfg.startup_ramp_time),
             velocity_estimator,
             last_period: 0.0,
             warnings,
@@ -147,6 +222,9 @@ impl Controller for AnyController {
             let filtered = f.step(elapsed, demand.position);
             d.velocity = filtered.velocity;
             d.acceleration = filtered.acceleration;
+        }
+        if let Some(r) = &mut self.startup_ramp {
+            d = r.apply(elapsed, &meas.position, &d);
         }
         let mut m = *meas;
         if let Some(e) = &mut self.velocity_estimator {
@@ -199,6 +277,9 @@ impl Controller for AnyController {
         if let Some(f) = &mut self.command_filter {
             f.reset();
         }
+        if let Some(r) = &mut self.startup_ramp {
+            r.reset();
+        }
         if let Some(e) = &mut self.velocity_estimator {
             e.estimator.reset();
         }
@@ -207,8 +288,8 @@ impl Controller for AnyController {
 }
 
 impl VisitState for AnyController {
-    /// Order: the law's states, the command filter's (if used), the velocity estimator's (if
-    /// used), the previous period.
+    /// Order: the law's states, the command filter's (if used), the start-up ramp's (if used),
+    /// the velocity estimator's (if used), the previous period.
     fn visit_state(&mut self, v: &mut dyn StateVisitor) {
         match &mut self.law {
             Law::Backstepping(b) => b.visit_state(v),
@@ -217,6 +298,9 @@ impl VisitState for AnyController {
         }
         if let Some(f) = &mut self.command_filter {
             f.visit_state(v);
+        }
+        if let Some(r) = &mut self.startup_ramp {
+            r.visit_state(v);
         }
         if let Some(e) = &mut self.velocity_estimator {
             e.estimator.visit_state(v);
@@ -230,6 +314,48 @@ mod tests {
     use super::*;
     use crate::control::Preset;
     use crate::types::{restore_state, save_state, Vec2};
+
+    /// The ramp starts at the measured position at rest, stays between it and the demand, has
+    /// the derivatives of its own position (checked by central differences) and passes the
+    /// demand through from T_r on.
+    #[test]
+    fn startup_ramp_blends_the_demand_in_smoothly() {
+        let (t_r, h) = (1.0, 1e-4);
+        let origin = Vec2::new(0.01, -0.02);
+        let demand_at = |t: f64| Demand {
+            position: Vec2::new(0.029 * (5.0 * t).sin(), 0.029 * (6.0 * t).cos()),
+            velocity: Vec2::new(0.145 * (5.0 * t).cos(), -0.174 * (6.0 * t).sin()),
+            acceleration: Vec2::new(-0.725 * (5.0 * t).sin(), -1.044 * (6.0 * t).cos()),
+        };
+        let mut ramp = StartupRamp::new(t_r).unwrap();
+        assert!(StartupRamp::new(0.0).is_none() && StartupRamp::new(f64::NAN).is_none());
+        let n = (1.2 / h) as usize;
+        let out: Vec<Demand> = (0..n)
+            .map(|k| ramp.apply(h, &origin, &demand_at(k as f64 * h)))
+            .collect();
+        assert_eq!(out[0].position, origin);
+        assert_eq!(out[0].velocity, Vec2::zeros());
+        for k in 1..n - 1 {
+            let t = k as f64 * h;
+            let d = demand_at(t);
+            for i in 0..2 {
+                let (lo, hi) = (origin[i].min(d.position[i]), origin[i].max(d.position[i]));
+                assert!(out[k].position[i] >= lo - 1e-15 && out[k].position[i] <= hi + 1e-15);
+            }
+            let v = (out[k + 1].position - out[k - 1].position) / (2.0 * h);
+            let a = (out[k + 1].velocity - out[k - 1].velocity) / (2.0 * h);
+            assert!((v - out[k].velocity).amax() < 1e-6, "t = {t}");
+            assert!((a - out[k].acceleration).amax() < 1e-4, "t = {t}");
+            if t >= t_r + h {
+                assert_eq!(out[k], d);
+            }
+        }
+        ramp.reset();
+        assert_eq!(
+            ramp.apply(h, &Vec2::zeros(), &demand_at(0.3)).position,
+            Vec2::zeros()
+        );
+    }
 
     #[test]
     fn every_kind_builds_and_restores_its_state() {
@@ -249,7 +375,7 @@ mod tests {
             ControllerKind::FlatnessPidob,
             ControllerKind::RobustHinf,
         ] {
-            for preset in [Preset::Paper, Preset::CoupledArm] {
+            for preset in [Preset::Paper, Preset::CoupledArm, Preset::Bench] {
                 let mut cfg = ControllerConfig::new(kind, preset);
                 cfg.reference_source = ReferenceSource::Filtered;
                 cfg.velocity_source = VelocitySource::Estimated;

@@ -18,6 +18,7 @@
 use nalgebra::Matrix2;
 
 use super::backstepping::BacksteppingGains;
+use super::bench;
 use super::equivalent_mass::EquivalentMass;
 use super::flatness::FlatnessGains;
 use super::hinf::HinfGains;
@@ -65,18 +66,25 @@ pub struct ControllerConfig {
     /// The design-mass model (lumped or equivalent mass), used by the backstepping and flatness
     /// controllers.
     pub mass_model: EquivalentMass,
+    /// Duration T_r (s) of the start-up ramp-in of the demand (0: none). Over the first T_r the
+    /// controller tracks `y0 + s(t/T_r)·(y_ref − y0)`, y0 the position measured at the first
+    /// sample and s the quintic smoothstep, with the derivatives of that blend (see
+    /// [`super::any`]); from T_r on the demand is passed through unchanged.
+    pub startup_ramp_time: f64,
 }
 
 impl Default for ControllerConfig {
-    /// CDOB + backstepping with the `coupled_arm` preset.
+    /// CDOB + backstepping with the `bench` preset (the controller FMU's default).
     fn default() -> Self {
-        Self::new(ControllerKind::CdobBackstepping, Preset::CoupledArm)
+        Self::new(ControllerKind::CdobBackstepping, Preset::Bench)
     }
 }
 
 impl ControllerConfig {
-    /// The configuration of `preset` for controller `kind`, with the demand's derivatives and the
-    /// velocity taken from the inputs and backward differences for α̇.
+    /// The configuration of `preset` for controller `kind`, with the demand's derivatives taken
+    /// from the inputs. `paper` and `coupled_arm` take the velocity from its input and α̇ by
+    /// backward differences; `bench` estimates the velocity and uses dynamic surface control
+    /// (each preset's defaults of the two Enumerations, see [`Self::apply_preset`]).
     pub fn new(kind: ControllerKind, preset: Preset) -> Self {
         let nominal = [NominalActuator::paper(0), NominalActuator::paper(1)];
         let (backstepping, flatness, hinf, mass_model) = match preset {
@@ -92,13 +100,25 @@ impl ControllerConfig {
                 HinfGains::coupled_arm(),
                 EquivalentMass::coupled_arm(),
             ),
+            Preset::Bench => (
+                bench::backstepping_gains(),
+                bench::flatness_gains(),
+                HinfGains::coupled_arm(),
+                EquivalentMass::coupled_arm(),
+            ),
+        };
+        let (derivative_method, velocity_source) = match preset {
+            Preset::Paper | Preset::CoupledArm => {
+                (DerivativeMethod::Difference, VelocitySource::Measured)
+            }
+            Preset::Bench => (DerivativeMethod::Dsc, VelocitySource::Estimated),
         };
         Self {
             kind,
             preset,
             reference_source: ReferenceSource::Inputs,
-            derivative_method: DerivativeMethod::Difference,
-            velocity_source: VelocitySource::Measured,
+            derivative_method,
+            velocity_source,
             u_max: table1::U_MAX,
             backstepping,
             flatness,
@@ -110,10 +130,18 @@ impl ControllerConfig {
                     bandwidth: COUPLED_ARM_VELOCITY_BANDWIDTH,
                     ..VelocityEstimatorParams::default()
                 },
+                Preset::Bench => VelocityEstimatorParams {
+                    bandwidth: bench::VELOCITY_BANDWIDTH,
+                    ..VelocityEstimatorParams::default()
+                },
             },
             velocity_estimator_model_weight: 1.0,
             nominal,
             mass_model,
+            startup_ramp_time: match preset {
+                Preset::Paper | Preset::CoupledArm => 0.0,
+                Preset::Bench => bench::STARTUP_RAMP_TIME,
+            },
         }
     }
 
@@ -128,13 +156,21 @@ impl ControllerConfig {
     }
 
     /// Re-applies `preset`, overwriting every Real parameter whose name `keep` rejects (the FMU keeps
-    /// the ones the user set explicitly). The enumerations other than `preset` are left alone.
+    /// the ones the user set explicitly), and likewise the preset's defaults of the Enumerations
+    /// `derivative_method` and `velocity_source` (asked by those names). `controller` and
+    /// `reference_source` are left alone.
     pub fn apply_preset(&mut self, preset: Preset, keep: &dyn Fn(&str) -> bool) {
         let fresh = Self::new(self.kind, preset);
         for p in PARAMETERS {
             if !keep(p.name) {
                 (p.set)(self, (p.get)(&fresh));
             }
+        }
+        if !keep(DERIVATIVE_METHOD) {
+            self.derivative_method = fresh.derivative_method;
+        }
+        if !keep(VELOCITY_SOURCE) {
+            self.velocity_source = fresh.velocity_source;
         }
         self.preset = preset;
     }
@@ -184,6 +220,11 @@ impl ControllerConfig {
         Ok(warnings)
     }
 }
+
+/// FMU name of the Enumeration whose default [`ControllerConfig::apply_preset`] sets.
+pub const DERIVATIVE_METHOD: &str = "derivative_method";
+/// FMU name of the Enumeration whose default [`ControllerConfig::apply_preset`] sets.
+pub const VELOCITY_SOURCE: &str = "velocity_source";
 
 /// Bandwidth of the (model-aided) velocity estimator in the `coupled_arm` preset (rad/s). With
 /// 1 µm / 0.05 bar sensor noise at 10 kHz, 1000 rad/s gave 0.008 / 0.033 mm (case 1) against
@@ -336,7 +377,7 @@ const GEOMETRY: [ParamSpec<ControllerConfig>; 8] = [
     ),
 ];
 
-const OTHERS: [ParamSpec<ControllerConfig>; 24] = [
+const OTHERS: [ParamSpec<ControllerConfig>; 25] = [
     p!("kp", "1/s", "PIDOB proportional gain k_p, eq. (51) (paper: 30)", -1e9, 1e9, flatness.kp),
     p!("ki", "1/s2", "PIDOB integral gain k_i, eq. (51) (paper: 300)", -1e9, 1e9, flatness.ki),
     p!("k0", "1/s3", "Flatness integral tracking gain k0, eq. (53) (paper: 100)", -1e12, 1e12, flatness.k0),
@@ -361,6 +402,7 @@ const OTHERS: [ParamSpec<ControllerConfig>; 24] = [
     p!("command_filter_bandwidth", "rad/s", "Bandwidth of the command filter deriving y_ref_der, y_ref_der2 from y_ref (reference_source = filtered)", 1e-3, 1e7, command_filter.bandwidth),
     p!("velocity_estimator_bandwidth", "rad/s", "Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated)", 1e-3, 1e7, velocity_estimator.bandwidth),
     p!("velocity_estimator_model_weight", "1", "Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator: 0 kinematic from position only, 1 model-aided", 0.0, 1.0, velocity_estimator_model_weight),
+    p!("startup_ramp_time", "s", "Start-up ramp-in T_r: over the first T_r the demand is blended from the position measured at the first sample by a quintic smoothstep (0: none; bench: 1 s)", 0.0, 1e3, startup_ramp_time),
 ];
 
 // The nominal hydraulics: the catalogue shared with the plant (names, units, ranges).
@@ -379,7 +421,7 @@ const HYD2: [ParamSpec<ControllerConfig>; 12] = hydraulic_parameters!(
 const MINE_A: [ParamSpec<ControllerConfig>; 38] = concat_params(GENERAL, GEOMETRY);
 const MINE_B: [ParamSpec<ControllerConfig>; 24] = concat_params(HYD1, HYD2);
 const MINE: [ParamSpec<ControllerConfig>; 62] = concat_params(MINE_A, MINE_B);
-static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 24, 86>(MINE, OTHERS);
+static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 25, 87>(MINE, OTHERS);
 
 #[cfg(test)]
 mod tests {
@@ -398,7 +440,7 @@ mod tests {
                 p.name
             );
         }
-        for preset in [Preset::Paper, Preset::CoupledArm] {
+        for preset in [Preset::Paper, Preset::CoupledArm, Preset::Bench] {
             let c = ControllerConfig::new(ControllerKind::CdobBackstepping, preset);
             assert_eq!(c.validate().map(|w| w.is_empty()), Ok(true), "{preset:?}");
         }

@@ -410,7 +410,13 @@ impl Controller for FlatnessPidob {
                 let model = h.model_acceleration(x1, x2, x3, n.mass);
                 ch.obs_int += dt * (c.v_hat - x2);
                 ch.v_hat += dt * (model - d_hat);
-                ch.e0 += dt * (x1 - demand.position[i]);
+                // Anti-windup (conditional integration): e0 enters x*_3 as −m·k0·e0, so a
+                // positive error pushes u negative; while the valve is saturated in the direction
+                // the integral would push (u·e < 0), the integral holds.
+                let e = x1 - demand.position[i];
+                if !(sat && u * e < 0.0) {
+                    ch.e0 += dt * e;
+                }
             }
         }
         self.started = true;

@@ -16,6 +16,7 @@
 //! * [`equivalent_mass`]: the design mass, lumped (paper) or reflected through the arm (coupled arm).
 //! * [`reference_filter`], [`velocity_estimator`]: derivatives of a position-only demand and a
 //!   velocity estimate from the measured positions and pressures.
+//! * [`bench`]: the `bench` preset's settings for a real rig (the default).
 //! * [`config`]: [`config::ControllerConfig`], every gain and nominal parameter with its presets, and
 //!   the parameter catalogue the controller FMU's variable table is generated from.
 //! * [`any`]: [`any::AnyController`], enum dispatch over the laws plus the shared pre-processing
@@ -29,6 +30,7 @@ pub mod velocity_estimator;
 
 pub mod any;
 pub mod backstepping;
+pub mod bench;
 pub mod config;
 pub mod equivalent_mass;
 pub mod observer;
@@ -53,14 +55,19 @@ pub enum ControllerKind {
     RobustHinf = 4,
 }
 
-/// Gain set (FMU parameter `preset`).
+/// Gain set (FMU parameter `preset`). Codes are stable: a new preset takes a new code.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(i32)]
 pub enum Preset {
-    /// Designed for the physically coupled arm (equivalent mass, retuned gains). The default.
+    /// Designed for the physically coupled arm with perfect sensors (equivalent mass, retuned
+    /// gains, measured velocity, one-sample differences): the accuracy reference of a simulation.
     CoupledArm = 1,
     /// The paper's gains and masses, as printed (with the documented readings).
     Paper = 2,
+    /// For a real rig (the default): the coupled-arm model with gains tuned over the robustness
+    /// envelope under realistic sensing, velocity estimated from position and pressure, dynamic
+    /// surface control for the virtual-control derivatives and a start-up ramp-in of the demand.
+    Bench = 3,
 }
 
 /// Where the demand's derivatives come from (FMU parameter `reference_source`).
@@ -111,7 +118,11 @@ enum_from_i32!(ControllerKind {
     FlatnessPidob,
     RobustHinf
 });
-enum_from_i32!(Preset { CoupledArm, Paper });
+enum_from_i32!(Preset {
+    CoupledArm,
+    Paper,
+    Bench
+});
 enum_from_i32!(ReferenceSource { Inputs, Filtered });
 enum_from_i32!(DerivativeMethod { Difference, Dsc });
 enum_from_i32!(VelocitySource {

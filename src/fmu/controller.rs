@@ -9,15 +9,16 @@
 //!
 //! Presets and explicitly set values: every Real parameter shows the value of the selected
 //! `preset` until the user sets it; a value set explicitly (fmi2SetReal) overrides the preset's,
-//! whatever the order in which `preset` and the value are set. The preset is re-applied, keeping
+//! whatever the order in which `preset` and the value are set; the same holds for the preset's
+//! defaults of `derivative_method` and `velocity_source`. The preset is re-applied, keeping
 //! the explicit values, whenever an Enumeration changes and at fmi2ExitInitializationMode.
 //! Gains that violate Theorem 2's sufficient conditions are reported as fmi2Warning (logged) by
 //! fmi2ExitInitializationMode; an unusable configuration is an fmi2Error.
 
 use super::table::{enumeration, input, model_info, output, with_catalogue, with_real_types};
 use crate::control::{
-    AnyController, ControlOutput, Controller, ControllerConfig, ControllerKind, DerivativeMethod,
-    Preset, ReferenceSource, VelocitySource,
+    config, AnyController, ControlOutput, Controller, ControllerConfig, ControllerKind,
+    DerivativeMethod, Preset, ReferenceSource, VelocitySource,
 };
 use crate::fmi2::{
     positions, positions_len, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
@@ -44,8 +45,9 @@ const ENUMERATIONS: [TypeDefinition; 5] = [
         name: "Preset",
         description: "gain set",
         items: items!(
-            "coupled_arm" = 1: "designed for the physically coupled arm (equivalent mass, retuned gains); the default",
+            "coupled_arm" = 1: "designed for the physically coupled arm with perfect sensors (equivalent mass, retuned gains, measured velocity)",
             "paper" = 2: "the paper's gains and masses, as printed (with the documented readings)",
+            "bench" = 3: "for a real rig, the default: tuned over the robustness envelope with sensor noise, velocity estimated, dsc, start-up ramp-in",
         ),
     },
     TypeDefinition::Enumeration {
@@ -105,14 +107,14 @@ const OWN: [Variable<EhaController>; 25] = [
     output(19, "e2", "m", D, "Tracking error y2 - y2_ref at the last sample (m)", Dependencies::Only(&["y2", "y2_ref"]), |m| m.error[1]),
     enumeration(20, "controller", "ControllerKind", "Control law: 1 cdob_backstepping, 2 hdob_backstepping, 3 flatness_pidob, 4 robust_hinf",
         |m| m.cfg.kind as i32, |m, x| m.set_enumeration(ControllerKind::from_i32(x), |c, k| c.kind = k)),
-    enumeration(21, "preset", "Preset", "Gain set: 1 coupled_arm (default), 2 paper; explicitly set gains override the preset's values",
+    enumeration(21, "preset", "Preset", "Gain set: 1 coupled_arm, 2 paper, 3 bench (default); explicitly set gains, derivative_method and velocity_source override the preset's values",
         |m| m.cfg.preset as i32, |m, x| m.set_enumeration(Preset::from_i32(x), |c, p| c.preset = p)),
     enumeration(22, "reference_source", "ReferenceSource", "Demand derivatives: 1 inputs, 2 filtered from y_ref",
         |m| m.cfg.reference_source as i32, |m, x| m.set_enumeration(ReferenceSource::from_i32(x), |c, r| c.reference_source = r)),
-    enumeration(23, "derivative_method", "DerivativeMethod", "Virtual-control derivatives: 1 difference, 2 dsc",
-        |m| m.cfg.derivative_method as i32, |m, x| m.set_enumeration(DerivativeMethod::from_i32(x), |c, d| c.derivative_method = d)),
-    enumeration(24, "velocity_source", "VelocitySource", "Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions and load pressures",
-        |m| m.cfg.velocity_source as i32, |m, x| m.set_enumeration(VelocitySource::from_i32(x), |c, v| c.velocity_source = v)),
+    enumeration(23, "derivative_method", "DerivativeMethod", "Virtual-control derivatives: 1 difference, 2 dsc (default: the preset's, dsc for bench)",
+        |m| m.cfg.derivative_method as i32, |m, x| m.set_explicit_enumeration(0, DerivativeMethod::from_i32(x), |c, d| c.derivative_method = d)),
+    enumeration(24, "velocity_source", "VelocitySource", "Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions and load pressures (default: the preset's, estimated for bench)",
+        |m| m.cfg.velocity_source as i32, |m, x| m.set_explicit_enumeration(1, VelocitySource::from_i32(x), |c, v| c.velocity_source = v)),
 ];
 
 /// Number of Real parameters (the `ControllerConfig::parameters()` catalogue).
@@ -138,6 +140,8 @@ pub struct EhaController {
     cfg: ControllerConfig,
     /// Real parameters the user set explicitly (indexed like `ControllerConfig::parameters()`).
     explicit: [bool; N_PARAMETERS],
+    /// Whether `derivative_method` and `velocity_source` were set explicitly (else the preset's).
+    explicit_enums: [bool; 2],
     /// Built at fmi2ExitInitializationMode.
     controller: Option<AnyController>,
     meas: Measurement,
@@ -149,14 +153,32 @@ pub struct EhaController {
 impl EhaController {
     fn apply_preset(&mut self) {
         let explicit = &self.explicit;
+        let [derivative, velocity] = self.explicit_enums;
         let names = ControllerConfig::parameters();
         let keep = |name: &str| {
-            names
-                .iter()
-                .zip(explicit)
-                .any(|(p, &e)| e && p.name == name)
+            (derivative && name == config::DERIVATIVE_METHOD)
+                || (velocity && name == config::VELOCITY_SOURCE)
+                || names
+                    .iter()
+                    .zip(explicit)
+                    .any(|(p, &e)| e && p.name == name)
         };
         self.cfg.apply_preset(self.cfg.preset, &keep);
+    }
+
+    /// Like [`Self::set_enumeration`] for `derivative_method` (`slot` 0) and `velocity_source`
+    /// (1), whose defaults come with the preset: a value set here is explicit and survives it.
+    fn set_explicit_enumeration<T>(
+        &mut self,
+        slot: usize,
+        value: Option<T>,
+        store: fn(&mut ControllerConfig, T),
+    ) -> Result<(), String> {
+        let value = value.ok_or("not an item of the enumeration")?;
+        store(&mut self.cfg, value);
+        self.explicit_enums[slot] = true;
+        self.apply_preset();
+        Ok(())
     }
 
     /// Stores an Enumeration parameter (already checked to be one of its items) and re-applies
@@ -193,6 +215,7 @@ impl Model for EhaController {
         EhaController {
             cfg: ControllerConfig::default(),
             explicit: [false; N_PARAMETERS],
+            explicit_enums: [false; 2],
             controller: None,
             meas: Measurement::default(),
             demand: Demand::default(),
@@ -242,7 +265,11 @@ impl Model for EhaController {
     }
 
     fn visit_state(&mut self, v: &mut dyn StateVisitor) {
-        for e in self.explicit.iter_mut() {
+        for e in self
+            .explicit
+            .iter_mut()
+            .chain(self.explicit_enums.iter_mut())
+        {
             let mut x = if *e { 1.0 } else { 0.0 };
             v.real(&mut x);
             *e = x != 0.0;

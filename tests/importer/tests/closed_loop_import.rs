@@ -1,7 +1,7 @@
 //! The packaged FMUs through an independent importer: rust-fmi's `fmi` crate loads
 //! `EhaController.fmu` and `EhaArmPlant.fmu` (unzips them, parses their modelDescription,
 //! dlopens the binaries), and a Gauss–Seidel master wires them in closed loop on the paper's
-//! demand case 1 for 1 s at a 1e-4 s communication step: plant outputs at t → controller,
+//! demand case 1 for 1.5 s at a 1e-4 s communication step: plant outputs at t → controller,
 //! controller `fmi2DoStep(t, h)`, controller `u` → plant, plant `fmi2DoStep(t, h)`. By the FMUs'
 //! sampling convention this loop is the native closed loop of the core library, sampled at the
 //! same instants; the test checks that the two agree.
@@ -32,7 +32,9 @@ use eha::plant::{Plant, PlantConfig};
 use eha::types::{Demand, DemandCase};
 
 const H: f64 = 1e-4;
-const STEPS: usize = 10_000;
+const STEPS: usize = 15_000;
+/// The default (bench) preset ramps the demand in over its first second.
+const RAMP_STEPS: usize = 10_000;
 
 /// Plant outputs that are the controller's measurement inputs, in the same names on both sides.
 const MEASUREMENTS: [&str; 8] = ["y1", "v1", "pL1", "xv1", "y2", "v2", "pL2", "xv2"];
@@ -127,7 +129,7 @@ fn demand_inputs(d: &Demand) -> [f64; 6] {
 }
 
 /// The core library's closed loop with the FMUs' defaults (coupled plant, CDOB + backstepping
-/// with the coupled-arm preset): controller sampled at t, voltage held over [t, t+H].
+/// with the bench preset: estimated velocity, DSC, 1 s start-up ramp-in): controller sampled at t, voltage held over [t, t+H].
 fn native_closed_loop() -> Vec<Sample> {
     let mut plant = Plant::new(PlantConfig::default()).expect("default plant");
     let mut ctrl = AnyController::new(&ControllerConfig::default()).expect("default controller");
@@ -221,10 +223,10 @@ fn packaged_fmus_in_closed_loop_match_the_native_loop() {
     let native = native_closed_loop();
     assert_eq!(fmu.len(), STEPS);
 
-    // The comparison means something only if the loop works: after the first 0.2 s it tracks
-    // case 1 to within a tenth of a millimetre (the paper's case-1 accuracy), and every voltage
-    // is within the ±10 V saturation.
-    let settled = &native[STEPS / 5..];
+    // The comparison means something only if the loop works: once the start-up ramp-in is over
+    // it tracks case 1 to within a tenth of a millimetre (the paper's case-1 accuracy), and
+    // every voltage is within the ±10 V saturation.
+    let settled = &native[RAMP_STEPS..];
     let worst_e = settled
         .iter()
         .flat_map(|s| s.e)

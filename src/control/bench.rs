@@ -1,0 +1,60 @@
+//! The `bench` preset: the gains for a real rig (the controller FMU's default).
+//!
+//! A rig measures the cylinder positions and the load pressures, with noise and quantisation,
+//! and no velocity; its plant is never the nominal one. The `bench` preset is the `coupled_arm`
+//! design (equivalent mass from the measured positions, Table 1 hydraulics, the same observer
+//! structure) with every setting chosen for that situation:
+//!
+//! * **velocity estimated** (`velocity_source = estimated`) by the model-aided tracking observer
+//!   of [`super::velocity_estimator`] at [`VELOCITY_BANDWIDTH`]; a rig that has a velocity signal
+//!   can still select `velocity_source = measured`;
+//! * **virtual-control derivatives by dynamic surface control** (`derivative_method = dsc`) with
+//!   a time constant of 20 samples at 10 kHz, so that the position noise is not differentiated
+//!   (the one-sample difference turns 1 µm RMS into volts);
+//! * **lower position and velocity gains** than `coupled_arm` (k_i1 = k_i2 = 60 1/s against
+//!   120): (m_i/A_p)·k_i1·k_i2 is the design's position-to-pressure stiffness, and with a few
+//!   hundred kilograms of reflected mass 1 µm of noise must not become tenths of a bar;
+//! * **start-up ramp-in** ([`STARTUP_RAMP_TIME`]): the demand is blended in from the measured
+//!   start position, so that the first second never asks for a velocity step (the paper's case 2
+//!   starts at 0.18 m/s);
+//! * **no wind-up at the voltage limit**: the backstepping law has no integrator of the tracking
+//!   error; its only integral action is the disturbance observer, which integrates the residual
+//!   of the measured pressure and velocity against the model and so sees what the saturated valve
+//!   really did. The flatness law's error integral e_i0 stops integrating while the valve is
+//!   saturated in the direction the integral pushes (conditional integration, see
+//!   [`super::flatness`]).
+//!
+//! The tuning, the robustness envelope it was checked on and the measured results are in the
+//! README ("The bench preset") and in `target/robustness/report.md` (`eha-robustness`).
+
+use nalgebra::Matrix2;
+
+use super::backstepping::BacksteppingGains;
+use super::flatness::FlatnessGains;
+
+/// Bandwidth of the model-aided velocity estimator (rad/s).
+pub const VELOCITY_BANDWIDTH: f64 = 300.0;
+
+/// Duration of the start-up ramp-in of the demand (s): the metrics window starts at 1 s.
+pub const STARTUP_RAMP_TIME: f64 = 1.0;
+
+/// Backstepping and observer gains of the `bench` preset (scaled coordinates m / MPa / V, see
+/// [`super::backstepping`]): k_i = 60, 60, 150, 150 1/s; Kd = [300 30; −30 300] 1/s, which
+/// satisfies Theorem 2 (Kd_ii = 300 > 1/(4·k_i2) = 0.0042; Kd12 = −Kd21; −Kd Hurwitz with
+/// eigenvalues −300 ± 30j and diagonally dominant); DSC time constant 2 ms.
+pub fn backstepping_gains() -> BacksteppingGains {
+    BacksteppingGains {
+        k: [[60.0, 60.0, 150.0, 150.0], [60.0, 60.0, 150.0, 150.0]],
+        kd: Matrix2::new(300.0, 30.0, -30.0, 300.0),
+        tanh_k: 10.0,
+        dsc_time_constant: 2e-3,
+        position_scale: 1.0,
+        pressure_scale: 1e6,
+    }
+}
+
+/// Flatness + PIDOB gains of the `bench` preset: [`FlatnessGains::coupled_arm`] (triple pole of
+/// the error dynamics at 80 rad/s, k3 = 300 1/s, DSC 1 ms).
+pub fn flatness_gains() -> FlatnessGains {
+    FlatnessGains::coupled_arm()
+}
