@@ -40,5 +40,6 @@ pub mod fmu;
 pub mod params;
 pub mod plant;
 pub mod rng;
+pub mod robustness;
 pub mod sim;
 pub mod types;

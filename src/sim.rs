@@ -360,6 +360,41 @@ pub fn run_with<C: Controller>(
     })
 }
 
+/// Evaluates `job(0..n)` over `threads` worker threads (at least one), each taking the next job
+/// index as it becomes free; returns each result with its wall time (s), in index order.
+pub fn run_parallel<T: Send>(
+    n: usize,
+    threads: usize,
+    job: impl Fn(usize) -> T + Sync,
+) -> Vec<(T, f64)> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut done: Vec<(usize, T, f64)> = std::thread::scope(|s| {
+        let workers: Vec<_> = (0..threads.min(n).max(1))
+            .map(|_| {
+                s.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if k >= n {
+                            break;
+                        }
+                        let t0 = std::time::Instant::now();
+                        let r = job(k);
+                        mine.push((k, r, t0.elapsed().as_secs_f64()));
+                    }
+                    mine
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().expect("a simulation worker panicked"))
+            .collect()
+    });
+    done.sort_by_key(|d| d.0);
+    done.into_iter().map(|(_, r, t)| (r, t)).collect()
+}
+
 /// Table name of a controller kind.
 pub fn controller_name(k: ControllerKind) -> &'static str {
     match k {
@@ -563,4 +598,41 @@ pub fn format_csv(entries: &[TableEntry]) -> String {
         s.push('\n');
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sensor_model_adds_noise_then_quantises_the_position() {
+        let nz = SensorNoise::default();
+        let exact = Measurement {
+            position: Vec2::new(0.012_345_678, -0.003_210_987),
+            velocity: Vec2::new(0.1, -0.2),
+            load_pressure: Vec2::new(1e6, -5e5),
+            spool_position: Vec2::new(1e-4, 2e-4),
+        };
+        let mut rng = NormalRng::new(nz.seed);
+        let n = 20_000;
+        let (mut sy, mut sp) = (0.0, 0.0);
+        for _ in 0..n {
+            let m = nz.measure(&exact, &mut rng);
+            for i in 0..2 {
+                let counts = m.position[i] / nz.position_quantum;
+                assert!((counts - counts.round()).abs() < 1e-6, "{}", m.position[i]);
+                sy += (m.position[i] - exact.position[i]).powi(2);
+                sp += (m.load_pressure[i] - exact.load_pressure[i]).powi(2);
+            }
+            assert_eq!(
+                (m.velocity, m.spool_position),
+                (exact.velocity, exact.spool_position)
+            );
+        }
+        // RMS of noise + quantisation: sqrt(σ² + q²/12) = 1.04 µm; pressure 0.05 bar.
+        let rms_y = (sy / (2 * n) as f64).sqrt();
+        let rms_p = (sp / (2 * n) as f64).sqrt();
+        assert!((rms_y - 1.041e-6).abs() < 0.03e-6, "{rms_y}");
+        assert!((rms_p - 5e3).abs() < 150.0, "{rms_p}");
+    }
 }

@@ -18,7 +18,6 @@ use eha::plant::LoadModel;
 use eha::sim::{self, ClosedLoopConfig, RunLabel, SensorNoise, TableEntry};
 use eha::types::DemandCase;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 struct Args {
@@ -148,39 +147,16 @@ fn main() {
             }
         }
     }
-    let next = AtomicUsize::new(0);
     let started = Instant::now();
-    let mut done: Vec<(usize, TableEntry, f64)> = std::thread::scope(|s| {
-        let workers: Vec<_> = (0..args.threads.min(jobs.len()).max(1))
-            .map(|_| {
-                s.spawn(|| {
-                    let mut mine = Vec::new();
-                    loop {
-                        let k = next.fetch_add(1, Ordering::Relaxed);
-                        let Some(cfg) = jobs.get(k) else { break };
-                        let t0 = Instant::now();
-                        let result = sim::run(cfg);
-                        mine.push((
-                            k,
-                            TableEntry {
-                                label: RunLabel::of(cfg),
-                                result,
-                            },
-                            t0.elapsed().as_secs_f64(),
-                        ));
-                    }
-                    mine
-                })
-            })
-            .collect();
-        workers
-            .into_iter()
-            .flat_map(|w| w.join().unwrap_or_default())
-            .collect()
+    let done = sim::run_parallel(jobs.len(), args.threads, |k| {
+        let cfg = &jobs[k];
+        TableEntry {
+            label: RunLabel::of(cfg),
+            result: sim::run(cfg),
+        }
     });
-    done.sort_by_key(|d| d.0);
-    let cpu: f64 = done.iter().map(|d| d.2).sum();
-    let entries: Vec<TableEntry> = done.into_iter().map(|d| d.1).collect();
+    let cpu: f64 = done.iter().map(|d| d.1).sum();
+    let entries: Vec<TableEntry> = done.into_iter().map(|d| d.0).collect();
     print!("{}", sim::format_terminal(&entries));
     println!(
         "{} runs of {} s at {} Hz in {:.1} s wall ({:.1} s summed over runs, {} threads)",

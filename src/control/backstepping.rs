@@ -98,10 +98,20 @@ pub struct BacksteppingGains {
     pub tanh_k: f64,
     /// Time constant τ of the DSC filters (s), used with [`DerivativeMethod::Dsc`].
     pub dsc_time_constant: f64,
+    /// Smallest DSC time constant in sampling periods: the filters use
+    /// τ_eff = max(τ, n·h) with h the sampling period (0: τ alone). Lets one setting serve 10 kHz
+    /// (τ governs) and 1 kHz (n·h governs), since a DSC filter faster than a couple of samples
+    /// differentiates the sensor noise.
+    pub dsc_min_periods: f64,
     /// Position unit σ_y of the design coordinates (m).
     pub position_scale: f64,
     /// Pressure unit σ_p of the design coordinates (Pa).
     pub pressure_scale: f64,
+    /// Gain L_p (1/s) of the pressure-stage observer (module docs, "Pressure-stage observer");
+    /// 0 switches it off (the paper's design).
+    pub pressure_observer_gain: f64,
+    /// Gain L_s (1/s) of the spool-stage observer (module docs); 0 switches it off.
+    pub spool_observer_gain: f64,
 }
 
 impl BacksteppingGains {
@@ -113,8 +123,11 @@ impl BacksteppingGains {
             kd: Matrix2::new(100.0, 10.0, -10.0, 100.0),
             tanh_k: 10.0,
             dsc_time_constant: 5e-4,
+            dsc_min_periods: 0.0,
             position_scale: 1.0,
             pressure_scale: 1e6,
+            pressure_observer_gain: 0.0,
+            spool_observer_gain: 0.0,
         }
     }
 }
@@ -150,6 +163,12 @@ pub struct Backstepping {
     nominal: [NominalActuator; 2],
     mass: MassModel,
     observer: CoupledDisturbanceObserver,
+    /// The pressure-stage observer, if L_p > 0.
+    pressure_observer: Option<CoupledDisturbanceObserver>,
+    /// The spool-stage observer, if L_s > 0.
+    spool_observer: Option<CoupledDisturbanceObserver>,
+    /// The voltage applied over the period now ending (V), the spool observer's input.
+    last_voltage: Vec2,
     alpha: [AlphaState; 2],
     /// Whether the derivative states hold values.
     started: bool,
@@ -175,6 +194,19 @@ impl Backstepping {
             nominal,
             mass: MassModel::new(mass),
             observer: CoupledDisturbanceObserver::new(gains.kd),
+            pressure_observer: (gains.pressure_observer_gain > 0.0).then(|| {
+                CoupledDisturbanceObserver::decoupled(
+                    gains.pressure_observer_gain,
+                    gains.pressure_observer_gain,
+                )
+            }),
+            spool_observer: (gains.spool_observer_gain > 0.0).then(|| {
+                CoupledDisturbanceObserver::decoupled(
+                    gains.spool_observer_gain,
+                    gains.spool_observer_gain,
+                )
+            }),
+            last_voltage: Vec2::zeros(),
             alpha: [AlphaState::default(); 2],
             started: false,
             last_period: 0.0,
@@ -195,6 +227,26 @@ impl Backstepping {
     /// Internals of the last sample.
     pub fn diagnostics(&self) -> &BacksteppingDiagnostics {
         &self.diag
+    }
+
+    /// f_i2 and g_i2 of eq. (16) in the scaled coordinates (MPa/s and MPa/(s·V)) at the
+    /// measurement `meas` of actuator `i`.
+    #[inline]
+    fn pressure_model(
+        hy: &crate::params::HydraulicParams,
+        g: &BacksteppingGains,
+        meas: &Measurement,
+        i: usize,
+    ) -> (f64, f64) {
+        let sp = g.pressure_scale;
+        let (v, pl) = (meas.velocity[i], meas.load_pressure[i]);
+        let x4 = meas.spool_position[i] / hy.valve_gain;
+        let c = hy.compliance_factor();
+        let f2 = -c * (hy.piston_area * v + hy.leakage_coefficient * pl) / sp;
+        let ps = hy.supply_pressure;
+        let radicand = (ps - (g.tanh_k * x4).tanh() * pl).max(MIN_RADICAND_FRACTION * ps);
+        let g2 = c * hy.flow_coefficient() * hy.valve_gain * radicand.sqrt() / sp;
+        (f2, g2)
     }
 
     /// Derivative of a virtual control (scaled units) and the value to use in the next error:
@@ -241,6 +293,7 @@ impl Controller for Backstepping {
         let first = !self.started;
         let h = if dt > 0.0 && dt.is_finite() { dt } else { 0.0 };
         let elapsed = self.last_period;
+        let tau = g.dsc_time_constant.max(g.dsc_min_periods * h);
         let (mass, n12) = self.mass.evaluate(&self.nominal, &meas.position);
         // Inertia coupling feed-forward per model mass (m/s²): N_12·ÿ_2d on actuator 1, N_21·ÿ_1d
         // on actuator 2 (N symmetric); zero unless coupling_feedforward > 0.
@@ -257,6 +310,37 @@ impl Controller for Backstepping {
             model_acc[i] = hy.model_acceleration(y, v, pl, mass[i]) - coupling[i];
         }
         let d_hat = self.observer.update(elapsed, &meas.velocity, &model_acc);
+        // The pressure-stage observer on the scaled pressures x_i3 with the model rate
+        // f_i2 + g_i2·x_i4 (MPa/s): δ̂_i is what the pressure equation lacks.
+        let delta_hat = match &mut self.pressure_observer {
+            Some(po) => {
+                let mut x3 = Vec2::zeros();
+                let mut rate = Vec2::zeros();
+                for i in 0..2 {
+                    let hy = &self.nominal[i].hydraulics;
+                    let (f2, g2) = Self::pressure_model(hy, g, meas, i);
+                    x3[i] = meas.load_pressure[i] / sp;
+                    rate[i] = f2 + g2 * meas.spool_position[i] / hy.valve_gain;
+                }
+                po.update(elapsed, &x3, &rate)
+            }
+            None => Vec2::zeros(),
+        };
+        // The spool-stage observer on x_i4 (V) with the model rate f_i3 + g_i3·u, u the voltage
+        // held over the period now ending.
+        let delta4_hat = match &mut self.spool_observer {
+            Some(so) => {
+                let mut x4 = Vec2::zeros();
+                let mut rate = Vec2::zeros();
+                for i in 0..2 {
+                    let hy = &self.nominal[i].hydraulics;
+                    x4[i] = meas.spool_position[i] / hy.valve_gain;
+                    rate[i] = (self.last_voltage[i] - x4[i]) / hy.valve_time_constant;
+                }
+                so.update(elapsed, &x4, &rate)
+            }
+            None => Vec2::zeros(),
+        };
 
         let mut out = ControlOutput::default();
         for i in 0..2 {
@@ -278,13 +362,9 @@ impl Controller for Backstepping {
             let yd1 = demand.velocity[i] / sy;
             let yd2 = demand.acceleration[i] / sy;
 
-            let c = hy.compliance_factor();
             let f1 = (-hy.load_stiffness * x1 - hy.viscous_damping * x2) / m;
             let g1 = hy.piston_area * sp / (m * sy);
-            let f2 = -c * (hy.piston_area * v + hy.leakage_coefficient * pl) / sp;
-            let ps = hy.supply_pressure;
-            let radicand = (ps - (g.tanh_k * x4).tanh() * pl).max(MIN_RADICAND_FRACTION * ps);
-            let g2 = c * hy.flow_coefficient() * hy.valve_gain * radicand.sqrt() / sp;
+            let (f2, g2) = Self::pressure_model(hy, g, meas, i);
             let f3 = -x4 / hy.valve_time_constant;
             let g3 = 1.0 / hy.valve_time_constant;
 
@@ -294,31 +374,18 @@ impl Controller for Backstepping {
             let z2 = x2 - a1;
             let a2 = (-k[1] * z2 - f1 - z1 + (d_hat[i] + coupling[i]) / sy + a1_dot) / g1;
             let st = &mut self.alpha[i];
-            let (a2_used, a2_dot) = Self::derivative(
-                self.method,
-                g.dsc_time_constant,
-                elapsed,
-                h,
-                first,
-                &mut st.a2,
-                a2,
-            );
+            let (a2_used, a2_dot) =
+                Self::derivative(self.method, tau, elapsed, h, first, &mut st.a2, a2);
             let z3 = x3 - a2_used;
-            let a3 = (-k[2] * z3 - g1 * z2 - f2 + a2_dot) / g2;
-            let (a3_used, a3_dot) = Self::derivative(
-                self.method,
-                g.dsc_time_constant,
-                elapsed,
-                h,
-                first,
-                &mut st.a3,
-                a3,
-            );
+            let a3 = (-k[2] * z3 - g1 * z2 - f2 + delta_hat[i] + a2_dot) / g2;
+            let (a3_used, a3_dot) =
+                Self::derivative(self.method, tau, elapsed, h, first, &mut st.a3, a3);
             let z4 = x4 - a3_used;
-            let u = (-k[3] * z4 - g2 * z3 - f3 + a3_dot) / g3;
+            let u = (-k[3] * z4 - g2 * z3 - f3 + delta4_hat[i] + a3_dot) / g3;
             let (u, sat) = saturate(if u.is_finite() { u } else { 0.0 }, self.u_max);
             out.voltage[i] = u;
             out.saturated[i] = sat;
+            self.last_voltage[i] = u;
 
             // the estimate in the plant's convention d_i = F_L,i / m_lumped,i
             let a_hat = model_acc[i] - d_hat[i];
@@ -337,6 +404,13 @@ impl Controller for Backstepping {
 
     fn reset(&mut self) {
         self.observer.reset();
+        if let Some(po) = &mut self.pressure_observer {
+            po.reset();
+        }
+        if let Some(so) = &mut self.spool_observer {
+            so.reset();
+        }
+        self.last_voltage = Vec2::zeros();
         self.alpha = [AlphaState::default(); 2];
         self.started = false;
         self.last_period = 0.0;
@@ -347,6 +421,13 @@ impl Controller for Backstepping {
 impl VisitState for Backstepping {
     fn visit_state(&mut self, v: &mut dyn StateVisitor) {
         self.observer.visit_state(v);
+        if let Some(po) = &mut self.pressure_observer {
+            po.visit_state(v);
+        }
+        if let Some(so) = &mut self.spool_observer {
+            so.visit_state(v);
+        }
+        self.last_voltage.visit_state(v);
         for a in &mut self.alpha {
             v.real(&mut a.a2);
             v.real(&mut a.a3);

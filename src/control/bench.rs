@@ -35,6 +35,16 @@ use super::flatness::FlatnessGains;
 /// Bandwidth of the model-aided velocity estimator (rad/s).
 pub const VELOCITY_BANDWIDTH: f64 = 300.0;
 
+/// Smallest DSC time constant in sampling periods (τ_eff = max(τ, n·h)): one period, so that
+/// τ = 1 ms holds down to 1 kHz and grows with the period below.
+pub const DSC_MIN_PERIODS: f64 = 1.0;
+
+/// Gain L_p of the pressure-stage observer (1/s), see [`super::backstepping`].
+pub const PRESSURE_OBSERVER_GAIN: f64 = 100.0;
+
+/// Gain L_s of the spool-stage observer (1/s), see [`super::backstepping`].
+pub const SPOOL_OBSERVER_GAIN: f64 = 300.0;
+
 /// Duration of the start-up ramp-in of the demand (s): the metrics window starts at 1 s.
 pub const STARTUP_RAMP_TIME: f64 = 1.0;
 
@@ -44,12 +54,15 @@ pub const STARTUP_RAMP_TIME: f64 = 1.0;
 /// eigenvalues −300 ± 30j and diagonally dominant); DSC time constant 2 ms.
 pub fn backstepping_gains() -> BacksteppingGains {
     BacksteppingGains {
-        k: [[60.0, 60.0, 150.0, 150.0], [60.0, 60.0, 150.0, 150.0]],
+        k: [[80.0, 80.0, 150.0, 300.0], [80.0, 80.0, 150.0, 150.0]],
         kd: Matrix2::new(300.0, 30.0, -30.0, 300.0),
         tanh_k: 10.0,
-        dsc_time_constant: 2e-3,
+        dsc_min_periods: DSC_MIN_PERIODS,
+        dsc_time_constant: 1e-3,
         position_scale: 1.0,
         pressure_scale: 1e6,
+        spool_observer_gain: SPOOL_OBSERVER_GAIN,
+        pressure_observer_gain: PRESSURE_OBSERVER_GAIN,
     }
 }
 

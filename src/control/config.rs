@@ -256,9 +256,12 @@ fn coupled_arm_gains() -> BacksteppingGains {
         k: [[120.0, 120.0, 150.0, 150.0], [120.0, 120.0, 150.0, 150.0]],
         kd: Matrix2::new(300.0, 30.0, -30.0, 300.0),
         tanh_k: 10.0,
+        dsc_min_periods: 0.0,
         dsc_time_constant: 5e-3,
         position_scale: 1.0,
         pressure_scale: 1e6,
+        spool_observer_gain: 0.0,
+        pressure_observer_gain: 0.0,
     }
 }
 
@@ -377,7 +380,7 @@ const GEOMETRY: [ParamSpec<ControllerConfig>; 8] = [
     ),
 ];
 
-const OTHERS: [ParamSpec<ControllerConfig>; 25] = [
+const OTHERS: [ParamSpec<ControllerConfig>; 28] = [
     p!("kp", "1/s", "PIDOB proportional gain k_p, eq. (51) (paper: 30)", -1e9, 1e9, flatness.kp),
     p!("ki", "1/s2", "PIDOB integral gain k_i, eq. (51) (paper: 300)", -1e9, 1e9, flatness.ki),
     p!("k0", "1/s3", "Flatness integral tracking gain k0, eq. (53) (paper: 100)", -1e12, 1e12, flatness.k0),
@@ -402,6 +405,9 @@ const OTHERS: [ParamSpec<ControllerConfig>; 25] = [
     p!("command_filter_bandwidth", "rad/s", "Bandwidth of the command filter deriving y_ref_der, y_ref_der2 from y_ref (reference_source = filtered)", 1e-3, 1e7, command_filter.bandwidth),
     p!("velocity_estimator_bandwidth", "rad/s", "Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated)", 1e-3, 1e7, velocity_estimator.bandwidth),
     p!("velocity_estimator_model_weight", "1", "Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator: 0 kinematic from position only, 1 model-aided", 0.0, 1.0, velocity_estimator_model_weight),
+    p!("dsc_min_periods", "1", "Smallest time constant of the backstepping DSC filters in sampling periods: tau_eff = max(dsc_time_constant, n*h) (0: dsc_time_constant alone; bench: 2)", 0.0, 1e6, backstepping.dsc_min_periods),
+    p!("pressure_observer_gain", "1/s", "Gain L_p of the backstepping law's pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 300)", 0.0, 1e6, backstepping.pressure_observer_gain),
+    p!("spool_observer_gain", "1/s", "Gain L_s of the backstepping law's spool-stage observer of the model error in the servo-valve equation (0: off, as in the paper)", 0.0, 1e6, backstepping.spool_observer_gain),
     p!("startup_ramp_time", "s", "Start-up ramp-in T_r: over the first T_r the demand is blended from the position measured at the first sample by a quintic smoothstep (0: none; bench: 1 s)", 0.0, 1e3, startup_ramp_time),
 ];
 
@@ -421,7 +427,7 @@ const HYD2: [ParamSpec<ControllerConfig>; 12] = hydraulic_parameters!(
 const MINE_A: [ParamSpec<ControllerConfig>; 38] = concat_params(GENERAL, GEOMETRY);
 const MINE_B: [ParamSpec<ControllerConfig>; 24] = concat_params(HYD1, HYD2);
 const MINE: [ParamSpec<ControllerConfig>; 62] = concat_params(MINE_A, MINE_B);
-static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 25, 87>(MINE, OTHERS);
+static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 28, 90>(MINE, OTHERS);
 
 #[cfg(test)]
 mod tests {

@@ -1,0 +1,580 @@
+//! The robustness envelope and Monte Carlo of issue 8 in the native closed loop (see
+//! `eha::robustness`): CDOB, HDOB and flatness + PIDOB with the `bench` preset on the coupled
+//! plant, realistic sensing (1 µm / 0.05 bar RMS noise, 1 µm position quantum, velocity
+//! estimated), 10 s per run, metrics on t ∈ [1, 10] s.
+//!
+//! ```text
+//! eha-robustness [--samples N] [--seed S] [--rates 10000,1000] [--threads N] [--out DIR]
+//!                [--duration S] [--mc-cases 2]
+//! ```
+//!
+//! Runs the nominal plant and every single-group corner (cases 1 and 2, every rate), then `N`
+//! (default 200) plants drawn uniformly over the whole envelope (`--mc-cases`, default case 2,
+//! every rate). Writes `report.md`, `corners.csv` (nominal and corner runs) and
+//! `montecarlo.csv` into `DIR` (default `target/robustness`), prints the summary and the binary's
+//! wall time. Exit code 0 whatever the targets say (the report says it); 2 on bad arguments,
+//! 1 if the output cannot be written.
+
+use eha::control::ControllerKind;
+use eha::robustness::{self as rb, targets, Job, Run};
+use eha::sim;
+use eha::types::DemandCase;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+struct Args {
+    samples: usize,
+    seed: u64,
+    rates: Vec<f64>,
+    threads: usize,
+    out: PathBuf,
+    duration: f64,
+    mc_cases: Vec<DemandCase>,
+}
+
+const USAGE: &str = "usage: eha-robustness [--samples N] [--seed S] [--rates 10000,1000] \
+[--threads N] [--out DIR] [--duration S] [--mc-cases 2]";
+
+fn cases(s: &str) -> Result<Vec<DemandCase>, String> {
+    s.split(',')
+        .map(|c| match c.trim() {
+            "1" => Ok(DemandCase::Case1),
+            "2" => Ok(DemandCase::Case2),
+            other => Err(format!("unknown case {other:?} (1 or 2)")),
+        })
+        .collect()
+}
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args {
+        samples: 200,
+        seed: 0x8_2017,
+        rates: vec![10_000.0, 1_000.0],
+        threads: 2,
+        out: PathBuf::from("target/robustness"),
+        duration: 10.0,
+        mc_cases: vec![DemandCase::Case2],
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(arg) = it.next() {
+        let mut value = |name: &str| it.next().ok_or_else(|| format!("{name} needs a value"));
+        match arg.as_str() {
+            "--samples" => {
+                a.samples = value("--samples")?
+                    .parse()
+                    .map_err(|e| format!("--samples: {e}"))?
+            }
+            "--seed" => {
+                a.seed = value("--seed")?
+                    .parse()
+                    .map_err(|e| format!("--seed: {e}"))?
+            }
+            "--rates" => {
+                a.rates = value("--rates")?
+                    .split(',')
+                    .map(|r| r.trim().parse::<f64>().map_err(|e| format!("--rates: {e}")))
+                    .collect::<Result<_, _>>()?;
+                if a.rates.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
+                    return Err("--rates must be positive".into());
+                }
+            }
+            "--threads" => {
+                a.threads = value("--threads")?
+                    .parse::<usize>()
+                    .map_err(|e| format!("--threads: {e}"))?
+                    .max(1)
+            }
+            "--out" => a.out = PathBuf::from(value("--out")?),
+            "--duration" => {
+                a.duration = value("--duration")?
+                    .parse()
+                    .map_err(|e| format!("--duration: {e}"))?;
+                if !(a.duration.is_finite() && a.duration > 1.0) {
+                    return Err("--duration must exceed the 1 s metrics start".into());
+                }
+            }
+            "--mc-cases" => a.mc_cases = cases(&value("--mc-cases")?)?,
+            "-h" | "--help" => {
+                println!("{USAGE}");
+                std::process::exit(0);
+            }
+            other => return Err(format!("unknown argument {other:?}\n{USAGE}")),
+        }
+    }
+    Ok(a)
+}
+
+const KINDS: [ControllerKind; 3] = [
+    ControllerKind::CdobBackstepping,
+    ControllerKind::HdobBackstepping,
+    ControllerKind::FlatnessPidob,
+];
+
+fn case_no(c: DemandCase) -> usize {
+    match c {
+        DemandCase::Case1 => 1,
+        DemandCase::Case2 => 2,
+    }
+}
+
+fn mark(ok: bool) -> &'static str {
+    if ok {
+        "✓"
+    } else {
+        "✗"
+    }
+}
+
+/// A Markdown table from a header and rows.
+fn table(head: &[&str], rows: &[Vec<String>]) -> String {
+    // A literal '|' (as in "max|e|") would split a Markdown cell.
+    let head: Vec<String> = head.iter().map(|h| h.replace('|', "\\|")).collect();
+    let mut s = format!("| {} |\n|", head.join(" | "));
+    for _ in head {
+        s.push_str("---|");
+    }
+    s.push('\n');
+    for r in rows {
+        let _ = writeln!(s, "| {} |", r.join(" | "));
+    }
+    s
+}
+
+fn f(x: f64, digits: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.digits$}")
+    } else {
+        "—".into()
+    }
+}
+
+struct Report {
+    text: String,
+    checks: Vec<(bool, String)>,
+}
+
+impl Report {
+    fn check(&mut self, ok: bool, what: String) {
+        self.checks.push((ok, what));
+    }
+}
+
+fn nominal_section(rep: &mut Report, runs: &[&Run]) {
+    let mut rows = Vec::new();
+    for r in runs {
+        let (e, sat, y, obs) = match &r.result {
+            Ok(res) => {
+                let [a, b] = &res.metrics;
+                (
+                    format!("{} / {}", f(a.max_error_mm, 4), f(b.max_error_mm, 4)),
+                    format!("{} / {}", f(a.saturated_pct, 2), f(b.saturated_pct, 2)),
+                    format!(
+                        "{} / {}",
+                        f(a.max_abs_position_mm, 2),
+                        f(b.max_abs_position_mm, 2)
+                    ),
+                    format!(
+                        "{} / {}",
+                        f(a.rms_observer_error, 3),
+                        f(b.rms_observer_error, 3)
+                    ),
+                )
+            }
+            Err(err) => (format!("failed: {err}"), "".into(), "".into(), "".into()),
+        };
+        let target = targets::nominal_mm(case_no(r.case), r.rate_hz);
+        let verdict = match target {
+            Some(t) => {
+                let ok = r.max_error_mm() <= t
+                    && r.saturated_pct() < targets::NOMINAL_SAT_PCT
+                    && r.max_abs_position_mm() <= targets::STARTUP_MAX_Y_MM
+                    && !r.end_stop();
+                if r.kind == ControllerKind::CdobBackstepping {
+                    rep.check(
+                        ok,
+                        format!(
+                            "nominal, CDOB, {}, {} Hz: max|e| {} ≤ {t} mm, sat {} < {} %, \
+                             max|y| {} ≤ {} mm",
+                            r.case.name(),
+                            r.rate_hz,
+                            f(r.max_error_mm(), 4),
+                            f(r.saturated_pct(), 2),
+                            targets::NOMINAL_SAT_PCT,
+                            f(r.max_abs_position_mm(), 2),
+                            targets::STARTUP_MAX_Y_MM
+                        ),
+                    );
+                }
+                format!("≤ {t} mm {}", mark(ok))
+            }
+            None => "".into(),
+        };
+        rows.push(vec![
+            sim::controller_name(r.kind).to_string(),
+            r.case.name().into(),
+            format!("{}", r.rate_hz),
+            e,
+            sat,
+            y,
+            obs,
+            verdict,
+        ]);
+    }
+    let _ = write!(
+        rep.text,
+        "## Nominal plant, realistic sensing\n\n{}\n",
+        table(
+            &[
+                "controller",
+                "case",
+                "rate (Hz)",
+                "max|e| 1 / 2 (mm)",
+                "sat 1 / 2 (%)",
+                "max|y| whole run 1 / 2 (mm)",
+                "RMS(d̂−d) 1 / 2 (m/s²)",
+                "target (CDOB)",
+            ],
+            &rows,
+        )
+    );
+}
+
+fn corner_section(rep: &mut Report, corners: &[&Run], rates: &[f64]) {
+    let mut rows = Vec::new();
+    for &kind in &KINDS {
+        for case in [DemandCase::Case1, DemandCase::Case2] {
+            for &rate in rates {
+                let sel: Vec<&&Run> = corners
+                    .iter()
+                    .filter(|r| r.kind == kind && r.case == case && r.rate_hz == rate)
+                    .collect();
+                if sel.is_empty() {
+                    continue;
+                }
+                let stable = sel.iter().filter(|r| r.stable()).count();
+                let stops = sel.iter().filter(|r| r.end_stop()).count();
+                let worst_e = sel
+                    .iter()
+                    .max_by(|a, b| a.max_error_mm().total_cmp(&b.max_error_mm()))
+                    .unwrap();
+                let worst_s = sel
+                    .iter()
+                    .max_by(|a, b| a.saturated_pct().total_cmp(&b.saturated_pct()))
+                    .unwrap();
+                let max_y = sel
+                    .iter()
+                    .map(|r| r.max_abs_position_mm())
+                    .fold(0.0, f64::max);
+                if kind == ControllerKind::CdobBackstepping && rate == 10_000.0 {
+                    let mut ok = stable == sel.len()
+                        && stops == 0
+                        && worst_s.saturated_pct() < targets::CORNER_SAT_PCT;
+                    let mut what = format!(
+                        "corners, CDOB, {}, 10 kHz: {stable}/{} stable, {stops} with end stop, \
+                         worst sat {} % ({}) < {} %",
+                        case.name(),
+                        sel.len(),
+                        f(worst_s.saturated_pct(), 2),
+                        worst_s.label,
+                        targets::CORNER_SAT_PCT
+                    );
+                    if case == DemandCase::Case2 {
+                        ok &= worst_e.max_error_mm() <= targets::CORNER_CASE2_MM;
+                        let _ = write!(
+                            what,
+                            ", worst max|e| {} mm ({}) ≤ {} mm",
+                            f(worst_e.max_error_mm(), 4),
+                            worst_e.label,
+                            targets::CORNER_CASE2_MM
+                        );
+                    }
+                    rep.check(ok, what);
+                }
+                rows.push(vec![
+                    sim::controller_name(kind).to_string(),
+                    case.name().into(),
+                    format!("{rate}"),
+                    format!("{stable}/{}", sel.len()),
+                    format!("{stops}"),
+                    format!("{} ({})", f(worst_e.max_error_mm(), 4), worst_e.label),
+                    format!("{} ({})", f(worst_s.saturated_pct(), 2), worst_s.label),
+                    f(max_y, 2),
+                ]);
+            }
+        }
+    }
+    let _ = write!(
+        rep.text,
+        "## Single-group corners of the envelope (realistic sensing)\n\n{}\n",
+        table(
+            &[
+                "controller",
+                "case",
+                "rate (Hz)",
+                "stable",
+                "end stop",
+                "worst max|e| (mm)",
+                "worst sat (%)",
+                "max|y| (mm)",
+            ],
+            &rows,
+        )
+    );
+    // Every corner, case 2 at the highest rate, controllers side by side.
+    let rate = rates.iter().cloned().fold(0.0, f64::max);
+    let names: Vec<String> = rb::corners().into_iter().map(|c| c.0).collect();
+    let mut rows = Vec::new();
+    for name in &names {
+        let mut row = vec![name.clone()];
+        for &kind in &KINDS {
+            let r = corners.iter().find(|r| {
+                r.kind == kind
+                    && r.case == DemandCase::Case2
+                    && r.rate_hz == rate
+                    && &r.label == name
+            });
+            row.push(r.map_or("".into(), |r| {
+                format!(
+                    "{} / {}{}",
+                    f(r.max_error_mm(), 4),
+                    f(r.saturated_pct(), 2),
+                    if r.end_stop() { " stop" } else { "" }
+                )
+            }));
+        }
+        rows.push(row);
+    }
+    let mut head = vec!["corner".to_string()];
+    head.extend(
+        KINDS
+            .iter()
+            .map(|&k| format!("{}: max|e| (mm) / sat (%)", sim::controller_name(k))),
+    );
+    let head: Vec<&str> = head.iter().map(String::as_str).collect();
+    let _ = write!(
+        rep.text,
+        "### Every corner, case 2, {rate} Hz\n\n{}\n",
+        table(&head, &rows)
+    );
+}
+
+fn mc_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &[DemandCase]) {
+    let mut rows = Vec::new();
+    for &kind in &KINDS {
+        for &case in cases {
+            for &rate in rates {
+                let sel: Vec<&&Run> = mc
+                    .iter()
+                    .filter(|r| r.kind == kind && r.case == case && r.rate_hz == rate)
+                    .collect();
+                if sel.is_empty() {
+                    continue;
+                }
+                let n = sel.len();
+                let stable = sel.iter().filter(|r| r.stable()).count();
+                let stops = sel.iter().filter(|r| r.end_stop()).count();
+                let e: Vec<f64> = sel.iter().map(|r| r.max_error_mm()).collect();
+                let sat: Vec<f64> = sel.iter().map(|r| r.saturated_pct()).collect();
+                let (p50, p95, worst) = (
+                    rb::quantile(&e, 0.5),
+                    rb::quantile(&e, 0.95),
+                    rb::quantile(&e, 1.0),
+                );
+                let worst_label = sel
+                    .iter()
+                    .max_by(|a, b| a.max_error_mm().total_cmp(&b.max_error_mm()))
+                    .map_or(String::new(), |r| r.label.clone());
+                if kind == ControllerKind::CdobBackstepping
+                    && case == DemandCase::Case2
+                    && rate == 10_000.0
+                {
+                    rep.check(
+                        stable == n
+                            && stops == 0
+                            && p95 <= targets::MC_P95_MM
+                            && worst <= targets::MC_WORST_MM,
+                        format!(
+                            "Monte Carlo, CDOB, case2, 10 kHz, {n} plants: {stable} stable, \
+                             {stops} with end stop, p95 max|e| {} ≤ {} mm, worst {} ≤ {} mm ({worst_label})",
+                            f(p95, 4),
+                            targets::MC_P95_MM,
+                            f(worst, 4),
+                            targets::MC_WORST_MM
+                        ),
+                    );
+                }
+                rows.push(vec![
+                    sim::controller_name(kind).to_string(),
+                    case.name().into(),
+                    format!("{rate}"),
+                    format!("{n}"),
+                    format!("{:.1}", 100.0 * stable as f64 / n as f64),
+                    format!("{stops}"),
+                    f(p50, 4),
+                    f(p95, 4),
+                    format!("{} ({worst_label})", f(worst, 4)),
+                    f(rb::quantile(&sat, 0.95), 2),
+                    f(rb::quantile(&sat, 1.0), 2),
+                ]);
+            }
+        }
+    }
+    let _ = write!(
+        rep.text,
+        "## Monte Carlo over the whole envelope (realistic sensing)\n\n{}\n",
+        table(
+            &[
+                "controller",
+                "case",
+                "rate (Hz)",
+                "plants",
+                "stable (%)",
+                "end stop",
+                "p50 max|e| (mm)",
+                "p95 max|e| (mm)",
+                "worst max|e| (mm)",
+                "p95 sat (%)",
+                "worst sat (%)",
+            ],
+            &rows,
+        )
+    );
+}
+
+fn envelope_section() -> String {
+    let rows: Vec<Vec<String>> = rb::ENVELOPE
+        .iter()
+        .map(|e| {
+            vec![
+                format!("`{}`", e.variable),
+                match e.change {
+                    rb::Change::Factor => format!("× {} … {}", e.low, e.high),
+                    rb::Change::Offset => format!("{:+} … {:+} mm", e.low * 1e3, e.high * 1e3),
+                    rb::Change::Payload => format!(
+                        "× {} … {} on `disc_mass` and on `forearm_with_load_inertia − forearm_inertia`",
+                        e.low, e.high
+                    ),
+                },
+            ]
+        })
+        .collect();
+    format!(
+        "## The envelope (plant FMU variables; the controller keeps its nominal values)\n\n{}\n",
+        table(&["variable", "range"], &rows)
+    )
+}
+
+fn main() {
+    let args = match parse() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(2);
+        }
+    };
+    let started = Instant::now();
+    let mut jobs = Vec::new();
+    let corners = rb::corners();
+    for &kind in &KINDS {
+        for case in [DemandCase::Case1, DemandCase::Case2] {
+            for &rate in &args.rates {
+                let mut push = |label: String, p: rb::Perturbation, seed| {
+                    jobs.push(Job {
+                        kind,
+                        case,
+                        rate_hz: rate,
+                        label,
+                        perturbation: p,
+                        seed,
+                    })
+                };
+                push("nominal".into(), rb::nominal(), args.seed);
+                for (name, p) in &corners {
+                    push(name.clone(), *p, args.seed);
+                }
+            }
+        }
+    }
+    let n_corner_jobs = jobs.len();
+    let (draws, rejected) = rb::monte_carlo(args.samples, args.seed);
+    for &kind in &KINDS {
+        for &case in &args.mc_cases {
+            for &rate in &args.rates {
+                for (k, p) in draws.iter().enumerate() {
+                    jobs.push(Job {
+                        kind,
+                        case,
+                        rate_hz: rate,
+                        label: format!("mc{k}"),
+                        perturbation: *p,
+                        seed: args.seed.wrapping_add(1 + k as u64),
+                    });
+                }
+            }
+        }
+    }
+    let runs = rb::run_jobs(&jobs, args.duration, args.threads);
+    let cpu: f64 = runs.iter().map(|r| r.seconds).sum();
+    let (fixed, mc) = runs.split_at(n_corner_jobs);
+    let nominal: Vec<&Run> = fixed.iter().filter(|r| r.label == "nominal").collect();
+    let corner_runs: Vec<&Run> = fixed.iter().filter(|r| r.label != "nominal").collect();
+    let mc: Vec<&Run> = mc.iter().collect();
+
+    let mut rep = Report {
+        text: String::new(),
+        checks: Vec::new(),
+    };
+    nominal_section(&mut rep, &nominal);
+    corner_section(&mut rep, &corner_runs, &args.rates);
+    mc_section(&mut rep, &mc, &args.rates, &args.mc_cases);
+    let wall = started.elapsed().as_secs_f64();
+    let mut text = format!(
+        "# Robustness of the bench preset (`eha-robustness`)\n\n\
+         Native closed loop, coupled plant perturbed while the controllers keep their nominal \
+         parameters; realistic sensing: Gaussian noise 1 µm RMS on y and 0.05 bar RMS on p_L at \
+         every controller sample, y then quantised to 1 µm, velocity estimated (not measured). \
+         {} s per run, metrics on t ∈ [1, {}] s, max|y| and end stops over the whole run. \
+         Stable: the run completes with max|e| < {} mm. Seed {}, {} Monte Carlo plants drawn \
+         uniformly over the envelope ({} further draws rejected: their combined mount offsets put \
+         a dead point of the mount inside the ±32 mm stroke, a plant the model refuses).\n\n\
+         ## Targets (issue 8, CDOB)\n\n",
+        args.duration,
+        args.duration,
+        rb::STABLE_LIMIT_MM,
+        args.seed,
+        args.samples,
+        rejected
+    );
+    for (ok, what) in &rep.checks {
+        let _ = writeln!(text, "* {} {what}", mark(*ok));
+    }
+    text.push('\n');
+    text.push_str(&rep.text);
+    text.push_str(&envelope_section());
+    let _ = writeln!(
+        text,
+        "\n{} runs in {wall:.1} s wall ({cpu:.1} s summed over runs, {} threads).",
+        runs.len(),
+        args.threads
+    );
+    print!("{text}");
+    let write = |name: &str, body: String| {
+        let p = args.out.join(name);
+        if let Err(e) = std::fs::write(&p, body) {
+            eprintln!("cannot write {}: {e}", p.display());
+            std::process::exit(1);
+        }
+    };
+    if let Err(e) = std::fs::create_dir_all(&args.out) {
+        eprintln!("cannot create {}: {e}", args.out.display());
+        std::process::exit(1);
+    }
+    write("report.md", text);
+    write("corners.csv", rb::to_csv(fixed));
+    write("montecarlo.csv", rb::to_csv(&runs[n_corner_jobs..]));
+    println!(
+        "wrote {}/{{report.md,corners.csv,montecarlo.csv}}",
+        args.out.display()
+    );
+}

@@ -1,0 +1,504 @@
+//! The robustness envelope (issue 8): plants perturbed from the nominal one while the controller
+//! keeps its nominal parameters, run in the native closed loop of [`crate::sim`] with realistic
+//! sensing ([`SensorNoise::default`]: 1 µm RMS on positions, 0.05 bar RMS on load pressures,
+//! positions quantised to 1 µm, velocity not measured).
+//!
+//! # The envelope
+//!
+//! Each entry of [`ENVELOPE`] names the plant FMU variable it changes (`EhaArmPlant`'s
+//! modelDescription) and how: a factor on its nominal value or an offset (m) added to it. The
+//! pseudo-variable `payload` is one factor p on the disc load: `disc_mass = p·1.068 kg` and
+//! `forearm_with_load_inertia = forearm_inertia + p·(0.045 − 0.030) kg·m²` (Table 2; the disc
+//! stays where it is, at sqrt((I2f − I2)/m_f) from the elbow). A *corner* sets every variable of
+//! one group (e.g. `bulk_modulus` = `bulk_modulus1` and `bulk_modulus2`) to its low or its high
+//! end, the others nominal; a *Monte Carlo* plant draws every entry independently and uniformly
+//! over its range from a fixed seed.
+//!
+//! # Verdicts
+//!
+//! A run is *stable* if it completes (the plant accepts every step) and max|e| over the metrics
+//! window stays below [`STABLE_LIMIT_MM`]: a loop that limit-cycles on the valve rail or diverges
+//! is far above it, a working one far below. *End stop*: any sample in end-stop contact over the
+//! whole run, start-up included.
+
+use crate::control::{ControllerConfig, ControllerKind, Preset};
+use crate::plant::{LoadModel, PlantConfig};
+use crate::rng::NormalRng;
+use crate::sim::{self, ClosedLoopConfig, RunResult, SensorNoise, SimError};
+use crate::types::DemandCase;
+use std::fmt::Write as _;
+
+/// How an envelope entry changes its plant variable.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Change {
+    /// The nominal value times a factor in [low, high].
+    Factor,
+    /// The nominal value plus an offset in [low, high] (m).
+    Offset,
+    /// The disc load's factor p (see the module docs): `disc_mass` and `forearm_with_load_inertia`.
+    Payload,
+}
+
+/// One perturbed plant variable.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnvelopeEntry {
+    /// The plant FMU variable (or `payload`, see the module docs).
+    pub variable: &'static str,
+    /// The corner group it belongs to.
+    pub group: &'static str,
+    /// How it is changed.
+    pub change: Change,
+    /// Low end of the range (factor, or offset in m).
+    pub low: f64,
+    /// High end of the range.
+    pub high: f64,
+}
+
+macro_rules! pair {
+    ($group:literal, $change:expr, $low:expr, $high:expr) => {
+        [
+            EnvelopeEntry {
+                variable: concat!($group, "1"),
+                group: $group,
+                change: $change,
+                low: $low,
+                high: $high,
+            },
+            EnvelopeEntry {
+                variable: concat!($group, "2"),
+                group: $group,
+                change: $change,
+                low: $low,
+                high: $high,
+            },
+        ]
+    };
+}
+
+const PAIRS: [[EnvelopeEntry; 2]; 10] = [
+    pair!("bulk_modulus", Change::Factor, 0.7, 1.3),
+    pair!("viscous_damping", Change::Factor, 0.7, 1.3),
+    pair!("leakage_coefficient", Change::Factor, 0.7, 1.3),
+    pair!("valve_gain", Change::Factor, 0.8, 1.2),
+    pair!("rated_flow", Change::Factor, 0.8, 1.2),
+    pair!("valve_time_constant", Change::Factor, 0.5, 2.0),
+    pair!("supply_pressure", Change::Factor, 0.9, 1.1),
+    pair!("rod_pin_radius", Change::Offset, -5e-3, 5e-3),
+    pair!("barrel_pin_radius", Change::Offset, -5e-3, 5e-3),
+    pair!("cylinder_mid_length", Change::Offset, -5e-3, 5e-3),
+];
+
+/// The ten per-actuator groups, then the payload.
+const fn envelope() -> [EnvelopeEntry; 21] {
+    let mut out = [EnvelopeEntry {
+        variable: "payload",
+        group: "payload",
+        change: Change::Payload,
+        low: 0.0,
+        high: 2.0,
+    }; 21];
+    let mut i = 0;
+    while i < PAIRS.len() {
+        out[2 * i] = PAIRS[i][0];
+        out[2 * i + 1] = PAIRS[i][1];
+        i += 1;
+    }
+    out
+}
+
+/// The envelope of issue 8, one entry per perturbed plant variable.
+pub const ENVELOPE: [EnvelopeEntry; 21] = envelope();
+
+/// The targets of issue 8 (item 3) for CDOB with the `bench` preset; metrics on t ∈ [1, 10] s.
+pub mod targets {
+    /// Nominal plant, realistic sensing: max|e| (mm) for [case 1, case 2] at 10 kHz.
+    pub const NOMINAL_10KHZ_MM: [f64; 2] = [0.03, 0.05];
+    /// The same at 1 kHz.
+    pub const NOMINAL_1KHZ_MM: [f64; 2] = [0.1, 0.2];
+    /// Nominal plant: saturated under this share of the time (%).
+    pub const NOMINAL_SAT_PCT: f64 = 1.0;
+    /// Every single-parameter corner, 10 kHz: saturated under this share (%).
+    pub const CORNER_SAT_PCT: f64 = 2.0;
+    /// Every single-parameter corner, 10 kHz, case 2: max|e| (mm).
+    pub const CORNER_CASE2_MM: f64 = 0.3;
+    /// Monte Carlo, 10 kHz, case 2: 95th percentile of max|e| (mm).
+    pub const MC_P95_MM: f64 = 0.2;
+    /// Monte Carlo, 10 kHz, case 2: worst max|e| (mm).
+    pub const MC_WORST_MM: f64 = 0.5;
+    /// Start-up from rest, either case: |y| never beyond this (mm).
+    pub const STARTUP_MAX_Y_MM: f64 = 30.0;
+
+    /// The nominal max|e| target (mm) for `case` (1 or 2) at `rate_hz`, if there is one.
+    pub fn nominal_mm(case: usize, rate_hz: f64) -> Option<f64> {
+        let i = case.checked_sub(1).filter(|&i| i < 2)?;
+        if rate_hz == 10_000.0 {
+            Some(NOMINAL_10KHZ_MM[i])
+        } else if rate_hz == 1_000.0 {
+            Some(NOMINAL_1KHZ_MM[i])
+        } else {
+            None
+        }
+    }
+}
+
+/// max|e| (mm) above which a run counts as unstable (see the module docs).
+pub const STABLE_LIMIT_MM: f64 = 2.0;
+
+/// A perturbed plant: one value (factor or offset) per [`ENVELOPE`] entry.
+pub type Perturbation = [f64; 21];
+
+/// The nominal plant: factors 1, offsets 0.
+pub fn nominal() -> Perturbation {
+    ENVELOPE.map(|e| match e.change {
+        Change::Factor | Change::Payload => 1.0,
+        Change::Offset => 0.0,
+    })
+}
+
+/// The corner groups in envelope order.
+pub fn groups() -> Vec<&'static str> {
+    let mut g: Vec<&'static str> = Vec::new();
+    for e in &ENVELOPE {
+        if !g.contains(&e.group) {
+            g.push(e.group);
+        }
+    }
+    g
+}
+
+/// The corner of `group` at its low (`high = false`) or high end.
+pub fn corner(group: &str, high: bool) -> Perturbation {
+    let mut p = nominal();
+    for (x, e) in p.iter_mut().zip(&ENVELOPE) {
+        if e.group == group {
+            *x = if high { e.high } else { e.low };
+        }
+    }
+    p
+}
+
+/// Every single-group corner: (name "group_low"/"group_high", perturbation).
+pub fn corners() -> Vec<(String, Perturbation)> {
+    groups()
+        .into_iter()
+        .flat_map(|g| {
+            [
+                (format!("{g}_low"), corner(g, false)),
+                (format!("{g}_high"), corner(g, true)),
+            ]
+        })
+        .collect()
+}
+
+/// `n` plants drawn uniformly over the whole envelope from `seed`, and the number of draws
+/// rejected on the way: a draw whose mount the plant model rejects (the combined geometry
+/// offsets can put a dead point of the mount inside the ±32 mm stroke, a plant that cannot be
+/// built) is discarded and drawn again, so the plants are uniform over the buildable part of
+/// the envelope.
+pub fn monte_carlo(n: usize, seed: u64) -> (Vec<Perturbation>, usize) {
+    let mut rng = NormalRng::new(seed);
+    let base = PlantConfig::default();
+    let mut out = Vec::with_capacity(n);
+    let mut rejected = 0;
+    while out.len() < n {
+        let p = ENVELOPE.map(|e| e.low + (e.high - e.low) * rng.uniform());
+        if perturbed(&base, &p).and_then(|c| c.validate()).is_ok() {
+            out.push(p);
+        } else {
+            rejected += 1;
+        }
+    }
+    (out, rejected)
+}
+
+/// `base` with perturbation `p` applied. `Err` names a variable the plant does not have.
+pub fn perturbed(base: &PlantConfig, p: &Perturbation) -> Result<PlantConfig, String> {
+    let mut c = *base;
+    for (e, &x) in ENVELOPE.iter().zip(p) {
+        match e.change {
+            Change::Payload => {
+                let a = &mut c.arm;
+                let nominal_load = base.arm.forearm_with_load_inertia - base.arm.forearm_inertia;
+                a.disc_mass = base.arm.disc_mass * x;
+                a.forearm_with_load_inertia = base.arm.forearm_inertia + nominal_load * x;
+            }
+            Change::Factor | Change::Offset => {
+                let spec = PlantConfig::parameter(e.variable)
+                    .ok_or_else(|| format!("the plant has no parameter {}", e.variable))?;
+                let v = (spec.get)(base);
+                (spec.set)(
+                    &mut c,
+                    if e.change == Change::Factor {
+                        v * x
+                    } else {
+                        v + x
+                    },
+                );
+            }
+        }
+    }
+    Ok(c)
+}
+
+/// One run of the study: what ran and what came out.
+#[derive(Clone, Debug)]
+pub struct Run {
+    /// Controller law (the `bench` preset).
+    pub kind: ControllerKind,
+    /// Demand case.
+    pub case: DemandCase,
+    /// Control rate (Hz).
+    pub rate_hz: f64,
+    /// "nominal", a corner name or "mc<index>".
+    pub label: String,
+    /// The plant perturbation.
+    pub perturbation: Perturbation,
+    /// The result.
+    pub result: Result<RunResult, SimError>,
+    /// Wall time of the run (s).
+    pub seconds: f64,
+}
+
+impl Run {
+    /// max over both actuators of max|e| (mm), or infinity for a failed run.
+    pub fn max_error_mm(&self) -> f64 {
+        self.result.as_ref().map_or(f64::INFINITY, |r| {
+            r.metrics[0].max_error_mm.max(r.metrics[1].max_error_mm)
+        })
+    }
+
+    /// max over both actuators of the saturated share (%), 100 for a failed run.
+    pub fn saturated_pct(&self) -> f64 {
+        self.result.as_ref().map_or(100.0, |r| {
+            r.metrics[0].saturated_pct.max(r.metrics[1].saturated_pct)
+        })
+    }
+
+    /// max|y| over the whole run (mm), infinity for a failed run.
+    pub fn max_abs_position_mm(&self) -> f64 {
+        self.result.as_ref().map_or(f64::INFINITY, |r| {
+            r.metrics[0]
+                .max_abs_position_mm
+                .max(r.metrics[1].max_abs_position_mm)
+        })
+    }
+
+    /// See the module docs.
+    pub fn stable(&self) -> bool {
+        self.max_error_mm() < STABLE_LIMIT_MM
+    }
+
+    /// Any end-stop contact over the whole run (a failed run counts).
+    pub fn end_stop(&self) -> bool {
+        self.result.as_ref().map_or(true, |r| {
+            r.metrics.iter().any(|m| m.stop_contact_samples > 0)
+        })
+    }
+}
+
+/// The closed-loop configuration of one study run: `kind` with the `bench` preset on the
+/// coupled plant perturbed by `p`, realistic sensing with noise seed `seed`, `duration` (s).
+pub fn config(
+    kind: ControllerKind,
+    case: DemandCase,
+    rate_hz: f64,
+    p: &Perturbation,
+    seed: u64,
+    duration: f64,
+) -> Result<ClosedLoopConfig, String> {
+    let mut cfg = ClosedLoopConfig::new(
+        case,
+        LoadModel::Coupled,
+        ControllerConfig::new(kind, Preset::Bench),
+    );
+    cfg.plant = perturbed(&cfg.plant, p)?;
+    cfg.control_rate = rate_hz;
+    cfg.duration = duration;
+    cfg.noise = Some(SensorNoise {
+        seed,
+        ..SensorNoise::default()
+    });
+    Ok(cfg)
+}
+
+/// What to run: the study's jobs before they run.
+#[derive(Clone, Debug)]
+pub struct Job {
+    /// Controller law.
+    pub kind: ControllerKind,
+    /// Demand case.
+    pub case: DemandCase,
+    /// Control rate (Hz).
+    pub rate_hz: f64,
+    /// Run label.
+    pub label: String,
+    /// Plant perturbation.
+    pub perturbation: Perturbation,
+    /// Noise seed.
+    pub seed: u64,
+}
+
+/// Runs `jobs` of `duration` (s) each over `threads` worker threads; results in job order.
+pub fn run_jobs(jobs: &[Job], duration: f64, threads: usize) -> Vec<Run> {
+    let cfgs: Vec<Result<ClosedLoopConfig, String>> = jobs
+        .iter()
+        .map(|j| config(j.kind, j.case, j.rate_hz, &j.perturbation, j.seed, duration))
+        .collect();
+    sim::run_parallel(cfgs.len(), threads, |k| match &cfgs[k] {
+        Ok(c) => sim::run(c),
+        Err(e) => Err(SimError::Config(e.clone())),
+    })
+    .into_iter()
+    .zip(jobs)
+    .map(|((result, seconds), j)| Run {
+        kind: j.kind,
+        case: j.case,
+        rate_hz: j.rate_hz,
+        label: j.label.clone(),
+        perturbation: j.perturbation,
+        result,
+        seconds,
+    })
+    .collect()
+}
+
+/// The `q`-quantile (0…1, nearest rank) of `xs` (sorted here).
+pub fn quantile(xs: &[f64], q: f64) -> f64 {
+    if xs.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
+}
+
+fn status(r: &Run) -> String {
+    match &r.result {
+        Ok(_) if r.stable() => "ok".into(),
+        Ok(_) => "unstable".into(),
+        Err(e) => format!("failed: {e}").replace(',', ";"),
+    }
+}
+
+const METRIC_COLUMNS: &str = "max_e1_mm,max_e2_mm,rms_e1_mm,rms_e2_mm,sat1_pct,sat2_pct,\
+max_abs_y1_mm,max_abs_y2_mm,stop_samples,rms_obs1_m_s2,rms_obs2_m_s2,stable,end_stop,status";
+
+fn metric_cells(r: &Run) -> String {
+    match &r.result {
+        Ok(res) => {
+            let [a, b] = &res.metrics;
+            format!(
+                "{:.5},{:.5},{:.5},{:.5},{:.3},{:.3},{:.4},{:.4},{},{:.4},{:.4},{},{},{}",
+                a.max_error_mm,
+                b.max_error_mm,
+                a.rms_error_mm,
+                b.rms_error_mm,
+                a.saturated_pct,
+                b.saturated_pct,
+                a.max_abs_position_mm,
+                b.max_abs_position_mm,
+                a.stop_contact_samples + b.stop_contact_samples,
+                a.rms_observer_error,
+                b.rms_observer_error,
+                r.stable(),
+                r.end_stop(),
+                status(r)
+            )
+        }
+        Err(_) => format!(",,,,,,,,,,,false,true,{}", status(r)),
+    }
+}
+
+/// CSV of `runs`: controller, case, rate, label, one column per envelope variable (factor, or
+/// offset in m: the column says which), then the metrics.
+pub fn to_csv(runs: &[Run]) -> String {
+    let mut s = String::from("controller,case,rate_Hz,label,");
+    for e in &ENVELOPE {
+        let _ = write!(
+            s,
+            "{}_{},",
+            e.variable,
+            if e.change == Change::Offset {
+                "offset_m"
+            } else {
+                "factor"
+            }
+        );
+    }
+    s.push_str(METRIC_COLUMNS);
+    s.push('\n');
+    for r in runs {
+        let _ = write!(
+            s,
+            "{},{},{},{},",
+            sim::controller_name(r.kind),
+            r.case.name(),
+            r.rate_hz,
+            r.label
+        );
+        for x in r.perturbation {
+            let _ = write!(s, "{x},");
+        }
+        s.push_str(&metric_cells(r));
+        s.push('\n');
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn envelope_names_plant_variables_and_corners_cover_each_group() {
+        let base = PlantConfig::default();
+        for e in ENVELOPE.iter().filter(|e| e.change != Change::Payload) {
+            assert!(
+                PlantConfig::parameter(e.variable).is_some(),
+                "{}",
+                e.variable
+            );
+        }
+        assert_eq!(perturbed(&base, &nominal()).unwrap(), base);
+        assert_eq!(corners().len(), 2 * 11);
+        let low = perturbed(&base, &corner("payload", false)).unwrap();
+        assert_eq!(low.arm.disc_mass, 0.0);
+        assert_eq!(low.arm.forearm_with_load_inertia, base.arm.forearm_inertia);
+        let hi = perturbed(&base, &corner("rod_pin_radius", true)).unwrap();
+        for i in 0..2 {
+            let d = hi.geometry.mounts[i].rod_pin_radius - base.geometry.mounts[i].rod_pin_radius;
+            assert!((d - 5e-3).abs() < 1e-15);
+        }
+        let bulk = perturbed(&base, &corner("bulk_modulus", false)).unwrap();
+        assert_eq!(
+            bulk.hydraulics[1].bulk_modulus,
+            0.7 * base.hydraulics[1].bulk_modulus
+        );
+        // Every corner and draw is a plant the model accepts.
+        for (name, p) in corners() {
+            perturbed(&base, &p)
+                .unwrap()
+                .validate()
+                .map_err(|e| format!("{name}: {e}"))
+                .unwrap();
+        }
+        let (mc, rejected) = monte_carlo(200, 7);
+        assert_eq!((mc.clone(), rejected), monte_carlo(200, 7));
+        assert!(rejected < 200, "{rejected} rejected");
+        for p in &mc {
+            for (x, e) in p.iter().zip(&ENVELOPE) {
+                assert!(*x >= e.low && *x <= e.high);
+            }
+            perturbed(&base, p).unwrap().validate().unwrap();
+        }
+    }
+
+    #[test]
+    fn quantiles_by_nearest_rank() {
+        let x: Vec<f64> = (1..=200).map(f64::from).collect();
+        assert_eq!(quantile(&x, 0.95), 190.0);
+        assert_eq!(quantile(&x, 1.0), 200.0);
+        assert_eq!(quantile(&x, 0.0), 1.0);
+    }
+}
