@@ -2,8 +2,10 @@
 # The main job (README's first command): builds both FMUs, sets up the Python environment with
 # fmpy (target/venv, pinned by build/requirements.txt), then co-simulates the controller FMU
 # against the plant FMU for every controller, demand case and load model, prints the results
-# table and writes it with the plots to target/validation/, then runs the small default robustness
-# study (tests/python/studies/default.toml, results in target/study/default/). Extra arguments go
+# table and writes it with the plots to target/validation/, then runs the native robustness
+# envelope and Monte Carlo (`eha-robustness`: target/robustness/report.md, corners.csv,
+# montecarlo.csv, montecarlo_max_error.png) and the small default robustness study
+# (tests/python/studies/default.toml, results in target/study/default/). Extra arguments go
 # to the validation program, `eha-validation` (see `build/main.sh --help`), and then the study is
 # not run; `build/main.sh study STUDY.toml [options]` runs only that study.
 set -euo pipefail
@@ -29,6 +31,11 @@ else
     step "validation: controller FMU x plant FMU in fmpy"
     "$root/target/venv/bin/eha-validation" "$@"
     if [ "$#" -eq 0 ]; then
+        step "robustness envelope and Monte Carlo, native: eha-robustness (target/robustness)"
+        cargo run --quiet --release --locked --bin eha-robustness -- --out "$root/target/robustness"
+        "$root/target/venv/bin/python" -m eha_validation.robustness_plot \
+            --csv "$root/target/robustness/montecarlo.csv" \
+            --out "$root/target/robustness/montecarlo_max_error.png"
         step "robustness study tests/python/studies/default.toml (target/study/default)"
         "$root/target/venv/bin/eha-validation" study tests/python/studies/default.toml
         step "second engine: the SSP (target/ssp/EhaArmClosedLoop.ssp) in libcosim beside fmpy"

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{e2ac9919-0252-de01-2940-833be45f5d6e}"
+  guid="{c6751dc4-6eb4-59af-7c11-65cf19a2c96a}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1212,43 +1212,43 @@
     </ScalarVariable>
     <!-- index="112" -->
     <ScalarVariable
-      name="dsc_min_periods"
+      name="startup_ramp_time"
       valueReference="186"
+      description="Start-up ramp-in T_r: over the first T_r the demand is blended from the position measured at the first sample by a quintic smoothstep (0: none; bench: 1 s)"
+      causality="parameter"
+      variability="fixed"
+      initial="exact">
+      <Real unit="s" min="0" max="1e3" start="1"/>
+    </ScalarVariable>
+    <!-- index="113" -->
+    <ScalarVariable
+      name="dsc_min_periods"
+      valueReference="187"
       description="Smallest time constant of the backstepping DSC filters in sampling periods: tau_eff = max(dsc_time_constant, n*h) (0: dsc_time_constant alone; bench: 2)"
       causality="parameter"
       variability="fixed"
       initial="exact">
       <Real unit="1" min="0" max="1e6" start="1"/>
     </ScalarVariable>
-    <!-- index="113" -->
+    <!-- index="114" -->
     <ScalarVariable
       name="pressure_observer_gain"
-      valueReference="187"
+      valueReference="188"
       description="Gain L_p of the backstepping law&apos;s pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 300)"
       causality="parameter"
       variability="fixed"
       initial="exact">
       <Real unit="1/s" min="0" max="1e6" start="100"/>
     </ScalarVariable>
-    <!-- index="114" -->
+    <!-- index="115" -->
     <ScalarVariable
       name="spool_observer_gain"
-      valueReference="188"
+      valueReference="189"
       description="Gain L_s of the backstepping law&apos;s spool-stage observer of the model error in the servo-valve equation (0: off, as in the paper)"
       causality="parameter"
       variability="fixed"
       initial="exact">
       <Real unit="1/s" min="0" max="1e6" start="300"/>
-    </ScalarVariable>
-    <!-- index="115" -->
-    <ScalarVariable
-      name="startup_ramp_time"
-      valueReference="189"
-      description="Start-up ramp-in T_r: over the first T_r the demand is blended from the position measured at the first sample by a quintic smoothstep (0: none; bench: 1 s)"
-      causality="parameter"
-      variability="fixed"
-      initial="exact">
-      <Real unit="s" min="0" max="1e3" start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -381,7 +381,8 @@ fn status(r: &Run) -> String {
     }
 }
 
-const METRIC_COLUMNS: &str = "max_e1_mm,max_e2_mm,rms_e1_mm,rms_e2_mm,sat1_pct,sat2_pct,\
+const METRIC_COLUMNS: &str =
+    "max_e1_mm,max_e2_mm,rms_e1_mm,rms_e2_mm,max_u1_V,max_u2_V,sat1_pct,sat2_pct,\
 max_abs_y1_mm,max_abs_y2_mm,stop_samples,rms_obs1_m_s2,rms_obs2_m_s2,stable,end_stop,status";
 
 fn metric_cells(r: &Run) -> String {
@@ -389,11 +390,13 @@ fn metric_cells(r: &Run) -> String {
         Ok(res) => {
             let [a, b] = &res.metrics;
             format!(
-                "{:.5},{:.5},{:.5},{:.5},{:.3},{:.3},{:.4},{:.4},{},{:.4},{:.4},{},{},{}",
+                "{:.5},{:.5},{:.5},{:.5},{:.3},{:.3},{:.3},{:.3},{:.4},{:.4},{},{:.4},{:.4},{},{},{}",
                 a.max_error_mm,
                 b.max_error_mm,
                 a.rms_error_mm,
                 b.rms_error_mm,
+                a.max_voltage,
+                b.max_voltage,
                 a.saturated_pct,
                 b.saturated_pct,
                 a.max_abs_position_mm,
@@ -406,7 +409,7 @@ fn metric_cells(r: &Run) -> String {
                 status(r)
             )
         }
-        Err(_) => format!(",,,,,,,,,,,false,true,{}", status(r)),
+        Err(_) => format!(",,,,,,,,,,,,,false,true,{}", status(r)),
     }
 }
 

@@ -163,11 +163,12 @@ impl Report {
 fn nominal_section(rep: &mut Report, runs: &[&Run]) {
     let mut rows = Vec::new();
     for r in runs {
-        let (e, sat, y, obs) = match &r.result {
+        let (e, u, sat, y, obs) = match &r.result {
             Ok(res) => {
                 let [a, b] = &res.metrics;
                 (
                     format!("{} / {}", f(a.max_error_mm, 4), f(b.max_error_mm, 4)),
+                    format!("{} / {}", f(a.max_voltage, 2), f(b.max_voltage, 2)),
                     format!("{} / {}", f(a.saturated_pct, 2), f(b.saturated_pct, 2)),
                     format!(
                         "{} / {}",
@@ -181,7 +182,13 @@ fn nominal_section(rep: &mut Report, runs: &[&Run]) {
                     ),
                 )
             }
-            Err(err) => (format!("failed: {err}"), "".into(), "".into(), "".into()),
+            Err(err) => (
+                format!("failed: {err}"),
+                "".into(),
+                "".into(),
+                "".into(),
+                "".into(),
+            ),
         };
         let target = targets::nominal_mm(case_no(r.case), r.rate_hz);
         let verdict = match target {
@@ -215,6 +222,7 @@ fn nominal_section(rep: &mut Report, runs: &[&Run]) {
             r.case.name().into(),
             format!("{}", r.rate_hz),
             e,
+            u,
             sat,
             y,
             obs,
@@ -230,6 +238,7 @@ fn nominal_section(rep: &mut Report, runs: &[&Run]) {
                 "case",
                 "rate (Hz)",
                 "max|e| 1 / 2 (mm)",
+                "max|u| 1 / 2 (V)",
                 "sat 1 / 2 (%)",
                 "max|y| whole run 1 / 2 (mm)",
                 "RMS(d̂−d) 1 / 2 (m/s²)",

@@ -1,0 +1,24 @@
+"""The Monte Carlo figure of ``eha-robustness`` (``eha_validation.robustness_plot``)."""
+
+import math
+
+from eha_validation import robustness_plot
+
+HEADER = "controller,case,rate_Hz,label,bulk_modulus1_factor,max_e1_mm,max_e2_mm,stable,status\n"
+
+
+def test_reads_the_worse_actuator_and_counts_failed_runs_as_infinite(tmp_path):
+    csv = tmp_path / "montecarlo.csv"
+    csv.write_text(
+        HEADER
+        + "CDOB,case2,10000,mc0,0.9,0.01,0.04,true,ok\n"
+        + "CDOB,case2,10000,mc1,1.1,0.30,0.02,true,ok\n"
+        + "CDOB,case2,10000,mc2,1.2,,,false,failed: configuration\n"
+        + "HDOB,case2,1000,mc0,0.9,0.05,0.06,true,ok\n"
+    )
+    data = robustness_plot.load(csv)
+    assert data[("case2", 10000.0)]["CDOB"][:2] == [0.04, 0.30]
+    assert math.isinf(data[("case2", 10000.0)]["CDOB"][2])
+    assert data[("case2", 1000.0)]["HDOB"] == [0.06]
+    out = robustness_plot.figure(data, tmp_path / "fig.png")
+    assert out.stat().st_size > 10_000
