@@ -140,8 +140,14 @@ def test_win64_closed_loop_matches_linux64(runs):
         worst[name] = float(np.max(np.abs(a[ok] - b[ok])) / scale) if scale > 0 else 0.0
     print("win64 vs linux64, max |difference| / range:", {k: f"{v:.2e}" for k, v in worst.items()})
     assert all(v <= RELATIVE_TOLERANCE for v in worst.values()), worst
-    # The loop tracks: the run compares a working closed loop, not two diverged ones.
-    assert np.nanmax(np.abs(linux[int(0.5 / STEP) :, 5:7])) < 1e-3
+    # The loop tracks: the run compares a working closed loop, not two diverged ones. The default
+    # (bench) preset ramps the demand in over its first second from the start position (0 here):
+    # it tracks s(t)·y_ref, s the quintic smoothstep 10τ³ − 15τ⁴ + 6τ⁵ of τ = t / 1 s.
+    t, y, e = linux[:, 0:1], linux[:, 1:3], linux[:, 5:7]
+    tau = np.clip(t / 1.0, 0.0, 1.0)
+    s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+    ramp_error = y - s * (y - e)
+    assert np.nanmax(np.abs(ramp_error[int(0.5 / STEP) :])) < 1e-3
 
 
 
