@@ -72,8 +72,8 @@ pub struct StartupRamp {
     elapsed: f64,
     /// Position measured at the first sample (m).
     origin: Vec2,
-    /// 1.0 once the first sample is taken (f64 so that it is visited).
-    started: f64,
+    /// Whether the first sample has been taken.
+    started: bool,
 }
 
 impl StartupRamp {
@@ -83,15 +83,15 @@ impl StartupRamp {
             duration,
             elapsed: 0.0,
             origin: Vec2::zeros(),
-            started: 0.0,
+            started: false,
         })
     }
 
     /// The demand to track at this sample, `elapsed` (s) after the previous one; `position` is
     /// the measured position (m), used at the first sample only.
     pub fn apply(&mut self, elapsed: f64, position: &Vec2, demand: &Demand) -> Demand {
-        if self.started == 0.0 {
-            self.started = 1.0;
+        if !self.started {
+            self.started = true;
             self.origin = *position;
         } else if elapsed.is_finite() && elapsed > 0.0 {
             self.elapsed += elapsed;
@@ -116,7 +116,7 @@ impl StartupRamp {
     pub fn reset(&mut self) {
         self.elapsed = 0.0;
         self.origin = Vec2::zeros();
-        self.started = 0.0;
+        self.started = false;
     }
 }
 
@@ -124,7 +124,7 @@ impl VisitState for StartupRamp {
     fn visit_state(&mut self, v: &mut dyn StateVisitor) {
         v.real(&mut self.elapsed);
         self.origin.visit_state(v);
-        v.real(&mut self.started);
+        self.started.visit_state(v);
     }
 }
 
