@@ -2353,3 +2353,9 @@ fn fuzz_ehaarmplant() {
     let t = Target::open::<eha::fmu::EhaArmPlant>();
     fuzz(&t);
 }
+
+#[test]
+fn fuzz_ehademand() {
+    let t = Target::open::<eha::fmu::EhaDemand>();
+    fuzz(&t);
+}

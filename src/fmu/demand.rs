@@ -63,10 +63,10 @@ static VARIABLES: [Variable<EhaDemand>; 8] = [
     output(5, "y2_ref_der2", "m/s2", C, "Demanded acceleration of cylinder 2 (m/s2)", NO_INPUTS, |m| m.out.acceleration[1]),
     Variable::parameter(6, "source", VarType::Enumeration("DemandSource"),
         "Demand: 1 case1, 2 case2 (the paper's sinusoids, Section 4.2), 3 table (resources/demand.csv)",
-        Access::Integer { get: |m| m.source, set: Some(|m, x| { m.source = x; Ok(()) }) }),
+        Access::Integer { get: |m| m.source, set: Some(EhaDemand::set_source) }),
     Variable::parameter(7, "stroke", VarType::real_in("m", 1e-3, 1.0),
         "Stroke L_max of the paper's cases: the sinusoids' peak-to-peak amplitude (m; Table 1: 0.058)",
-        Access::Real { get: |m| m.stroke, set: Some(|m, x| m.stroke = x) }),
+        Access::Real { get: |m| m.stroke, set: Some(EhaDemand::set_stroke) }),
 ];
 static POSITIONS: [u16; positions_len(&VARIABLES)] = positions(&VARIABLES);
 static VARIABLE_TABLE: VariableTable<EhaDemand> = VariableTable::new(&VARIABLES, &POSITIONS);
@@ -92,6 +92,24 @@ impl EhaDemand {
             (TABLE, Some(table)) => table.at(t),
             _ => DemandCase::Case1.demand(t, self.stroke),
         }
+    }
+
+    /// The outputs always describe the demand of the current parameters: a state saved right
+    /// after a parameter change restores to the same outputs (the state holds only the time).
+    fn set_source(&mut self, source: i32) -> Result<(), String> {
+        let previous = self.source;
+        self.source = source;
+        if let Err(e) = self.load_table() {
+            self.source = previous;
+            return Err(e);
+        }
+        self.out = self.demand_at(self.time);
+        Ok(())
+    }
+
+    fn set_stroke(&mut self, stroke: f64) {
+        self.stroke = stroke;
+        self.out = self.demand_at(self.time);
     }
 
     fn load_table(&mut self) -> Result<(), String> {
@@ -194,6 +212,19 @@ mod tests {
         m.source = CASE2;
         m.do_step(0.25, 0.25).unwrap();
         assert_eq!(m.out, DemandCase::Case2.demand(0.5, 0.058));
+    }
+
+    #[test]
+    fn a_parameter_change_shows_in_the_outputs_at_once() {
+        let mut m = EhaDemand::new();
+        m.time = 0.25;
+        m.set_stroke(0.04);
+        assert_eq!(m.out, DemandCase::Case1.demand(0.25, 0.04));
+        m.set_source(CASE2).unwrap();
+        assert_eq!(m.out, DemandCase::Case2.demand(0.25, 0.04));
+        let err = m.set_source(TABLE).unwrap_err();
+        assert!(err.contains("fmuResourceLocation"), "{err}");
+        assert_eq!(m.source, CASE2, "a refused source leaves the previous one");
     }
 
     #[test]
