@@ -316,27 +316,31 @@ def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_st
     journal = tmp_path / "out" / spec.name / "results.csv"
     killed: list[tuple[str, int, int]] = []  # (run it was doing, its pid, rows on disk then)
 
+    study_done = threading.Event()
+
     def kill_a_busy_worker(cluster):
-        # Once rows arrive, kill the process of a worker in the middle of a run.
-        for _ in range(2000):
-            threading.Event().wait(0.01)
-            if not (journal.is_file() and len(journal.read_text().splitlines()) >= 2):
-                continue
+        # Kill the process of a worker in the middle of a run: the first run a worker holds while
+        # the study is going (however slow the machine is; no fixed number of polls).
+        while not study_done.wait(0.01):
             busy = [ws for ws in list(cluster.scheduler.workers.values()) if ws.processing]
             if not busy:
                 continue
             key = next(iter(busy[0].processing)).key
             nanny = next(n for n in cluster.workers.values() if n.worker_address == busy[0].address)
             pid = nanny.process.process.pid
-            killed.append((key, pid, len(journal.read_text().splitlines()) - 1))
+            rows_on_disk = len(journal.read_text().splitlines()) - 1 if journal.is_file() else 0
+            killed.append((key, pid, rows_on_disk))
             os.kill(pid, signal.SIGKILL)
             return
 
     with local_cluster(2) as cluster:
         killer = threading.Thread(target=kill_a_busy_worker, args=(cluster,))
         killer.start()
-        retried = study.run_study(spec, tmp_path / "out", packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
-        killer.join()
+        try:
+            retried = study.run_study(spec, tmp_path / "out", packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
+        finally:
+            study_done.set()
+            killer.join()
     assert killed, "no worker was killed"
     key, pid, rows_then = killed[0]
     assert rows_then < len(retried.rows)
