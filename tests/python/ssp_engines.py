@@ -109,6 +109,22 @@ def fmpy_loop(fmu_dir: Path, stop_time: float, step: float, jacobi: bool) -> np.
     return rows
 
 
+def start_items(fmu_dir: Path) -> str:
+    """What the system runs at its start values (libcosim ignores the parameter sets): the
+    Enumerations' start items, read from the packaged FMUs' modelDescriptions."""
+    import fmpy
+
+    from eha_validation.fmu import enumeration_items
+
+    def item(mid: str, variable: str) -> str:
+        md = fmpy.read_model_description(str(fmu_dir / f"{mid}.fmu"))
+        start = int(next(v.start for v in md.modelVariables if v.name == variable))
+        return next(name for name, code in enumeration_items(md, variable).items() if code == start)
+
+    return (f"demand {item('EhaDemand', 'source')}, {item('EhaController', 'controller')}, "
+            f"preset {item('EhaController', 'preset')}, {item('EhaArmPlant', 'load_model')} load")
+
+
 def unpack(ssp: Path, into: Path) -> Path:
     with zipfile.ZipFile(ssp) as z:
         z.extractall(into)
@@ -131,7 +147,7 @@ def main(argv: list[str]) -> int:
             "fmpy, Gauss-Seidel (the convention)": fmpy_loop(fmu_dir, stop_time, step, jacobi=False),
         }
     window = slice(round(1.0 / step), None)
-    print(f"\nEhaArmClosedLoop.ssp: demand case1, CDOB, coupled_arm, coupled load; {stop_time:g} s at h = {step:g} s; "
+    print(f"\nEhaArmClosedLoop.ssp: {start_items(fmu_dir)}; {stop_time:g} s at h = {step:g} s; "
           "metrics over t >= 1 s")
     print("| engine, master | max|e1| (mm) | max|e2| (mm) | max|u1| (V) | max|u2| (V) | max|Δy| vs libcosim (m) |")
     print("|---|---|---|---|---|---|")

@@ -1,8 +1,9 @@
 """The SSP of the closed loop runs in a second engine, libcosim, and agrees with fmpy to within
 what libcosim's fixed-step (Jacobi) algorithm explains: libcosim equals fmpy driving the same three
 FMUs with a Jacobi master to rounding, and differs from the project's Gauss-Seidel convention by
-the effect of one communication step of delay on the voltage (see ssp_engines.py). 1 s of
-demand case 1 at 10 kHz."""
+the effect of one communication step of delay on the voltage (see ssp_engines.py). 1.5 s of
+demand case 1 at 10 kHz: the default preset (bench) ramps the demand in over the first second, so
+tracking is checked after it."""
 
 from __future__ import annotations
 
@@ -12,7 +13,9 @@ import pytest
 import ssp_engines
 from conftest import packaged_fmu_dir
 
-STOP, STEP = 1.0, 1e-4
+STOP, STEP = 1.5, 1e-4
+#: After the start-up ramp-in (the bench preset's `startup_ramp_time`, 1 s), e = y - y_ref is tracking.
+TRACKING_FROM = 1.1
 
 
 @pytest.fixture(scope="module")
@@ -45,12 +48,12 @@ def test_libcosim_is_the_jacobi_loop_to_rounding(runs):
 def test_libcosim_differs_from_the_convention_by_one_step_of_delay(runs):
     cosim, jacobi, gauss_seidel = runs
     # The convention applies u(t) over [t, t + h]; libcosim u(t - h): both track, not identically.
-    late = slice(round(0.5 / STEP), None)
+    late = slice(round(TRACKING_FROM / STEP), None)
     for r in (cosim, gauss_seidel):
         assert np.nanmax(np.abs(r[late, 5:7])) < 5e-5, "the loop does not track"
     dy = np.nanmax(np.abs(cosim[1:, 1:3] - gauss_seidel[1:, 1:3]))
     e_gap = np.nanmax(np.abs(cosim[late, 5:7] - gauss_seidel[late, 5:7]))
-    print(f"libcosim vs fmpy Gauss-Seidel: max|Δy| {dy:.2e} m, max|Δe| after 0.5 s {e_gap:.2e} m")
+    print(f"libcosim vs fmpy Gauss-Seidel: max|Δy| {dy:.2e} m, max|Δe| after {TRACKING_FROM} s {e_gap:.2e} m")
     assert dy > 1e-12, "a one-step delay must show"
     # One step of delay at 10 kHz moves the demand (max 0.091 m/s) by at most ~9.1 µm per step
     # of lag; the closed loop keeps the difference within that order.

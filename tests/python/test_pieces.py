@@ -301,8 +301,8 @@ def test_bench_rows_follow_the_preset_the_fmu_declares(tmp_path):
     assert msgs and "no preset 'bench'" in msgs[0]
     with_bench, msgs = _cli_configs(tmp_path, argv, bench_declared=True)
     bench = [c for c in with_bench if c.preset == "bench"]
-    assert not msgs and len(with_bench) == 2 * len(plain) and len(bench) == len(plain)
-    assert {c.load_model for c in bench} == {"coupled", "paper"}
+    assert not msgs and len(bench) == len(plain) // 2 and len(with_bench) == len(plain) + len(bench)
+    assert {c.load_model for c in bench} == {"coupled"}  # the arm the bench preset models
     assert all(c.sensing == cosim.REALISTIC_SENSING and c.effective_velocity_source == "estimated" for c in bench)
     assert all(not c.controller_params and not c.plant_params for c in bench)  # nominal plant
     off, _ = _cli_configs(tmp_path, argv + ["--bench", "off"], bench_declared=True)

@@ -25,6 +25,10 @@ from .fmu import FmuError, enumeration_items, fmu_paths
 
 #: The preset and sensing of the bench rows (a real rig: noisy, quantised, no velocity sensor).
 BENCH_PRESET = "bench"
+#: The load models the bench rows run on: the bench preset models the physical arm (equivalent mass
+#: from the arm model), which is the `coupled` load model; the `paper` load model's lumped masses with
+#: exogenous loads are what the `paper` preset is for (the bench preset saturates the shoulder there).
+BENCH_LOAD_MODELS = ("coupled",)
 BENCH_SENSING = cosim.REALISTIC_SENSING
 
 
@@ -128,17 +132,18 @@ def build_configs(a: argparse.Namespace, controller_md, plant_md, log=print) -> 
         demands = [CsvDemand(a.csv)]
     else:
         demands = [SineCase(int(c)) for c in _names(a.cases)]
-    variants = [dict(preset=preset, sensing=cosim.SENSINGS[a.sensing], velocity_source=vs, derivative_method=dm)]
+    variants = [(lms, dict(preset=preset, sensing=cosim.SENSINGS[a.sensing], velocity_source=vs, derivative_method=dm))]
     if a.bench == "auto":
         presets = enumeration_items(controller_md, "preset")
         if BENCH_PRESET in presets:
-            variants.append(dict(preset=BENCH_PRESET, sensing=BENCH_SENSING, velocity_source=None, derivative_method=None))
+            bench_lms = [lm for lm in lms if lm in BENCH_LOAD_MODELS]
+            variants.append((bench_lms, dict(preset=BENCH_PRESET, sensing=BENCH_SENSING, velocity_source=None, derivative_method=None)))
         else:
             log(f"bench rows skipped: {controller_md.modelName} declares no preset {BENCH_PRESET!r} (presets: {', '.join(presets)})")
     out = []
-    for var in variants:
+    for var_lms, var in variants:
         for h in steps:
-            for lm in lms:
+            for lm in var_lms:
                 for dem in demands:
                     stop = a.stop_time
                     if isinstance(dem, CsvDemand) and a.stop_time == 10.0:
