@@ -52,11 +52,14 @@ fn fmu(c: &mut Criterion) {
     let mut g = c.benchmark_group("controller_fmu");
     let in_vr = vrs::<EhaController, 14>(CONTROLLER_INPUTS);
     let out_vr = vrs::<EhaController, 6>(CONTROLLER_OUTPUTS);
-    let [controller] = vrs::<EhaController, 1>(["controller"]);
+    let [controller, preset] = vrs::<EhaController, 2>(["controller", "preset"]);
+    // The same gain set as the native benchmark (the coupled-arm preset, code 1), not the FMU's
+    // default (bench, which adds the velocity estimator and two stage observers).
+    let coupled_arm = 1;
     for (kind, name) in KINDS {
         let rec = record(kind, LoadModel::Coupled);
         let inputs = rec.samples.iter().map(controller_inputs).collect();
-        let host = Host::<EhaController>::new(&[(controller, kind as i32)]);
+        let host = Host::<EhaController>::new(&[(controller, kind as i32), (preset, coupled_arm)]);
         let mut r = Replay::new(host, in_vr, inputs, &out_vr);
         let mut out = [0.0; 6];
         g.bench_function(name, |b| {
