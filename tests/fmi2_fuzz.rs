@@ -950,6 +950,30 @@ impl<'t> Exec<'t> {
         self.slots[slot].as_ref().map(|i| i.c)
     }
 
+    /// Books a state the FMU handed out: a new one (`cur` NULL) is added, an overwritten one
+    /// (`cur` reused) takes the phase and time it now holds.
+    fn record_state(
+        &mut self,
+        id: u16,
+        slot: usize,
+        cur: fmi2FMUstate,
+        handle: fmi2FMUstate,
+        phase: Phase,
+        time: f64,
+    ) {
+        if cur.is_null() {
+            self.states.push(LiveState {
+                id,
+                slot: slot as u8,
+                handle,
+                phase,
+                time,
+            });
+        } else if let Some(ls) = self.states.iter_mut().find(|s| s.handle == cur) {
+            (ls.phase, ls.time) = (phase, time);
+        }
+    }
+
     fn state_of(&self, r: StateRef) -> Option<fmi2FMUstate> {
         static BOGUS: u64 = 0;
         match r {
@@ -1214,17 +1238,7 @@ impl<'t> Exec<'t> {
                 let s = self.status("fmi2GetFMUstate", unsafe { (api.get_state)(c, p) })?;
                 if st_ok(s) && !null_pointer {
                     let (phase, time) = before;
-                    if cur.is_null() {
-                        self.states.push(LiveState {
-                            id: rec.id,
-                            slot: slot as u8,
-                            handle: h,
-                            phase,
-                            time,
-                        });
-                    } else if let Some(ls) = self.states.iter_mut().find(|s| s.handle == cur) {
-                        (ls.phase, ls.time) = (phase, time);
-                    }
+                    self.record_state(rec.id, slot, cur, h, phase, time);
                     self.verify_state(slot, h, time, true)?;
                 }
                 s
@@ -1316,17 +1330,7 @@ impl<'t> Exec<'t> {
                 let bytes = mutate(&b.bytes, mutation);
                 let (s, h) = self.deserialize(c, &bytes, cur)?;
                 if st_ok(s) {
-                    if cur.is_null() {
-                        self.states.push(LiveState {
-                            id: rec.id,
-                            slot: slot as u8,
-                            handle: h,
-                            phase,
-                            time,
-                        });
-                    } else if let Some(ls) = self.states.iter_mut().find(|s| s.handle == cur) {
-                        (ls.phase, ls.time) = (phase, time);
-                    }
+                    self.record_state(rec.id, slot, cur, h, phase, time);
                     // Verification restores the instance to the new state; put it back where
                     // the sequence had it.
                     let keep = self.states.len();
