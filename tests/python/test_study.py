@@ -23,7 +23,9 @@ from conftest import REPO_ROOT, packaged_fmu, packaged_fmu_dir
 MD_DIR = REPO_ROOT / "modelDescription"
 
 #: A small study: two controllers × six plants, 1 s. Samples 1, 2 and 4 (seed 3) draw a forearm
-#: inertia below the forearm's own, which the plant FMU refuses: those runs fail mid-study.
+#: inertia below the forearm's own, which the plant FMU refuses: those runs fail mid-study. Half
+#: the draws of the shoulder's mid length (260 mm) put a dead point of its mount inside the end
+#: stops, a plant the FMU refuses to build: those draws are drawn again (redraw_unbuildable).
 SMALL = """
 [study]
 name = "small"
@@ -36,6 +38,7 @@ controllers = ["cdob_backstepping", "robust_hinf"]
 presets = ["coupled_arm"]
 demands = ["case1"]
 sensing = ["ideal"]
+redraw_unbuildable = true
 
 [plant.supply_pressure1]
 distribution = "uniform"
@@ -44,7 +47,13 @@ relative = [0.9, 1.1]
 [plant.forearm_with_load_inertia]
 distribution = "choice"
 values = [0.045, 0.01]
+
+[plant.cylinder_mid_length1]
+distribution = "choice"
+values = [0.25, 0.26]
 """
+BAD_MOUNT = 0.26  #: m, a mid length whose mount's dead point lies inside the ±32 mm stroke
+BAD_INERTIA = 0.01  #: kg·m², below the forearm's own inertia
 
 
 @pytest.fixture(scope="module")
@@ -108,6 +117,9 @@ def test_bad_parameters_are_refused_before_anything_runs(mds, extra, message):
         ('name = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]\nsensing = ["perfect"]', "unknown sensing 'perfect'"),
         ('name = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]\nstop_time = 1.0\ncontrol_rates = [2.5]', "not a whole number of steps"),
         ('n = 2\ncontrollers = ["cdob_backstepping"]', "study.name: required"),
+        ('name = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]\nredraw_unbuildable = 1', "redraw_unbuildable: expected bool"),
+        ('name = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]\nmax_draws = 5', "max_draws: applies only with redraw"),
+        ('name = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]\nredraw_unbuildable = true\nmax_draws = 0', "max_draws: must be ≥ 1"),
     ],
 )
 def test_bad_study_tables_are_refused(mds, study_table, message):
@@ -198,6 +210,44 @@ def test_a_worker_reuses_its_instances_and_a_reset_run_equals_a_fresh_one(mds):
     assert slow["status"] == "timeout" and "wall-clock limit" in slow["message"]
 
 
+def test_unbuildable_plants_are_redrawn_and_other_refusals_stay_rows(mds):
+    blobs = (packaged_fmu("EhaController").read_bytes(), packaged_fmu("EhaArmPlant").read_bytes())
+    st = worker.state(blobs)
+    import tomllib
+
+    spec = study.parse(tomllib.loads(SMALL), *mds)
+    probe = st.plant_probe()
+    passed_over = kept_refused = 0
+    for i in range(spec.n):
+        values, redraws = worker.buildable_draw(spec, i, probe)
+        assert (values, redraws) == worker.buildable_draw(spec, i, probe)  # decided by (seed, i) and the FMU
+        assert values == sampling.draw(spec, i, redraws)
+        for attempt in range(redraws):  # every draw passed over: refused by the FMU for its mount
+            d = sampling.draw(spec, i, attempt)
+            msg = probe.refusal(worker.plant_draw_parameters(spec, d))
+            assert d["plant.cylinder_mid_length1"] == BAD_MOUNT and d["plant.forearm_with_load_inertia"] != BAD_INERTIA
+            assert "reaches a dead point of the mount" in msg and worker.GEOMETRY_REFUSAL.search(msg)
+        passed_over += redraws
+        final = probe.refusal(worker.plant_draw_parameters(spec, values))
+        if values["plant.forearm_with_load_inertia"] == BAD_INERTIA:  # not geometry: kept, its run a row
+            assert "forearm_inertia" in final and not worker.GEOMETRY_REFUSAL.search(final)
+            kept_refused += 1
+        else:
+            assert final is None and values["plant.cylinder_mid_length1"] != BAD_MOUNT
+    assert passed_over > 0 and kept_refused > 0
+    # A redrawn sample's row counts its redraws; with one draw allowed (or without the option) the
+    # refused plant is an fmu_error row with the FMU's reason.
+    i = next(i for i in range(spec.n) if sampling.draw(spec, i)["plant.cylinder_mid_length1"] == BAD_MOUNT
+             and worker.buildable_draw(spec, i, probe)[0]["plant.forearm_with_load_inertia"] != BAD_INERTIA)
+    redrawn, _ = worker.run_row(spec, 0, i, blobs)
+    assert redrawn["status"] == "ok" and redrawn["redraws"] == worker.buildable_draw(spec, i, probe)[1] > 0
+    capped, _ = worker.run_row(dataclasses.replace(spec, max_draws=1), 0, i, blobs)
+    assert capped["status"] == "fmu_error" and "dead point of the mount" in capped["message"] and capped["redraws"] == 0
+    plain, _ = worker.run_row(dataclasses.replace(spec, redraw_unbuildable=False), 0, i, blobs)
+    assert "redraws" not in plain and plain == {k: v for k, v in capped.items() if k != "redraws"}
+    assert dataclasses.replace(spec, redraw_unbuildable=False).fingerprint() != spec.fingerprint()
+
+
 @pytest.fixture(scope="module")
 def small_study(tmp_path_factory):
     root = tmp_path_factory.mktemp("study")
@@ -214,8 +264,16 @@ def test_a_small_study_on_a_local_cluster_records_every_run(small_study):
     assert result.workers == 2 and result.ran == 12 and len(rows) == 12
     assert [r["index"] for r in rows] == [0, 1, 2, 3, 4, 5] * 2
     assert [r["controller"] for r in rows] == ["cdob_backstepping"] * 6 + ["robust_hinf"] * 6
+    # The workers' plants are the ones the plant FMU accepts, drawn as in this process.
+    probe = worker.state((packaged_fmu("EhaController").read_bytes(), packaged_fmu("EhaArmPlant").read_bytes())).plant_probe()
+    drawn = {i: worker.buildable_draw(spec, i, probe) for i in range(spec.n)}
+    for r in rows:
+        values, redraws = drawn[r["index"]]
+        assert r["redraws"] == redraws and {k: r[k] for k in values} == values
+    assert any(r["redraws"] for r in rows)
     failed = [r for r in rows if r["status"] != "ok"]
-    assert {r["index"] for r in failed} == {1, 2, 4}  # mid-study failures are rows, the study went on
+    refused = {i for i, (v, _) in drawn.items() if v["plant.forearm_with_load_inertia"] == BAD_INERTIA}
+    assert {r["index"] for r in failed} == refused >= {1, 2, 4}  # mid-study failures are rows, the study went on
     assert all(r["status"] == "fmu_error" and "forearm_inertia" in r["message"] for r in failed)
     for r in rows:
         if r["status"] == "ok":
@@ -236,7 +294,8 @@ def test_the_study_writes_parquet_csv_report_and_figures(small_study):
         assert a == {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in b.items()}
     report = (folder / "report.md").read_text()
     assert "Percentiles per controller and case" in report and "median / p95 / worst" in report
-    assert "fmu_error 6" in report and "repeat: `eha-validation study" in report and "--sample 1" in report
+    assert f"fmu_error {result.counts()['fmu_error']}" in report and "repeat: `eha-validation study" in report
+    assert "--sample 1" in report and "samples were drawn again because the plant FMU refused" in report
     for f in ("cdf_max_e.png", "tornado_max_e.png"):
         assert (folder / "figures" / f).stat().st_size > 10000
     timing = (folder / "timing.csv").read_text().splitlines()
@@ -246,6 +305,19 @@ def test_the_study_writes_parquet_csv_report_and_figures(small_study):
 def _table(path):
     """A parquet file's rows, NaN as None (so that equal tables compare equal)."""
     return [{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()} for r in pq.read_table(path).to_pylist()]
+
+
+def test_a_redrawn_run_is_repeated_alone_by_its_command(small_study, tmp_path, capsys):
+    spec, result, root = small_study
+    r = next(r for r in result.rows if r["redraws"] and r["status"] == "ok")
+    combo = r["row_id"].rsplit("#", 1)[0]
+    argv = ["study", str(root / "small.toml"), "--sample", str(r["index"]), "--combo", combo,
+            "--fmu-dir", str(packaged_fmu_dir()), "--out", str(tmp_path)]
+    assert cli.main(argv) == 0
+    out = capsys.readouterr().out
+    assert f"{r['redraws']} unbuildable draw(s) of this sample redrawn" in out
+    assert f"plant.cylinder_mid_length1 = {r['plant.cylinder_mid_length1']}" in out
+    assert f"max_e_mm = {r['max_e_mm_1']:.6g}" in out and f"max_e_mm = {r['max_e_mm_2']:.6g}" in out
 
 
 def test_a_resumed_study_equals_the_uninterrupted_one(small_study, tmp_path):

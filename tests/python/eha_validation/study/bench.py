@@ -31,9 +31,9 @@ from pathlib import Path
 
 from .. import cosim, native
 from ..fmu import ExtractedFmu, fmu_paths
-from . import load, sampling
+from . import load
 from .run import local_cluster, run_study
-from .worker import run_config
+from .worker import PlantProbe, buildable_draw, run_config
 
 RUNS_TARGET = 10_000
 
@@ -50,21 +50,26 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 
 def bare(spec, k: int, fmu_dir) -> tuple[float, float, float]:
-    """(wall, CPU, CPU) seconds per run of the bare co-simulation (fresh instances, this process)."""
+    """(wall, CPU, CPU) seconds per run of the bare co-simulation (fresh instances, this process),
+    on the plants the study runs (with ``redraw_unbuildable``, drawn before the clock starts)."""
     c, p = fmu_paths(fmu_dir)
     fmus = (ExtractedFmu.open(c), ExtractedFmu.open(p))
     combo = spec.combos[0]
     demand = spec.demand(combo)
+    probe = PlantProbe(fmus[1]) if spec.redraw_unbuildable else None
     try:
+        draws = [buildable_draw(spec, i, probe)[0] for i in range(k)]
         t0, c0 = time.perf_counter(), time.process_time()
         for i in range(k):
             try:
-                cosim.run(run_config(spec, combo, i, sampling.draw(spec, i), demand), *fmus)
+                cosim.run(run_config(spec, combo, i, draws[i], demand), *fmus)
             except Exception:  # noqa: BLE001 - a refused sample costs what it costs, as in the study
                 pass
         cpu = (time.process_time() - c0) / k
         return (time.perf_counter() - t0) / k, cpu, cpu
     finally:
+        if probe is not None:
+            probe.close()
         for f in fmus:
             f.close()
 

@@ -9,10 +9,10 @@ from pathlib import Path
 from .. import metrics, plots
 from ..cosim import run
 from ..fmu import ExtractedFmu, FmuError, fmu_paths
-from . import load, sampling
+from . import load
 from .run import run_study
 from .spec import StudyError
-from .worker import classify, run_config
+from .worker import PlantProbe, buildable_draw, classify, run_config
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -86,12 +86,15 @@ def repeat(spec, a) -> int:
         return 2
     ci = keys.index(a.combo)
     combo = spec.combos[ci]
-    values = sampling.draw(spec, a.sample)
-    cfg = run_config(spec, combo, a.sample, values, spec.demand(combo))
     c, p = fmu_paths(a.fmu_dir)
     fc, fp = ExtractedFmu.open(c), ExtractedFmu.open(p)
+    probe = PlantProbe(fp) if spec.redraw_unbuildable else None
     try:
+        values, redraws = buildable_draw(spec, a.sample, probe)
+        cfg = run_config(spec, combo, a.sample, values, spec.demand(combo))
         print(f"{a.combo} sample {a.sample}: " + ", ".join(f"{k} = {v}" for k, v in values.items()))
+        if spec.redraw_unbuildable:
+            print(f"  {redraws} unbuildable draw(s) of this sample redrawn (plant FMU refused the mount)")
         res = run(cfg, fc, fp)
         status, msg = classify(res)
         m = metrics.compute(res.t, res.rec, res.u_max, cfg.has_observer, metrics.Window(*spec.metric_window))
@@ -105,6 +108,8 @@ def repeat(spec, a) -> int:
     except FmuError as exc:
         print(f"  status fmu_error: {exc}")
     finally:
+        if probe is not None:
+            probe.close()
         fc.close()
         fp.close()
     return 0

@@ -96,6 +96,21 @@ def sensitivities(result, rows: list[dict]) -> list[tuple[str, float]]:
     return sorted(out, key=lambda t: -abs(t[1]))
 
 
+def redraw_summary(spec, rows: list[dict]) -> str:
+    """One sentence on the plants drawn again (``redraw_unbuildable``), per sample, not per run."""
+    per_sample = {r["index"]: r["redraws"] for r in rows}
+    refused = sum(per_sample.values())
+    again = sum(1 for v in per_sample.values() if v)
+    worst = max(per_sample.values(), default=0)
+    return (
+        f"Plants: `redraw_unbuildable` — {again} of {len(per_sample)} samples were drawn again because the plant "
+        f"FMU refused to build the drawn plant for its mount geometry ({refused} draws refused in all, at most "
+        f"{worst} for one sample; at most {spec.max_draws} draws per sample), so the plants are uniform over the "
+        "buildable part of the distributions; the `redraws` column gives each sample's count. Refusals for other "
+        "reasons are rows with status fmu_error."
+    )
+
+
 def reproduce_command(result, r: dict) -> str:
     src = result.spec.source
     return f"eha-validation study {shlex.quote(src)} --sample {r['index']} --combo {shlex.quote(r['row_id'].rsplit('#', 1)[0])}"
@@ -120,6 +135,8 @@ def write_report(result) -> Path:
         "Status: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v or k == "ok") + ".",
         "",
     ]
+    if spec.redraw_unbuildable:
+        lines += [redraw_summary(spec, rows), ""]
     if spec.notes:
         lines += ["Notes: " + "; ".join(spec.notes) + ".", ""]
     if result.ran:

@@ -29,7 +29,7 @@ from pathlib import Path
 from ..fmu import fmu_paths
 from . import sampling
 from .spec import StudyError, StudySpec
-from .worker import STATUSES, run_row
+from .worker import STATUSES, run_row, sample_values, state
 
 
 @dataclass
@@ -330,8 +330,10 @@ def _run_dask(spec, todo, blobs, journal, timing_path, scheduler, workers, secur
             try:
                 r, tm = fut.result()
             except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker after the retries: a row, not the end
+                # Its plant as a worker draws it (with redraws, this process asks the plant FMU).
+                values, redraws = sample_values(spec, i, state(blobs)) if spec.redraw_unbuildable else (sampling.draw(spec, i), 0)
                 r = sampling.row(
-                    spec, ci, i, sampling.draw(spec, i), "lost", f"{type(exc).__name__}: {str(exc)[:300]}", None
+                    spec, ci, i, values, "lost", f"{type(exc).__name__}: {str(exc)[:300]}", None, redraws
                 )
                 tm = {"row_id": r["row_id"], "worker": "", "reused_instances": False, "steps": 0, "loop_s": math.nan, "wall_s": math.nan, "cpu_s": math.nan, "thread_cpu_s": math.nan}
             fut.release()

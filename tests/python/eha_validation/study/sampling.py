@@ -1,7 +1,9 @@
 """Drawing a study's samples and laying out its results table.
 
 Sample i's parameter values depend only on (seed, i): ``numpy.random.default_rng([seed, i])``
-draws them in the order of the study file. A run can therefore be repeated alone from its seed and
+draws them in the order of the study file (with ``redraw_unbuildable``, a redraw after a refused
+plant comes from ``default_rng([seed, i, attempt])``, attempt 1, 2, …, and which attempt a sample
+ends on is decided by the plant FMU alone, see :func:`.worker.buildable_draw`). A run can therefore be repeated alone from its seed and
 index, a resumed study draws exactly what the uninterrupted one would, and every combination of
 controller × preset × demand × sensing × rate meets the same plants (and the same sensor noise).
 """
@@ -29,9 +31,10 @@ KEY_COLUMNS = {
 METRIC_COLUMNS = [f"{m}_{i}" for m in METRICS for i in (1, 2)]
 
 
-def draw(spec: StudySpec, index: int) -> dict[str, float | str | bool]:
-    """The varied parameters of sample `index`, by column name ("plant.bulk_modulus1", ...)."""
-    rng = np.random.default_rng([spec.seed, index])
+def draw(spec: StudySpec, index: int, attempt: int = 0) -> dict[str, float | str | bool]:
+    """The varied parameters of sample `index`, by column name ("plant.bulk_modulus1", ...);
+    `attempt` > 0: the attempt-th redraw of that sample."""
+    rng = np.random.default_rng([spec.seed, index] if attempt == 0 else [spec.seed, index, attempt])
     out: dict[str, float | str | bool] = {}
     for p in spec.parameters:
         if p.distribution == "uniform":
@@ -64,6 +67,8 @@ def columns(spec: StudySpec) -> dict[str, type]:
             cols[p.column] = bool if all(isinstance(v, bool) for v in p.values) else str
         else:
             cols[p.column] = float
+    if spec.redraw_unbuildable:
+        cols["redraws"] = int
     cols["status"] = str
     cols["message"] = str
     for c in METRIC_COLUMNS:
@@ -71,8 +76,11 @@ def columns(spec: StudySpec) -> dict[str, type]:
     return cols
 
 
-def row(spec: StudySpec, combo_index: int, index: int, values: dict, status: str, message: str, m) -> dict:
-    """One results row; `m` the two actuators' metrics or None (all NaN)."""
+def row(
+    spec: StudySpec, combo_index: int, index: int, values: dict, status: str, message: str, m, redraws: int = 0
+) -> dict:
+    """One results row; `m` the two actuators' metrics or None (all NaN); `redraws` the draws of
+    the sample refused before `values` (a column only with ``redraw_unbuildable``)."""
     c = spec.combos[combo_index]
     r: dict = {
         "row_id": row_id(spec, combo_index, index),
@@ -84,6 +92,8 @@ def row(spec: StudySpec, combo_index: int, index: int, values: dict, status: str
         "control_rate_hz": c.control_rate,
     }
     r.update(values)
+    if spec.redraw_unbuildable:
+        r["redraws"] = redraws
     r["status"] = status
     r["message"] = message
     for name in METRICS:

@@ -16,6 +16,8 @@
     load_model = "coupled"
     demands = ["case2", { csv = "my_demand.csv" }]
     sensing = ["ideal", "realistic", { name = "noisy", position_noise_rms = 5e-6 }]
+    redraw_unbuildable = true    # optional, default false: see below
+    max_draws = 100              # with redraw_unbuildable: draws tried per sample (default 100)
 
     [plant.bulk_modulus1]                    # any parameter of EhaArmPlant, by name
     distribution = "uniform"
@@ -37,6 +39,17 @@
 A sensing table names its model and overrides any of position_noise_rms (m), pressure_noise_rms
 (Pa), position_quantum (m) and velocity_measured; what it does not give is the realistic sensing's
 (1 µm, 0.05 bar, 1 µm, false).
+
+``redraw_unbuildable = true`` makes the study's plants uniform over the *buildable* part of the
+distributions, as the native ``eha-robustness`` Monte Carlo does: a sample whose drawn plant the
+plant FMU refuses to build for its mount geometry (a dead point of the mount inside the end stops,
+say, when pin radii and mid lengths are drawn independently) is drawn again from the stream
+``[seed, i, attempt]``, attempt 1, 2, … up to ``max_draws`` draws in all; the plant FMU answers,
+at initialisation, which draws it refuses (see :mod:`.worker`). The results table then has a
+``redraws`` column (draws refused before the sample's plant), the same in every combination, and
+the report counts them. Refusals for other reasons stay rows with status ``fmu_error``; so does a
+sample whose ``max_draws`` draws were all refused. Off by default: an arbitrary study reports every
+refused plant as a row.
 
 Every run of the study is one sample i under one combination of controller × preset × demand ×
 sensing × control rate, so the controllers meet the same plants. Checks (each a
@@ -116,6 +129,9 @@ class StudySpec:
     load_model: str
     combos: tuple[Combo, ...]
     parameters: tuple[Parameter, ...]
+    #: Redraw a sample whose plant the plant FMU refuses for its mount geometry (see the module doc).
+    redraw_unbuildable: bool = False
+    max_draws: int = 100  #: with redraw_unbuildable: draws tried per sample, the first included
     source: str = ""  #: the study file (for messages and the reproduce command)
     notes: tuple[str, ...] = field(default_factory=tuple)  #: what the checks substituted
 
@@ -133,6 +149,8 @@ class StudySpec:
             },
             sort_keys=True,
         )
+        if self.redraw_unbuildable:  # (studies without the option keep their earlier fingerprints)
+            blob += json.dumps({"redraw_unbuildable": True, "max_draws": self.max_draws})
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
     def demand(self, combo: Combo) -> Demand:
@@ -155,6 +173,8 @@ _STUDY_KEYS = {
     "load_model": str,
     "demands": list,
     "sensing": list,
+    "redraw_unbuildable": bool,
+    "max_draws": int,
 }
 _REQUIRED = ("name", "n", "controllers")
 _SENSING_KEYS = {"name", "position_noise_rms", "pressure_noise_rms", "position_quantum", "velocity_measured"}
@@ -205,7 +225,7 @@ def parse(raw: dict, controller_md, plant_md, source: str = "<study>", base_dir:
         if k not in _STUDY_KEYS:
             raise err(f"study.{k}", f"unknown key; known: {', '.join(_STUDY_KEYS)}")
         t = _STUDY_KEYS[k]
-        ok = isinstance(v, t) and not isinstance(v, bool)
+        ok = isinstance(v, bool) if t is bool else isinstance(v, t) and not isinstance(v, bool)
         if not ok:
             names = t.__name__ if isinstance(t, type) else " or ".join(x.__name__ for x in t)
             raise err(f"study.{k}", f"expected {names}, got {type(v).__name__} {v!r}")
@@ -230,6 +250,11 @@ def parse(raw: dict, controller_md, plant_md, source: str = "<study>", base_dir:
     timeout = st.get("timeout")
     if timeout is not None and not timeout > 0:
         raise err("study.timeout", f"must be > 0 s, got {timeout}")
+    max_draws = st.get("max_draws", 100)
+    if max_draws < 1:
+        raise err("study.max_draws", f"must be ≥ 1, got {max_draws}")
+    if "max_draws" in st and not st.get("redraw_unbuildable", False):
+        raise err("study.max_draws", "applies only with redraw_unbuildable = true")
     rates = st.get("control_rates", [10000])
     for r in rates:
         if not _is_number(r) or r <= 0:
@@ -342,6 +367,8 @@ def parse(raw: dict, controller_md, plant_md, source: str = "<study>", base_dir:
         load_model=load_model,
         combos=combos,
         parameters=tuple(parameters),
+        redraw_unbuildable=st.get("redraw_unbuildable", False),
+        max_draws=max_draws,
         source=source,
         notes=tuple(notes),
     )

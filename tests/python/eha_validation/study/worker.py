@@ -7,6 +7,14 @@ equals a fresh one: a short run on fresh instances, then a different run and the
 the reused pair, compared bit for bit. If they differ, the worker runs every sample on fresh
 instances and says so in its timing rows.
 
+With the study's ``redraw_unbuildable``, the worker first asks the plant FMU whether the sample's
+drawn plant can be built: a probe instance of the plant is initialised with the drawn plant
+parameters (reset, setupExperiment, the parameters, exitInitializationMode: about a millisecond,
+no step), and a draw it refuses for its mount geometry is drawn again (:func:`buildable_draw`).
+The geometry rule itself is the plant's (``CylinderMount::validate_range`` in
+``src/arm_model/geometry.rs``); this module only reads the reason from the FMU's message
+(:data:`GEOMETRY_REFUSAL`).
+
 A run never raises: it returns its row, with a status — ``ok``, ``fmu_error`` (an FMI call failed),
 ``nan`` (a non-finite signal, or the FMU refused one), ``end_stop`` (a cylinder reached its end
 stop: the run finished but the controller lost the demand), ``timeout`` (the wall-clock limit) — and
@@ -18,6 +26,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import re
 import socket
 import tempfile
 import time
@@ -28,7 +37,7 @@ import numpy as np
 
 from .. import cosim, metrics
 from ..demands import Demand, SineCase
-from ..fmu import ExtractedFmu, FmuError, status_name
+from ..fmu import ExtractedFmu, FmuError, Slave, status_name
 from . import sampling
 from .spec import Combo, StudySpec
 
@@ -43,6 +52,7 @@ class WorkerState:
     reset_check: str
     pair: cosim.LoopPair | None = None
     demands: dict[str, Demand] | None = None
+    probe: PlantProbe | None = None
 
     def loop_pair(self) -> cosim.LoopPair:
         if self.pair is None:
@@ -53,6 +63,89 @@ class WorkerState:
         if self.pair is not None:
             self.pair.close()
             self.pair = None
+
+    def plant_probe(self) -> PlantProbe:
+        if self.probe is None:
+            self.probe = PlantProbe(self.fmus[1])
+        return self.probe
+
+    def close(self) -> None:
+        self.drop_pair()
+        if self.probe is not None:
+            self.probe.close()
+            self.probe = None
+        for f in self.fmus:
+            f.close()
+
+
+#: The words of the plant FMU's refusals of a mount geometry (``CylinderMount::validate`` and
+#: ``validate_range``, src/arm_model/geometry.rs: "... reaches a dead point of the mount ...",
+#: "... too close to a dead point", "... strictly between the dead points ...", "mount geometry
+#: needs ..."); tests/python/test_study.py checks them against the FMU.
+GEOMETRY_REFUSAL = re.compile(r"dead point|mount geometry")
+
+
+class PlantProbe:
+    """A plant instance that only answers whether a parameter set can be built: initialised,
+    never stepped, reset before every question."""
+
+    def __init__(self, plant_fmu: ExtractedFmu):
+        self.fmu = plant_fmu
+        self.slave: Slave | None = None
+        self.used = False
+
+    def refusal(self, parameters: dict) -> str | None:
+        """None if the plant FMU initialises with `parameters`, else its message."""
+        if self.slave is None:
+            self.slave = Slave(self.fmu, "buildability-probe")
+            self.slave.instantiate()
+            self.used = False
+        sl = self.slave
+        if self.used:
+            try:
+                sl.reset()  # legal after a refused initialisation (fmi2Error) too
+            except FmuError:
+                self.close()  # an FMU that disagrees gets a fresh probe instance
+                return self.refusal(parameters)
+        self.used = True
+        try:
+            sl.start(0.0, 1.0)
+            sl.set_parameters(parameters)
+            sl.exit_initialization()
+        except FmuError as exc:
+            return str(exc)
+        finally:
+            sl.terminate()
+        return None
+
+    def close(self) -> None:
+        if self.slave is not None:
+            self.slave.unload()
+            self.slave = None
+
+
+def plant_draw_parameters(spec: StudySpec, values: dict) -> dict:
+    """The plant parameters a draw sets (with the study's load model unless drawn)."""
+    plant = {"load_model": spec.load_model}
+    plant.update({k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("plant.")})
+    return plant
+
+
+def buildable_draw(spec: StudySpec, index: int, probe: PlantProbe | None) -> tuple[dict, int]:
+    """(values, redraws): sample `index`'s parameters and how many of its draws the plant FMU
+    refused for their mount geometry first. Without ``redraw_unbuildable`` (or a probe): the
+    first draw, 0. A draw refused for another reason is kept (its run is an ``fmu_error`` row);
+    after ``max_draws`` refused draws the last one is kept (the same)."""
+    values = sampling.draw(spec, index)
+    if not spec.redraw_unbuildable or probe is None:
+        return values, 0
+    for attempt in range(spec.max_draws):
+        if attempt:
+            values = sampling.draw(spec, index, attempt)
+        refusal = probe.refusal(plant_draw_parameters(spec, values))
+        if refusal is None or not GEOMETRY_REFUSAL.search(refusal):
+            return values, attempt
+    return values, spec.max_draws - 1
 
 
 _STATE: WorkerState | None = None
@@ -69,9 +162,7 @@ def state(blobs: tuple[bytes, bytes]) -> WorkerState:
     if _STATE is not None and _STATE.digest == digest:
         return _STATE
     if _STATE is not None:
-        _STATE.drop_pair()
-        for f in _STATE.fmus:
-            f.close()
+        _STATE.close()
     folder = Path(tempfile.mkdtemp(prefix="eha-study-"))
     paths = []
     for name, blob in zip(("EhaController.fmu", "EhaArmPlant.fmu"), blobs, strict=True):
@@ -110,9 +201,9 @@ def worker_name() -> str:
 
 
 def run_config(spec: StudySpec, combo: Combo, index: int, values: dict, demand: Demand) -> cosim.RunConfig:
-    plant = {k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("plant.")}
+    plant = plant_draw_parameters(spec, values)
     ctrl = {k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("controller.")}
-    load_model = plant.pop("load_model", spec.load_model)
+    load_model = plant.pop("load_model")
     return cosim.RunConfig(
         controller=combo.controller,
         demand=demand,
@@ -128,12 +219,17 @@ def run_config(spec: StudySpec, combo: Combo, index: int, values: dict, demand: 
     )
 
 
+def sample_values(spec: StudySpec, index: int, st: WorkerState) -> tuple[dict, int]:
+    """:func:`buildable_draw` with this worker's probe (made only for a study that redraws)."""
+    return buildable_draw(spec, index, st.plant_probe() if spec.redraw_unbuildable else None)
+
+
 def run_row(spec: StudySpec, combo_index: int, index: int, blobs: tuple[bytes, bytes]) -> tuple[dict, dict]:
     """Run sample `index` under combination `combo_index`: (results row, timing row)."""
     t0, cpu0, thread0 = time.perf_counter(), time.process_time(), time.thread_time()
     st = state(blobs)
     combo = spec.combos[combo_index]
-    values = sampling.draw(spec, index)
+    values, redraws = sample_values(spec, index, st)
     if combo.demand not in st.demands:
         st.demands[combo.demand] = spec.demand(combo)
     cfg = run_config(spec, combo, index, values, st.demands[combo.demand])
@@ -154,7 +250,7 @@ def run_row(spec: StudySpec, combo_index: int, index: int, blobs: tuple[bytes, b
         text = str(exc)
         nonfinite = exc.status == 2 or "non-finite" in text.lower() or "nan" in text.lower()
         status, message = ("nan" if nonfinite else "fmu_error"), _one_line(text, exc.status)
-    row = sampling.row(spec, combo_index, index, values, status, message, m)
+    row = sampling.row(spec, combo_index, index, values, status, message, m, redraws)
     timing = {
         "row_id": row["row_id"],
         "worker": worker_name(),
