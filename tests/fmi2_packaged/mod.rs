@@ -4,6 +4,9 @@
 //! need `zip` and `libc`).
 #![allow(dead_code)]
 
+#[path = "../support/packaged_fmus.rs"]
+mod packaged_fmus;
+
 use eha::fmi2::types::*;
 use eha::fmi2::Model;
 use std::ffi::{c_char, c_void, CStr};
@@ -18,17 +21,8 @@ use std::ffi::{c_char, c_void, CStr};
 pub fn packaged_library<M: Model>(dir: &std::path::Path) -> std::path::PathBuf {
     use std::io::Read;
     let id = M::info().model_identifier;
-    let fmus = std::env::var_os("EHA_FMU_DIR")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fmu"));
-    let path = fmus.join(format!("{id}.fmu"));
-    let file = std::fs::File::open(&path).unwrap_or_else(|e| {
-        panic!(
-            "{}: {e}: package the FMUs first with `cargo run --release -p eha-packager` \
-             (or point EHA_FMU_DIR at the folder that holds them)",
-            path.display()
-        )
-    });
+    let path = packaged_fmus::fmu_path(id);
+    let file = std::fs::File::open(&path).unwrap();
     let mut zip = zip::ZipArchive::new(file).expect("an FMU is a zip archive");
     let mut md = String::new();
     zip.by_name("modelDescription.xml")

@@ -10,24 +10,12 @@ mod elf;
 #[path = "../src/pe.rs"]
 mod pe;
 
+#[path = "../../../tests/support/packaged_fmus.rs"]
+mod packaged_fmus;
+use packaged_fmus::fmu_path;
 use std::io::Read;
-use std::path::PathBuf;
 
 const MODEL_IDENTIFIERS: [&str; 3] = ["EhaController", "EhaArmPlant", "EhaDemand"];
-
-fn fmu_path(model_identifier: &str) -> PathBuf {
-    let dir = std::env::var_os("EHA_FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"));
-    let path = dir.join(format!("{model_identifier}.fmu"));
-    assert!(
-        path.is_file(),
-        "{} not found: package the FMUs first with `cargo run --release -p eha-packager` \
-         (or point EHA_FMU_DIR at the folder that holds them)",
-        path.display()
-    );
-    path
-}
 
 /// One file of a packaged FMU.
 fn fmu_entry(model_identifier: &str, name: &str) -> Vec<u8> {

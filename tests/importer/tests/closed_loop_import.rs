@@ -21,7 +21,9 @@
 //! The FMUs come from `$EHA_FMU_DIR`, else `<workspace>/target/fmu`; build them with
 //! `cargo run --release -p eha-packager` (build/test.sh does so before `cargo test`).
 
-use std::path::PathBuf;
+#[path = "../../support/packaged_fmus.rs"]
+mod packaged_fmus;
+use packaged_fmus::fmu_path;
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
@@ -47,20 +49,6 @@ const DEMANDS: [&str; 6] = [
     "y1_ref_der2",
     "y2_ref_der2",
 ];
-
-fn fmu_path(model_identifier: &str) -> PathBuf {
-    let dir = std::env::var_os("EHA_FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu"));
-    let path = dir.join(format!("{model_identifier}.fmu"));
-    assert!(
-        path.is_file(),
-        "{} not found: package the FMUs first with `cargo run --release -p eha-packager` \
-         (or point EHA_FMU_DIR at the folder that holds them)",
-        path.display()
-    );
-    path
-}
 
 struct Fmu {
     // Field order matters: the instance must be freed before its import (the unpacked folder).
