@@ -143,7 +143,10 @@ static void parse_vrs(const char *list, fmi2ValueReference *vr, size_t n, const 
     }
 }
 
-/* Controller inputs: y1 v1 pL1 xv1 y2 v2 pL2 xv2, then the demand (DEMAND order). */
+/* Controller inputs: the measurements in the order of eha_validation.cosim.MEASURED
+ * (y1 y2 v1 v2 pL1 pL2 xv1 xv2; the test passes their value references in that order), then the
+ * demand (eha_validation.cosim.DEMAND). */
+enum { Y1 = 0, Y2 = 1 };
 enum { N_MEASURED = 8, N_DEMAND = 6, N_CTL_IN = N_MEASURED + N_DEMAND };
 /* Controller outputs: u1 u2 e1 e2. Plant inputs: the demand, then u1 u2. */
 enum { N_CTL_OUT = 4, N_PLANT_IN = N_DEMAND + 2 };
@@ -194,7 +197,7 @@ int main(int argc, char **argv) {
         check(plant.get_real(plant.c, plant_out, N_MEASURED, cin), &plant, "fmi2GetReal");
         demand_case1(t, cin + N_MEASURED);
         if (k == n) {
-            printf("%.17g,%.17g,%.17g,,,,\n", t, cin[0], cin[4]);
+            printf("%.17g,%.17g,%.17g,,,,\n", t, cin[Y1], cin[Y2]);
             break;
         }
         check(ctl.set_real(ctl.c, ctl_in, N_CTL_IN, cin), &ctl, "fmi2SetReal");
@@ -205,7 +208,7 @@ int main(int argc, char **argv) {
         pin[N_DEMAND + 1] = cout[1];
         check(plant.set_real(plant.c, plant_in, N_PLANT_IN, pin), &plant, "fmi2SetReal");
         check(plant.do_step(plant.c, t, h, 1), &plant, "fmi2DoStep");
-        printf("%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", t, cin[0], cin[4], cout[0], cout[1],
+        printf("%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", t, cin[Y1], cin[Y2], cout[0], cout[1],
                cout[2], cout[3]);
     }
     for (int i = 0; i < 2; i++) {

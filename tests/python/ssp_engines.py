@@ -23,12 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
+from eha_validation.cosim import DEMAND, MEASURED
+
 ROOT = Path(__file__).resolve().parents[2]
 SSP = ROOT / "target" / "ssp" / "EhaArmClosedLoop.ssp"
 #: Columns of a run: one row per communication point t_k (plant at t_k, u(t_k) computed there).
 COLUMNS = ("t", "y1", "y2", "u1", "u2", "e1", "e2")
-MEASURED = ["y1", "v1", "pL1", "xv1", "y2", "v2", "pL2", "xv2"]
-DEMAND = ["y1_ref", "y2_ref", "y1_ref_der", "y2_ref_der", "y1_ref_der2", "y2_ref_der2"]
 NS_PER_S = 1_000_000_000
 
 
@@ -91,7 +91,7 @@ def fmpy_loop(fmu_dir: Path, stop_time: float, step: float, jacobi: bool) -> np.
         t = k * step
         y = pl.getReal([pv[m] for m in MEASURED])
         d = dem.getReal([dv[m] for m in DEMAND])
-        rows[k, :3] = (t, y[0], y[4])
+        rows[k, :3] = (t, y[MEASURED.index("y1")], y[MEASURED.index("y2")])
         if k == n:
             break
         ctl.setReal([cv[m] for m in MEASURED + DEMAND], y + d)

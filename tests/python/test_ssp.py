@@ -26,6 +26,7 @@ from fmpy.fmi2 import FMU2Slave
 from lxml import etree
 
 from conftest import REPO_ROOT, packaged_fmu
+from eha_validation.cosim import DEMAND
 
 SSP = REPO_ROOT / "target" / "ssp" / "EhaArmClosedLoop.ssp"
 XSD_DIR = Path(pyssp_standard.__file__).parent / "resources"
@@ -130,7 +131,7 @@ def _demand_run(unzip: Path, source: int, times: list[float]) -> list[list[float
     fmu.enterInitializationMode()
     fmu.setInteger([vr["source"]], [source])
     fmu.exitInitializationMode()
-    names = ["y1_ref", "y2_ref", "y1_ref_der", "y2_ref_der", "y1_ref_der2", "y2_ref_der2"]
+    names = DEMAND
     rows, t = [], 0.0
     for target in times:
         if target > t:

@@ -29,6 +29,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO_ROOT, packaged_fmu
+from eha_validation.cosim import DEMAND, MEASURED
 from test_fmus import FMI2_CS_FUNCTIONS
 
 HOST_SOURCE = REPO_ROOT / "tests" / "host" / "eha_closed_loop_host.c"
@@ -36,8 +37,6 @@ STOP_TIME, STEP = 1.0, 1e-4
 #: Agreement required between the linux64 and the win64 run, relative to each signal's range.
 RELATIVE_TOLERANCE = 1e-9
 
-MEASURED = ["y1", "v1", "pL1", "xv1", "y2", "v2", "pL2", "xv2"]
-DEMAND = ["y1_ref", "y2_ref", "y1_ref_der", "y2_ref_der", "y1_ref_der2", "y2_ref_der2"]
 CONTROLLER_OUT = ["u1", "u2", "e1", "e2"]
 PLANT_IN = DEMAND + ["u1", "u2"]
 INSTALL = "source build/env.sh && ensure_packaging_tools . && ensure_wine"
