@@ -24,6 +24,8 @@
 #[path = "../../support/packaged_fmus.rs"]
 mod packaged_fmus;
 use packaged_fmus::fmu_path;
+#[path = "../../support/closed_loop_signals.rs"]
+mod closed_loop_signals;
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
@@ -37,18 +39,6 @@ const H: f64 = 1e-4;
 const STEPS: usize = 15_000;
 /// The default (bench) preset ramps the demand in over its first second.
 const RAMP_STEPS: usize = 10_000;
-
-/// Plant outputs that are the controller's measurement inputs, in the same names on both sides.
-const MEASUREMENTS: [&str; 8] = ["y1", "v1", "pL1", "xv1", "y2", "v2", "pL2", "xv2"];
-/// Demand inputs of both FMUs.
-const DEMANDS: [&str; 6] = [
-    "y1_ref",
-    "y2_ref",
-    "y1_ref_der",
-    "y2_ref_der",
-    "y1_ref_der2",
-    "y2_ref_der2",
-];
 
 struct Fmu {
     // Field order matters: the instance must be freed before its import (the unpacked folder).
@@ -142,10 +132,16 @@ fn native_closed_loop() -> Vec<Sample> {
 fn fmu_closed_loop() -> Vec<Sample> {
     let mut ctl = Fmu::open("EhaController");
     let mut plant = Fmu::open("EhaArmPlant");
-    let meas_p = plant.vrs(&MEASUREMENTS);
-    let meas_c = ctl.vrs(&MEASUREMENTS);
-    let ref_c = ctl.vrs(&DEMANDS);
-    let ref_p = plant.vrs(&DEMANDS);
+    let (measurements, demand) = (
+        closed_loop_signals::measurements(),
+        closed_loop_signals::demand(),
+    );
+    let meas_p = plant.vrs(&measurements);
+    let index_of = |name: &str| measurements.iter().position(|m| *m == name).unwrap();
+    let (y1_at, y2_at) = (index_of("y1"), index_of("y2"));
+    let meas_c = ctl.vrs(&measurements);
+    let ref_c = ctl.vrs(&demand);
+    let ref_p = plant.vrs(&demand);
     let out_c = ctl.vrs(&["u1", "u2", "e1", "e2", "d1_hat", "d2_hat"]);
     let u_p = plant.vrs(&["u1", "u2"]);
 
@@ -184,7 +180,7 @@ fn fmu_closed_loop() -> Vec<Sample> {
             .do_step(t, H, true)
             .expect("plant fmi2DoStep");
         trace.push(Sample {
-            y: [y[0], y[4]],
+            y: [y[y1_at], y[y2_at]],
             u: [c_out[0], c_out[1]],
             e: [c_out[2], c_out[3]],
             d_hat: [c_out[4], c_out[5]],
