@@ -14,6 +14,16 @@
 //! end, the others nominal; a *Monte Carlo* plant draws every entry independently and uniformly
 //! over its range from a fixed seed.
 //!
+//! # Feasibility
+//!
+//! Whether a plant *can* follow a demand at all is a property of the plant, not of a
+//! controller: [`feasibility`] runs the true (perturbed) plant's equations backwards
+//! ([`crate::plant::inverse`]) and gives the valve voltage it needs to follow the demand
+//! exactly, its peak and the share of the metrics window above the 10 V limit. A plant whose
+//! required voltage exceeds the limit cannot be tracked by any controller; one within
+//! [`FEASIBLE_MARGIN_V`] leaves a controller a margin for its own corrections (noise, model
+//! error). The report gives the targets over all plants and over the feasible ones.
+//!
 //! # Verdicts
 //!
 //! A run is *stable* if it completes (the plant accepts every step) and max|e| over the metrics
@@ -22,6 +32,7 @@
 //! whole run, start-up included.
 
 use crate::control::{ControllerConfig, ControllerKind, Preset};
+use crate::plant::inverse::{Feasibility, InversePlant};
 use crate::plant::{LoadModel, PlantConfig};
 use crate::rng::NormalRng;
 use crate::sim::{self, ClosedLoopConfig, RunResult, SensorNoise, SimError};
@@ -144,6 +155,38 @@ pub mod targets {
 /// max|e| (mm) above which a run counts as unstable (see the module docs).
 pub const STABLE_LIMIT_MM: f64 = 2.0;
 
+/// Peak required voltage (V) up to which a plant counts as feasible *with margin* (see the
+/// module docs): 0.5 V of the 10 V left for the controller's own corrections.
+pub const FEASIBLE_MARGIN_V: f64 = 9.5;
+
+/// Grid step (s) of the feasibility sweep: the 10 kHz sampling period.
+pub const FEASIBILITY_STEP: f64 = 1e-4;
+
+/// What the plant perturbed by `p` needs to follow `case` exactly over [`metrics_start`,
+/// `end`] (s): the inverse dynamics of [`crate::plant::inverse`] on the coupled plant the study
+/// runs ([`config`]). Err if the perturbed plant is not a valid one.
+pub fn feasibility(
+    case: DemandCase,
+    p: &Perturbation,
+    metrics_start: f64,
+    end: f64,
+) -> Result<Feasibility, String> {
+    let plant = perturbed(
+        &PlantConfig {
+            load_model: LoadModel::Coupled,
+            ..PlantConfig::default()
+        },
+        p,
+    )?;
+    let demand = sim::DemandSource::Case(case);
+    Ok(InversePlant::new(&plant)?.feasibility(
+        |t| demand.at(t),
+        metrics_start,
+        end,
+        FEASIBILITY_STEP,
+    ))
+}
+
 /// A perturbed plant: one value (factor or offset) per [`ENVELOPE`] entry.
 pub type Perturbation = [f64; 21];
 
@@ -255,6 +298,8 @@ pub struct Run {
     pub perturbation: Perturbation,
     /// The result.
     pub result: Result<RunResult, SimError>,
+    /// What the true plant needs to follow the demand ([`feasibility`]), if the plant is valid.
+    pub feasibility: Option<Feasibility>,
     /// Wall time of the run (s).
     pub seconds: f64,
 }
@@ -286,6 +331,17 @@ impl Run {
     /// See the module docs.
     pub fn stable(&self) -> bool {
         self.max_error_mm() < STABLE_LIMIT_MM
+    }
+
+    /// The peak voltage (V) the true plant needs to follow the demand, both actuators;
+    /// infinity if unknown.
+    pub fn required_voltage(&self) -> f64 {
+        self.feasibility.map_or(f64::INFINITY, |f| f.peak())
+    }
+
+    /// Whether the true plant can follow the demand within `limit` (V) of required voltage.
+    pub fn feasible(&self, limit: f64) -> bool {
+        self.required_voltage() <= limit
     }
 
     /// Any end-stop contact over the whole run (a failed run counts).
@@ -339,24 +395,65 @@ pub struct Job {
 }
 
 /// Runs `jobs` of `duration` (s) each over `threads` worker threads; results in job order.
+/// Each distinct (case, plant) also gets its [`feasibility`] over the metrics window, once.
 pub fn run_jobs(jobs: &[Job], duration: f64, threads: usize) -> Vec<Run> {
+    run_jobs_recorded(jobs, duration, threads, 0)
+}
+
+/// [`run_jobs`], recording each run's time series every `record_every` samples (0: none).
+pub fn run_jobs_recorded(
+    jobs: &[Job],
+    duration: f64,
+    threads: usize,
+    record_every: usize,
+) -> Vec<Run> {
     let cfgs: Vec<Result<ClosedLoopConfig, String>> = jobs
         .iter()
-        .map(|j| config(j.kind, j.case, j.rate_hz, &j.perturbation, j.seed, duration))
+        .map(|j| {
+            config(j.kind, j.case, j.rate_hz, &j.perturbation, j.seed, duration).map(|mut c| {
+                c.record_every = record_every;
+                c
+            })
+        })
         .collect();
+    let mut plants: Vec<(DemandCase, Perturbation)> = Vec::new();
+    let plant_of: Vec<usize> = jobs
+        .iter()
+        .map(|j| {
+            let key = (j.case, j.perturbation);
+            plants.iter().position(|k| *k == key).unwrap_or_else(|| {
+                plants.push(key);
+                plants.len() - 1
+            })
+        })
+        .collect();
+    let metrics_start = ClosedLoopConfig::new(
+        DemandCase::Case1,
+        LoadModel::Coupled,
+        ControllerConfig::default(),
+    )
+    .metrics_start;
+    let feasible: Vec<Option<Feasibility>> = sim::run_parallel(plants.len(), threads, |k| {
+        feasibility(plants[k].0, &plants[k].1, metrics_start, duration).ok()
+    })
+    .into_iter()
+    .map(|(f, _)| f)
+    .collect();
     sim::run_parallel(cfgs.len(), threads, |k| match &cfgs[k] {
         Ok(c) => sim::run(c),
         Err(e) => Err(SimError::Config(e.clone())),
     })
     .into_iter()
     .zip(jobs)
-    .map(|((result, seconds), j)| Run {
+    .zip(plant_of)
+    .map(|(((result, seconds), j), plant)| Run {
         kind: j.kind,
         case: j.case,
         rate_hz: j.rate_hz,
         label: j.label.clone(),
         perturbation: j.perturbation,
         result,
+        feasibility: feasible[plant],
         seconds,
     })
     .collect()
@@ -383,7 +480,24 @@ fn status(r: &Run) -> String {
 
 const METRIC_COLUMNS: &str =
     "max_e1_mm,max_e2_mm,rms_e1_mm,rms_e2_mm,max_u1_V,max_u2_V,sat1_pct,sat2_pct,\
-max_abs_y1_mm,max_abs_y2_mm,stop_samples,rms_obs1_m_s2,rms_obs2_m_s2,stable,end_stop,status";
+max_abs_y1_mm,max_abs_y2_mm,stop_samples,rms_obs1_m_s2,rms_obs2_m_s2,stable,end_stop,status,\
+u_req1_V,u_req2_V,u_req_over1_pct,u_req_over2_pct,feasible,feasible_with_margin";
+
+/// The feasibility columns of a run: required peak voltages, shares above the limit, verdicts.
+fn feasibility_cells(r: &Run) -> String {
+    match &r.feasibility {
+        Some(f) => format!(
+            "{:.4},{:.4},{:.3},{:.3},{},{}",
+            f.peak_voltage[0],
+            f.peak_voltage[1],
+            f.over_limit_pct[0],
+            f.over_limit_pct[1],
+            r.feasible(crate::params::table1::U_MAX),
+            r.feasible(FEASIBLE_MARGIN_V)
+        ),
+        None => ",,,,false,false".into(),
+    }
+}
 
 fn metric_cells(r: &Run) -> String {
     match &r.result {
@@ -444,6 +558,8 @@ pub fn to_csv(runs: &[Run]) -> String {
             let _ = write!(s, "{x},");
         }
         s.push_str(&metric_cells(r));
+        s.push(',');
+        s.push_str(&feasibility_cells(r));
         s.push('\n');
     }
     s

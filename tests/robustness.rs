@@ -144,3 +144,54 @@ fn envelope_corners_hold_the_targets() {
         );
     }
 }
+
+/// Feasibility from the true plant's inverse dynamics (`eha::plant::inverse`): the nominal plant
+/// can follow both demands with the 0.5 V margin of `FEASIBLE_MARGIN_V` (measured: 8.60 V peak
+/// on the shoulder in case 2), 20 % less rated flow cannot follow case 2 at all (10.75 V needed),
+/// and the required voltage is what a controller with exact sensing really applies: CDOB with the
+/// measured velocity and no sensor noise on the nominal plant peaks within 2 % of it.
+#[test]
+fn feasibility_is_the_true_plants_inverse() {
+    // The inverse dynamics are cheap (~10 ms for 9 s): over the whole metrics window, whose
+    // worst posture (demands of 0.8 Hz and 1 Hz, in phase every 5 s) a short one misses.
+    const FULL: f64 = 10.0;
+    let margin = rb::FEASIBLE_MARGIN_V;
+    let limit = eha::params::table1::U_MAX;
+    for case in [DemandCase::Case1, DemandCase::Case2] {
+        let f = rb::feasibility(case, &rb::nominal(), 1.0, FULL).unwrap();
+        eprintln!("nominal {}: {f:?}", case.name());
+        assert!(f.within(margin), "{f:?}");
+        assert_eq!(f.over_limit_pct, eha::types::Vec2::zeros());
+    }
+    let low_flow = rb::corner("rated_flow", false);
+    let f = rb::feasibility(DemandCase::Case2, &low_flow, 1.0, FULL).unwrap();
+    eprintln!("rated_flow x0.8, case2: {f:?}");
+    assert!(!f.within(limit) && f.over_limit_pct[0] > 0.0, "{f:?}");
+    // The closed loop with exact sensing applies what the inverse says.
+    let mut cfg = rb::config(
+        ControllerKind::CdobBackstepping,
+        DemandCase::Case2,
+        10_000.0,
+        &rb::nominal(),
+        1,
+        SHORT,
+    )
+    .unwrap();
+    cfg.noise = None;
+    cfg.controller.velocity_source = VelocitySource::Measured;
+    let r = sim::run(&cfg).unwrap();
+    let f = rb::feasibility(DemandCase::Case2, &rb::nominal(), 1.0, SHORT).unwrap();
+    for i in 0..2 {
+        let applied = r.metrics[i].max_voltage;
+        let required = f.peak_voltage[i];
+        eprintln!(
+            "actuator {}: applied {applied:.3} V, required {required:.3} V",
+            i + 1
+        );
+        assert!(
+            (applied - required).abs() < 0.02 * required,
+            "actuator {}: applied {applied} V, required {required} V",
+            i + 1
+        );
+    }
+}

@@ -5,8 +5,14 @@
 //!
 //! ```text
 //! eha-robustness [--samples N] [--seed S] [--rates 10000,1000] [--threads N] [--out DIR]
-//!                [--duration S] [--mc-cases 2]
+//!                [--duration S] [--mc-cases 2] [--cases 1,2] [--controllers cdob,hdob,flatness]
+//!                [--only LABEL,...] [--trace DIR]
 //! ```
+//!
+//! For iterating on a subset: `--controllers` (cdob, hdob, flatness), `--cases` (the nominal
+//! and corner runs' cases), `--only` (run labels: `nominal`, a corner such as `rated_flow_low`,
+//! `mcK`), `--samples 0` (no Monte Carlo). `--trace DIR` also writes every run's time series
+//! (1 ms resolution) to `DIR/<controller>_<case>_<rate>_<label>.csv`.
 //!
 //! Runs the nominal plant and every single-group corner (cases 1 and 2, every rate), then `N`
 //! (default 200) plants drawn uniformly over the whole envelope (`--mc-cases`, default case 2,
@@ -31,10 +37,15 @@ struct Args {
     out: PathBuf,
     duration: f64,
     mc_cases: Vec<DemandCase>,
+    corner_cases: Vec<DemandCase>,
+    kinds: Vec<ControllerKind>,
+    only: Option<Vec<String>>,
+    trace: Option<PathBuf>,
 }
 
 const USAGE: &str = "usage: eha-robustness [--samples N] [--seed S] [--rates 10000,1000] \
-[--threads N] [--out DIR] [--duration S] [--mc-cases 2]";
+[--threads N] [--out DIR] [--duration S] [--mc-cases 2] [--cases 1,2] \
+[--controllers cdob,hdob,flatness] [--only LABEL,...] [--trace DIR]";
 
 fn cases(s: &str) -> Result<Vec<DemandCase>, String> {
     s.split(',')
@@ -55,6 +66,10 @@ fn parse() -> Result<Args, String> {
         out: PathBuf::from("target/robustness"),
         duration: 10.0,
         mc_cases: vec![DemandCase::Case2],
+        corner_cases: vec![DemandCase::Case1, DemandCase::Case2],
+        kinds: KINDS.to_vec(),
+        only: None,
+        trace: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -95,6 +110,29 @@ fn parse() -> Result<Args, String> {
                 }
             }
             "--mc-cases" => a.mc_cases = cases(&value("--mc-cases")?)?,
+            "--cases" => a.corner_cases = cases(&value("--cases")?)?,
+            "--controllers" => {
+                a.kinds = value("--controllers")?
+                    .split(',')
+                    .map(|k| match k.trim() {
+                        "cdob" => Ok(ControllerKind::CdobBackstepping),
+                        "hdob" => Ok(ControllerKind::HdobBackstepping),
+                        "flatness" => Ok(ControllerKind::FlatnessPidob),
+                        other => Err(format!(
+                            "unknown controller {other:?} (cdob, hdob, flatness)"
+                        )),
+                    })
+                    .collect::<Result<_, _>>()?
+            }
+            "--only" => {
+                a.only = Some(
+                    value("--only")?
+                        .split(',')
+                        .map(|l| l.trim().to_string())
+                        .collect(),
+                )
+            }
+            "--trace" => a.trace = Some(PathBuf::from(value("--trace")?)),
             "-h" | "--help" => {
                 println!("{USAGE}");
                 std::process::exit(0);
@@ -104,6 +142,9 @@ fn parse() -> Result<Args, String> {
     }
     Ok(a)
 }
+
+/// The valve's voltage limit (V), Table 1.
+const U_LIMIT: f64 = eha::params::table1::U_MAX;
 
 const KINDS: [ControllerKind; 3] = [
     ControllerKind::CdobBackstepping,
@@ -163,6 +204,13 @@ impl Report {
 fn nominal_section(rep: &mut Report, runs: &[&Run]) {
     let mut rows = Vec::new();
     for r in runs {
+        let req = r.feasibility.map_or("—".into(), |fz| {
+            format!(
+                "{} / {}",
+                f(fz.peak_voltage[0], 2),
+                f(fz.peak_voltage[1], 2)
+            )
+        });
         let (e, u, sat, y, obs) = match &r.result {
             Ok(res) => {
                 let [a, b] = &res.metrics;
@@ -223,6 +271,7 @@ fn nominal_section(rep: &mut Report, runs: &[&Run]) {
             format!("{}", r.rate_hz),
             e,
             u,
+            req,
             sat,
             y,
             obs,
@@ -239,6 +288,7 @@ fn nominal_section(rep: &mut Report, runs: &[&Run]) {
                 "rate (Hz)",
                 "max|e| 1 / 2 (mm)",
                 "max|u| 1 / 2 (V)",
+                "required max|u| 1 / 2 (V)",
                 "sat 1 / 2 (%)",
                 "max|y| whole run 1 / 2 (mm)",
                 "RMS(d̂−d) 1 / 2 (m/s²)",
@@ -288,7 +338,38 @@ fn corner_section(rep: &mut Report, corners: &[&Run], rates: &[f64]) {
                         worst_s.label,
                         targets::CORNER_SAT_PCT
                     );
+                    let infeasible: Vec<&str> = sel
+                        .iter()
+                        .filter(|r| !r.feasible(U_LIMIT))
+                        .map(|r| r.label.as_str())
+                        .collect();
+                    let _ = write!(
+                        what,
+                        "; {} infeasible (required voltage above {U_LIMIT} V){}",
+                        infeasible.len(),
+                        if infeasible.is_empty() {
+                            String::new()
+                        } else {
+                            format!(": {}", infeasible.join(", "))
+                        }
+                    );
                     if case == DemandCase::Case2 {
+                        let feasible_worst = sel
+                            .iter()
+                            .filter(|r| r.feasible(U_LIMIT))
+                            .max_by(|a, b| a.max_error_mm().total_cmp(&b.max_error_mm()));
+                        if let Some(w) = feasible_worst {
+                            rep.check(
+                                w.max_error_mm() <= targets::CORNER_CASE2_MM,
+                                format!(
+                                    "corners, CDOB, case2, 10 kHz, feasible corners only: worst \
+                                     max|e| {} mm ({}) ≤ {} mm",
+                                    f(w.max_error_mm(), 4),
+                                    w.label,
+                                    targets::CORNER_CASE2_MM
+                                ),
+                            );
+                        }
                         ok &= worst_e.max_error_mm() <= targets::CORNER_CASE2_MM;
                         let _ = write!(
                             what,
@@ -335,7 +416,21 @@ fn corner_section(rep: &mut Report, corners: &[&Run], rates: &[f64]) {
     let names: Vec<String> = rb::corners().into_iter().map(|c| c.0).collect();
     let mut rows = Vec::new();
     for name in &names {
-        let mut row = vec![name.clone()];
+        let required = corners
+            .iter()
+            .find(|r| r.case == DemandCase::Case2 && &r.label == name)
+            .and_then(|r| r.feasibility);
+        let mut row = vec![
+            name.clone(),
+            required.map_or("—".into(), |fz| {
+                format!(
+                    "{} / {} ({} %)",
+                    f(fz.peak_voltage[0], 2),
+                    f(fz.peak_voltage[1], 2),
+                    f(fz.over_limit_pct.amax(), 2)
+                )
+            }),
+        ];
         for &kind in &KINDS {
             let r = corners.iter().find(|r| {
                 r.kind == kind
@@ -354,7 +449,10 @@ fn corner_section(rep: &mut Report, corners: &[&Run], rates: &[f64]) {
         }
         rows.push(row);
     }
-    let mut head = vec!["corner".to_string()];
+    let mut head = vec![
+        "corner".to_string(),
+        "required max|u| 1 / 2 (V) (time above 10 V)".to_string(),
+    ];
     head.extend(
         KINDS
             .iter()
@@ -449,6 +547,111 @@ fn mc_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &[DemandCase]
             &rows,
         )
     );
+    mc_feasibility_section(rep, mc, rates, cases);
+}
+
+/// The Monte Carlo split by what the true plant needs ([`rb::feasibility`]): all plants, the
+/// feasible ones (required voltage ≤ 10 V), those with margin (≤ 9.5 V), and the infeasible.
+fn mc_feasibility_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &[DemandCase]) {
+    type Subset = (&'static str, fn(&Run) -> bool);
+    let subsets: [Subset; 4] = [
+        ("all", |_| true),
+        ("feasible (required ≤ 10 V)", |r| r.feasible(U_LIMIT)),
+        ("with margin (required ≤ 9.5 V)", |r| {
+            r.feasible(rb::FEASIBLE_MARGIN_V)
+        }),
+        ("infeasible (required > 10 V)", |r| !r.feasible(U_LIMIT)),
+    ];
+    let mut rows = Vec::new();
+    for &kind in &KINDS {
+        for &case in cases {
+            for &rate in rates {
+                for (name, keep) in subsets {
+                    let sel: Vec<&&Run> = mc
+                        .iter()
+                        .filter(|r| r.kind == kind && r.case == case && r.rate_hz == rate)
+                        .filter(|r| keep(r))
+                        .collect();
+                    let n = sel.len();
+                    if n == 0 {
+                        rows.push(vec![
+                            sim::controller_name(kind).to_string(),
+                            case.name().into(),
+                            format!("{rate}"),
+                            name.into(),
+                            "0".into(),
+                        ]);
+                        continue;
+                    }
+                    let stable = sel.iter().filter(|r| r.stable()).count();
+                    let stops = sel.iter().filter(|r| r.end_stop()).count();
+                    let e: Vec<f64> = sel.iter().map(|r| r.max_error_mm()).collect();
+                    let (p95, worst) = (rb::quantile(&e, 0.95), rb::quantile(&e, 1.0));
+                    let worst_label = sel
+                        .iter()
+                        .max_by(|a, b| a.max_error_mm().total_cmp(&b.max_error_mm()))
+                        .map_or(String::new(), |r| r.label.clone());
+                    if kind == ControllerKind::CdobBackstepping
+                        && case == DemandCase::Case2
+                        && rate == 10_000.0
+                        && name.starts_with("with margin")
+                    {
+                        rep.check(
+                            stable == n
+                                && stops == 0
+                                && p95 <= targets::MC_P95_MM
+                                && worst <= targets::MC_WORST_MM,
+                            format!(
+                                "Monte Carlo, CDOB, case2, 10 kHz, the {n} plants feasible with \
+                                 margin (required ≤ {} V): {stable} stable, {stops} with end stop, \
+                                 p95 max|e| {} ≤ {} mm, worst {} ≤ {} mm ({worst_label})",
+                                rb::FEASIBLE_MARGIN_V,
+                                f(p95, 4),
+                                targets::MC_P95_MM,
+                                f(worst, 4),
+                                targets::MC_WORST_MM
+                            ),
+                        );
+                    }
+                    let sat: Vec<f64> = sel.iter().map(|r| r.saturated_pct()).collect();
+                    rows.push(vec![
+                        sim::controller_name(kind).to_string(),
+                        case.name().into(),
+                        format!("{rate}"),
+                        name.into(),
+                        format!("{n}"),
+                        format!("{:.1}", 100.0 * stable as f64 / n as f64),
+                        format!("{stops}"),
+                        f(rb::quantile(&e, 0.5), 4),
+                        f(p95, 4),
+                        format!("{} ({worst_label})", f(worst, 4)),
+                        f(rb::quantile(&sat, 1.0), 2),
+                    ]);
+                }
+            }
+        }
+    }
+    let _ = write!(
+        rep.text,
+        "### Monte Carlo by feasibility (the voltage the true plant needs to follow the demand \
+         exactly, from its inverse dynamics)\n\n{}\n",
+        table(
+            &[
+                "controller",
+                "case",
+                "rate (Hz)",
+                "plants",
+                "n",
+                "stable (%)",
+                "end stop",
+                "p50 max|e| (mm)",
+                "p95 max|e| (mm)",
+                "worst max|e| (mm)",
+                "worst sat (%)",
+            ],
+            &rows,
+        )
+    );
 }
 
 fn envelope_section() -> String {
@@ -485,8 +688,8 @@ fn main() {
     let started = Instant::now();
     let mut jobs = Vec::new();
     let corners = rb::corners();
-    for &kind in &KINDS {
-        for case in [DemandCase::Case1, DemandCase::Case2] {
+    for &kind in &args.kinds {
+        for &case in &args.corner_cases {
             for &rate in &args.rates {
                 let mut push = |label: String, p: rb::Perturbation, seed| {
                     jobs.push(Job {
@@ -507,7 +710,7 @@ fn main() {
     }
     let n_corner_jobs = jobs.len();
     let (draws, rejected) = rb::monte_carlo(args.samples, args.seed);
-    for &kind in &KINDS {
+    for &kind in &args.kinds {
         for &case in &args.mc_cases {
             for &rate in &args.rates {
                 for (k, p) in draws.iter().enumerate() {
@@ -523,7 +726,34 @@ fn main() {
             }
         }
     }
-    let runs = rb::run_jobs(&jobs, args.duration, args.threads);
+    let wanted = |j: &Job| args.only.as_ref().is_none_or(|o| o.contains(&j.label));
+    let n_corner_jobs = jobs[..n_corner_jobs].iter().filter(|j| wanted(j)).count();
+    jobs.retain(|j| wanted(j));
+    let record_every = if args.trace.is_some() { 10 } else { 0 };
+    let runs = rb::run_jobs_recorded(&jobs, args.duration, args.threads, record_every);
+    if let Some(dir) = &args.trace {
+        if let Err(e) = std::fs::create_dir_all(dir) {
+            eprintln!("cannot create {}: {e}", dir.display());
+            std::process::exit(1);
+        }
+        for r in &runs {
+            if let Ok(series) = r.result.as_ref().map(|res| res.series.as_ref()) {
+                let name = format!(
+                    "{}_{}_{}_{}.csv",
+                    sim::controller_name(r.kind).replace('+', "_"),
+                    r.case.name(),
+                    r.rate_hz,
+                    r.label
+                );
+                if let Some(series) = series {
+                    if let Err(e) = std::fs::write(dir.join(&name), series.to_csv()) {
+                        eprintln!("cannot write {name}: {e}");
+                        std::process::exit(1);
+                    }
+                }
+            }
+        }
+    }
     let cpu: f64 = runs.iter().map(|r| r.seconds).sum();
     let (fixed, mc) = runs.split_at(n_corner_jobs);
     let nominal: Vec<&Run> = fixed.iter().filter(|r| r.label == "nominal").collect();

@@ -31,6 +31,24 @@ pub fn valve_flow(kq: f64, ps: f64, xv: f64, pl: f64, transition: f64) -> f64 {
     kq * xv * signed_root(dp, transition)
 }
 
+/// The inverse of [`valve_flow`]: the spool opening x_v (m) that passes the flow `q` (m³/s)
+/// against the load pressure `pl` (Pa), or ±infinity when no opening can (the metering side's
+/// pressure drop p_s ∓ p_L is not positive: a valve cannot push flow into a pressure above the
+/// supply's). Exact: `valve_flow(kq, ps, spool_for_flow(kq, ps, q, pl, t), pl, t) == q` to
+/// rounding wherever the result is finite.
+#[inline]
+pub fn spool_for_flow(kq: f64, ps: f64, q: f64, pl: f64, transition: f64) -> f64 {
+    if q == 0.0 {
+        return 0.0;
+    }
+    // The opening has the flow's sign wherever the drop is positive.
+    let dp = if q > 0.0 { ps - pl } else { ps + pl };
+    if dp <= 0.0 {
+        return f64::INFINITY.copysign(q);
+    }
+    q / (kq * signed_root(dp, transition))
+}
+
 /// Penetration over which the stop's damping ramps in (m). The contact force is then continuous
 /// at first touch (a damping force switching on at full strength would be a force step that an
 /// explicit integrator resolves badly).
@@ -95,6 +113,26 @@ mod tests {
         let slope_out = 0.5 / t.sqrt();
         assert!((slope_in - slope_out).abs() < 1e-6);
         assert_eq!(signed_root(0.0, t), 0.0);
+    }
+
+    #[test]
+    fn spool_for_flow_inverts_valve_flow() {
+        let (kq, ps, t) = (1.75e-5, 40e5, 1e5);
+        for (xv, pl) in [
+            (2e-3, 12e5),
+            (-3.1e-3, 12e5),
+            (4e-4, -30e5),
+            (-1e-3, -39.5e5),
+            (1e-3, 39.5e5),
+        ] {
+            let q = valve_flow(kq, ps, xv, pl, t);
+            let back = spool_for_flow(kq, ps, q, pl, t);
+            assert!((back - xv).abs() < 1e-15, "{xv} {pl}: {back}");
+        }
+        assert_eq!(spool_for_flow(kq, ps, 0.0, 1e6, t), 0.0);
+        // Flow into a pressure at or above the supply's: no opening passes it.
+        assert_eq!(spool_for_flow(kq, ps, 1e-5, 41e5, t), f64::INFINITY);
+        assert_eq!(spool_for_flow(kq, ps, -1e-5, -40e5, t), f64::NEG_INFINITY);
     }
 
     #[test]

@@ -63,6 +63,7 @@
 pub mod actuator;
 mod config;
 pub mod integrator;
+pub mod inverse;
 
 pub use config::{EndStop, LoadModel, PlantConfig, MIN_MOMENT_ARM_FRACTION};
 
