@@ -283,6 +283,7 @@ def test_a_small_study_on_a_local_cluster_records_every_run(small_study):
     hi = [r for r in rows if r["status"] == "ok" and r["controller"] == "robust_hinf"]
     assert max(r["max_e_mm_1"] for r in cd) < min(r["max_e_mm_1"] for r in hi)  # CDOB ahead on every plant
     assert any("reset instance equals a fresh one" in n for n in result.worker_notes)
+    assert not any("profiler is on" in n for n in result.worker_notes)  # the study's workers do not profile
 
 
 def test_the_study_writes_parquet_csv_report_and_figures(small_study):
@@ -374,6 +375,8 @@ def test_a_study_runs_on_a_tls_scheduler(tmp_path, mds):
         with dask.config.set(tls):
             result = study.run_study(spec, tmp_path / "out", packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
     assert [r["status"] for r in result.rows] == ["ok"]
+    # A cluster with distributed's default configuration profiles its workers: the report says so.
+    assert any("Dask's profiler is on" in n for n in result.worker_notes)
 
 
 def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_study, tmp_path):

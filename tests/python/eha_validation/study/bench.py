@@ -7,8 +7,13 @@ study) it measures:
   :func:`cosim.run` (fresh instances each, no Dask) — wall time per run;
 * the study on a LocalCluster with 1 and with 2 worker processes (the cluster is started before
   the clock starts; everything from submitting the first run to the last row written counts) —
-  runs per hour, the scaling from 1 to 2 workers, and the per-run overhead of the 1-worker study
-  over the bare co-simulation;
+  runs per hour, the scaling from 1 to 2 workers, and the overhead of the 1-worker study over the
+  bare co-simulation in two figures: *per run*, from the spacing of the rows' arrivals after the
+  first (what every further run costs: the worker's run, its row, Dask's dispatch), and for the
+  whole study of K runs, which adds the study's start-up once (client, the FMUs' broadcast, each
+  worker's import of this package, extraction of the FMUs and reset check, ~0.4 s measured);
+* with ``--profiler``, also the 1-worker study with Dask's statistical profiler left on, as
+  distributed's defaults have it (the study's workers turn it off: see ``run.QUIET_WORKERS``);
 * the native Rust closed loop (``eha-closed-loop``, the same controller and plant without FMI or
   Python) — runs per hour on one core, the ceiling;
 * how many worker processes (cores) a 10 000-run study of this kind needs to finish within an hour,
@@ -46,6 +51,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--out", type=Path, default=Path("target") / "study")
     ap.add_argument("--rounds", type=int, default=2, help="interleaved rounds; the best of each measurement is kept")
     ap.add_argument("--no-native", action="store_true", help="skip the native closed loop")
+    ap.add_argument(
+        "--profiler", action="store_true", help="also measure 1 worker with Dask's profiler on (distributed's default)"
+    )
     return ap.parse_args(argv)
 
 
@@ -74,14 +82,17 @@ def bare(spec, k: int, fmu_dir) -> tuple[float, float, float]:
             f.close()
 
 
-def on_cluster(spec, workers: int, fmu_dir) -> tuple[float, float, float]:
-    """(wall seconds for the study's runs, CPU seconds per run of the worker process, of the run's
-    own thread) on a LocalCluster of `workers` processes."""
-    with local_cluster(workers) as cl:
+def on_cluster(spec, workers: int, fmu_dir, worker_config=None) -> tuple[float, float, float, float]:
+    """(wall seconds for the study's runs, wall seconds per run after the first row, CPU seconds
+    per run of the worker process, of the run's own thread) on a LocalCluster of `workers`
+    processes (`worker_config`: Dask settings over the study's own)."""
+    with local_cluster(workers, worker_config=worker_config) as cl:
         with tempfile.TemporaryDirectory() as tmp:
             res = run_study(spec, Path(tmp), fmu_dir, scheduler=cl.scheduler_address, progress=False, report=False, log=lambda *a, **k: None)
     n = max(len(res.timing), 1)
-    return res.wall, sum(t["cpu_s"] for t in res.timing) / n, sum(t["thread_cpu_s"] for t in res.timing) / n
+    arr = res.arrivals
+    per_run = (arr[-1] - arr[0]) / (len(arr) - 1) if len(arr) > 1 else res.wall
+    return res.wall, per_run, sum(t["cpu_s"] for t in res.timing) / n, sum(t["thread_cpu_s"] for t in res.timing) / n
 
 
 def native_runs_per_hour() -> tuple[float, str]:
@@ -107,24 +118,33 @@ def main(argv: list[str]) -> int:
     load0 = os.getloadavg()[0]
     print(f"{k} runs of {spec.combos[0].key}, {spec.stop_time:g} s each ({spec.source})", flush=True)
     # Interleaved rounds, the best of each kept: on a shared machine the load moves between them.
-    bests: dict[str, tuple[float, float, float]] = {}
+    def bare_measurement():
+        per_run, cpu, thread = bare(spec, k, a.fmu_dir)
+        return per_run * k, per_run, cpu, thread
+
+    measurements = [
+        ("bare", bare_measurement),
+        ("1 worker", lambda: on_cluster(spec, 1, a.fmu_dir)),
+        ("2 workers", lambda: on_cluster(spec, 2, a.fmu_dir)),
+    ]
+    if a.profiler:
+        profiling = {"distributed.worker.profile.enabled": True}
+        measurements.append(("1 worker, Dask profiler on", lambda: on_cluster(spec, 1, a.fmu_dir, profiling)))
+    bests: dict[str, tuple[float, float, float, float]] = {}
     for rnd in range(1, a.rounds + 1):
-        for name, fn in (
-            ("bare", lambda: bare(spec, k, a.fmu_dir)),
-            ("1 worker", lambda: on_cluster(spec, 1, a.fmu_dir)),
-            ("2 workers", lambda: on_cluster(spec, 2, a.fmu_dir)),
-        ):
-            wall, cpu, thread = fn()
-            per_run = wall if name == "bare" else wall / k
+        for name, fn in measurements:
+            wall, per_run, cpu, thread = fn()
             print(
-                f"round {rnd}, {name}: {per_run:.3f} s/run wall ({3600 / per_run:.0f} runs/h), "
-                f"{cpu:.3f} s CPU/run ({thread:.3f} in the run's thread)",
+                f"round {rnd}, {name}: {wall:.2f} s for {k} runs ({3600 * k / wall:.0f} runs/h), "
+                f"{per_run:.3f} s per run after the first, {cpu:.3f} s CPU/run ({thread:.3f} in the run's thread)",
                 flush=True,
             )
             if name not in bests or wall < bests[name][0]:
-                bests[name] = (wall, cpu, thread)
-    (t_bare, cpu_bare, _), (t1, cpu1, th1), (t2, cpu2, th2) = bests["bare"], bests["1 worker"], bests["2 workers"]
-    overhead = t1 / (k * t_bare) - 1.0
+                bests[name] = (wall, per_run, cpu, thread)
+    (t_bare, _, cpu_bare, _), (t1, r1, cpu1, th1), (t2, r2, cpu2, th2) = bests["bare"], bests["1 worker"], bests["2 workers"]
+    per_bare = t_bare / k
+    overhead_run = r1 / per_bare - 1.0
+    overhead_study = t1 / t_bare - 1.0
     scaling = t1 / t2
     per_worker = 3600 * k / t2 / 2
     cores = math.ceil(RUNS_TARGET / per_worker)
@@ -133,13 +153,35 @@ def main(argv: list[str]) -> int:
         f"# Study throughput ({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.cpu_count()} cores)",
         "",
         f"K = {k} runs: samples 0..{k - 1} of `{spec.combos[0].key}` from `{spec.source}`, {spec.stop_time:g} s each "
-        f"at {spec.combos[0].control_rate:g} Hz. Command: `eha-validation study-bench --runs {k} --rounds {a.rounds}` (best of {a.rounds} interleaved rounds).",
+        f"at {spec.combos[0].control_rate:g} Hz. Command: `eha-validation study-bench --runs {k} --rounds {a.rounds}"
+        f"{' --profiler' if a.profiler else ''}` (best of {a.rounds} interleaved rounds).",
         "",
-        "| measurement | wall | runs/hour | CPU s per run (process / the run's thread) |",
-        "|---|---|---|---|",
-        f"| bare co-simulation (this process, fresh instances, no Dask) | {t_bare:.3f} s/run | {3600 / t_bare:.0f} | {cpu_bare:.3f} |",
-        f"| study, LocalCluster, 1 worker | {t1:.1f} s | {3600 * k / t1:.0f} | {cpu1:.3f} / {th1:.3f} |",
-        f"| study, LocalCluster, 2 workers | {t2:.1f} s | {3600 * k / t2:.0f} | {cpu2:.3f} / {th2:.3f} |",
+        "| measurement | wall for K runs | runs/hour | wall per run after the first | CPU s per run (process / the run's thread) |",
+        "|---|---|---|---|---|",
+        f"| bare co-simulation (this process, fresh instances, no Dask) | {t_bare:.2f} s | {3600 * k / t_bare:.0f} | {per_bare:.3f} s | {cpu_bare:.3f} |",
+    ]
+    for name, (w, r, c, th) in bests.items():
+        if name != "bare":
+            lines.append(f"| study, LocalCluster, {name} | {w:.2f} s | {3600 * k / w:.0f} | {r:.3f} s | {c:.3f} / {th:.3f} |")
+    tail = [
+        "",
+        f"- scaling 1 → 2 workers: {scaling:.2f}×",
+        f"- overhead of the study (1 worker) over the bare co-simulation: per run {100 * overhead_run:+.1f} % "
+        f"(after the first row); for the whole study of {k} runs {100 * overhead_study:+.1f} % "
+        f"(start-up {t1 - (k - 1) * r1 - per_bare:.2f} s once, beyond the first run)",
+    ]
+    if "1 worker, Dask profiler on" in bests:
+        wp, rp, cp, thp = bests["1 worker, Dask profiler on"]
+        tail.append(
+            f"- with Dask's profiler on (distributed's default): per run {100 * (rp / per_bare - 1):+.1f} %, "
+            f"whole study {100 * (wp / t_bare - 1):+.1f} %; CPU per run {cp:.3f} s (the run's thread {thp:.3f} s)"
+        )
+    tail += [
+        f"- cores for {RUNS_TARGET} such runs within an hour at the 2-worker rate per worker ({per_worker:.0f} runs/h): {cores}; "
+        f"from the CPU time per run in a worker ({cpu1:.3f} s, what an unloaded core gives): {cores_cpu}",
+        f"- per-run CPU of the study worker over the bare co-simulation: {100 * (cpu1 / cpu_bare - 1):+.1f} % "
+        f"(the run's own thread: {100 * (th1 / cpu_bare - 1):+.1f} %)",
+        f"- 1-min load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end",
     ]
     if not a.no_native:
         try:
@@ -147,16 +189,7 @@ def main(argv: list[str]) -> int:
             lines.append(f"| native closed loop, 1 core (`{cmd}`) | {3600 / nat:.3f} s/run | {nat:.0f} | |")
         except (native.NativeUnavailable, RuntimeError) as exc:
             lines.append(f"| native closed loop | not measured ({str(exc).splitlines()[0]}) | | |")
-    lines += [
-        "",
-        f"- scaling 1 → 2 workers: {scaling:.2f}×",
-        f"- per-run overhead of the study (1 worker) over the bare co-simulation: {100 * overhead:+.1f} %",
-        f"- cores for {RUNS_TARGET} such runs within an hour at the 2-worker rate per worker ({per_worker:.0f} runs/h): {cores}; "
-        f"from the CPU time per run in a worker ({cpu1:.3f} s, what an unloaded core gives): {cores_cpu}",
-        f"- per-run CPU of the study worker over the bare co-simulation: {100 * (cpu1 / cpu_bare - 1):+.1f} % "
-        f"(the run's own thread: {100 * (th1 / cpu_bare - 1):+.1f} %)",
-        f"- 1-min load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end",
-    ]
+    lines += tail
     text = "\n".join(lines) + "\n"
     print(text)
     a.out.mkdir(parents=True, exist_ok=True)

@@ -42,6 +42,9 @@ class StudyResult:
     wall: float  #: s, this call
     workers: int
     worker_notes: list[str] = field(default_factory=list)
+    #: s from the first submission to each new row's arrival, in order (for throughput figures:
+    #: the spacing of the arrivals is the per-run cost without the study's start-up).
+    arrivals: list[float] = field(default_factory=list)
 
     def counts(self) -> dict[str, int]:
         out = dict.fromkeys(STATUSES, 0)
@@ -204,6 +207,7 @@ def run_study(
     ]
     total = len(spec.combos) * spec.n
     new_rows: list[dict] = []
+    arrivals: list[float] = []
     timing_rows: list[dict] = []
     notes: list[str] = []
     t0 = time.perf_counter()
@@ -216,7 +220,7 @@ def run_study(
         )
         n_workers, notes = _run_dask(
             spec, todo, blobs, journal, timing_path, scheduler, workers, security, retries,
-            Progress(total, len(done), enabled=progress), new_rows, timing_rows, log,
+            Progress(total, len(done), enabled=progress), new_rows, timing_rows, arrivals, log,
         )
     else:
         log(f"study {spec.name}: all {total} runs already in {journal}")
@@ -233,6 +237,7 @@ def run_study(
         wall=time.perf_counter() - t0,
         workers=n_workers,
         worker_notes=notes,
+        arrivals=arrivals,
     )
     if report:
         from .report import write_report
@@ -267,23 +272,33 @@ def _merge_timing(path: Path, new: list[dict]) -> list[dict]:
     return rows
 
 
-#: Dask's periodic work in each worker process (event-loop tick monitor every 20 ms, system and
-#: memory monitors every 0.5 s / 0.1 s by default) wakes a second thread that competes for the
-#: GIL with the run; a study's tasks are long and compute-bound, so the LocalCluster's workers
-#: look less often.
+#: The study's worker configuration (measured: ``eha-validation study-bench``, README "Robustness
+#: studies"). A study's tasks are long, compute-bound and in Python between their FMI calls, and
+#: everything else a worker process does runs in its event-loop thread, which must take the GIL
+#: from the run to do it. The largest of these is Dask's statistical profiler: every 10 ms
+#: (``distributed.worker.profile.interval``) it walks the task thread's stack through
+#: ``sys._current_frames()`` and merges it into the worker's profile, which costs the run ~5 % of
+#: its time (measured in the worker process's CPU beside the run's own thread: 0.035–0.046 s per
+#: 10 s run with it, 0.006–0.009 s without); the study's workers do not profile. The event-loop
+#: tick monitor (20 ms by default) and the system and memory monitors (0.5 s / 0.1 s) look less
+#: often. Heartbeats and the scheduler connection are left alone (they carry the lost-worker
+#: detection and the retries).
 QUIET_WORKERS = {
+    "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
     "distributed.admin.system-monitor.interval": "2s",
     "distributed.worker.memory.monitor-interval": "1s",
 }
 
 
-def local_cluster(workers: int | None = None, security=None):
-    """A LocalCluster of `workers` single-threaded worker processes (default: one per core)."""
+def local_cluster(workers: int | None = None, security=None, worker_config: dict | None = None):
+    """A LocalCluster of `workers` single-threaded worker processes (default: one per core),
+    configured by :data:`QUIET_WORKERS` (and `worker_config` over it, for measurements)."""
     import dask
     from distributed import LocalCluster
 
-    with dask.config.set(QUIET_WORKERS):  # the nannies pass it on to their worker processes
+    # The nannies pass the configuration on to their worker processes.
+    with dask.config.set({**QUIET_WORKERS, **(worker_config or {})}):
         return LocalCluster(
             n_workers=workers or os.cpu_count() or 1,
             threads_per_worker=1,
@@ -304,7 +319,9 @@ def _client(scheduler, workers, security):
     return Client(cluster, security=security) if security is not None else Client(cluster), cluster
 
 
-def _run_dask(spec, todo, blobs, journal, timing_path, scheduler, workers, security, retries, bar, new_rows, timing_rows, log):
+def _run_dask(
+    spec, todo, blobs, journal, timing_path, scheduler, workers, security, retries, bar, new_rows, timing_rows, arrivals, log
+):
     from distributed import as_completed
 
     client, cluster = _client(scheduler, workers, security)
@@ -318,6 +335,7 @@ def _run_dask(spec, todo, blobs, journal, timing_path, scheduler, workers, secur
         fmus = client.scatter(blobs, broadcast=True, hash=False)
         fp = spec.fingerprint()
         futures = {}
+        t_submit = time.perf_counter()
         for ci, i in todo:
             rid = sampling.row_id(spec, ci, i)
             fut = client.submit(run_row, spec, ci, i, fmus, key=f"eha-{fp}-{rid}", retries=retries, pure=False)
@@ -341,6 +359,7 @@ def _run_dask(spec, todo, blobs, journal, timing_path, scheduler, workers, secur
             timing_rows.append(tm)
             pending_rows.append(r)
             pending_timing.append(tm)
+            arrivals.append(time.perf_counter() - t_submit)
             bar.update(r["status"])
             now = time.perf_counter()
             if now - last_flush > 1.0 or len(new_rows) == len(todo):
@@ -360,8 +379,15 @@ def _run_dask(spec, todo, blobs, journal, timing_path, scheduler, workers, secur
     return n_workers, notes
 
 
-def _worker_note() -> str:
+def _worker_note(dask_worker=None) -> str:
     from . import worker
 
     st = worker._STATE
-    return "no run on this worker" if st is None else st.reset_check
+    note = "no run on this worker" if st is None else st.reset_check
+    if dask_worker is not None and "profile" in getattr(dask_worker, "periodic_callbacks", {}):
+        # A cluster the study did not start may profile its workers (see QUIET_WORKERS).
+        note += (
+            "; Dask's profiler is on in this worker, which costs each run ~5 % "
+            "(distributed.worker.profile.enabled: false in the workers' Dask configuration turns it off)"
+        )
+    return note
