@@ -5,7 +5,8 @@
 # table and writes it with the plots to target/validation/, then runs the native robustness
 # envelope and Monte Carlo (`eha-robustness`: target/robustness/report.md, corners.csv,
 # montecarlo.csv, montecarlo_max_error.png) and the small default robustness study
-# (tests/python/studies/default.toml, results in target/study/default/). Extra arguments go
+# (tests/python/studies/default.toml, run afresh each time with the FMUs just built: results in
+# target/study/default/). Extra arguments go
 # to the validation program, `eha-validation` (see `build/main.sh --help`), and then the study is
 # not run; `build/main.sh study STUDY.toml [options]` runs only that study.
 set -euo pipefail
@@ -37,7 +38,7 @@ else
             --csv "$root/target/robustness/montecarlo.csv" \
             --out "$root/target/robustness/montecarlo_max_error.png"
         step "robustness study tests/python/studies/default.toml (target/study/default)"
-        "$root/target/venv/bin/eha-validation" study tests/python/studies/default.toml
+        "$root/target/venv/bin/eha-validation" study tests/python/studies/default.toml --restart
         step "second engine: the SSP (target/ssp/EhaArmClosedLoop.ssp) in libcosim beside fmpy"
         "$root/target/venv/bin/python" "$root/tests/python/ssp_engines.py"
     fi

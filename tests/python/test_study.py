@@ -297,6 +297,12 @@ def test_the_study_writes_parquet_csv_report_and_figures(small_study):
     assert "Percentiles per controller and case" in report and "median / p95 / worst" in report
     assert f"fmu_error {result.counts()['fmu_error']}" in report and "repeat: `eha-validation study" in report
     assert "--sample 1" in report and "samples were drawn again because the plant FMU refused" in report
+    # What a reader needs to trust and repeat it: the FMU builds, the conditions, the whole-study command.
+    for fmu in ("EhaController.fmu", "EhaArmPlant.fmu"):
+        assert f"`{fmu}` (SHA-256 " in report
+    assert "## Conditions" in report and "| CDOB | coupled_arm | case1 | ideal: exact measurements" in report
+    assert f"The whole study again: `eha-validation study {spec.source} --restart`" in report
+    assert "| `plant.supply_pressure1` | Pa | 4e+06 | uniform |" in report and "| parameter | nominal | run 1 |" in report
     for f in ("cdf_max_e.png", "tornado_max_e.png"):
         assert (folder / "figures" / f).stat().st_size > 10000
     timing = (folder / "timing.csv").read_text().splitlines()
@@ -336,10 +342,14 @@ def test_a_resumed_study_equals_the_uninterrupted_one(small_study, tmp_path):
     # Nothing left to run: no cluster is started, the table is the same.
     again = study.run_study(spec, out, packaged_fmu_dir(), progress=False)
     assert again.ran == 0 and (out / spec.name / "results.csv").read_text() == whole
-    # A different study under the same name is refused, not mixed in.
+    # A different study under the same name is refused, not mixed in; so are results of other FMUs.
     changed = dataclasses.replace(spec, seed=4)
     with pytest.raises(StudyError, match="different study"):
         study.run_study(changed, out, packaged_fmu_dir(), progress=False)
+    meta = out / spec.name / "study.json"
+    meta.write_text(meta.read_text().replace(worker.fmu_digest((packaged_fmu("EhaController").read_bytes(), packaged_fmu("EhaArmPlant").read_bytes())), "0123456789abcdef"))
+    with pytest.raises(StudyError, match="results of other FMUs .digest 0123456789abcdef"):
+        study.run_study(spec, out, packaged_fmu_dir(), progress=False)
 
 
 def test_a_study_runs_on_a_tls_scheduler(tmp_path, mds):

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import platform
 import shlex
+import time
 from pathlib import Path
 
 import matplotlib
@@ -19,6 +20,7 @@ from ..cosim import controller_label
 from .worker import STATUSES
 
 WORST = 5
+REASONS = 10  #: distinct reasons listed for the runs that did not finish cleanly
 
 
 def max_e(r: dict) -> float:
@@ -111,6 +113,31 @@ def redraw_summary(spec, rows: list[dict]) -> str:
     )
 
 
+def sensing_text(s) -> str:
+    """The sensor model in words, with its levels."""
+    if s.ideal:
+        return f"{s.name}: exact measurements, velocity measured"
+    return (
+        f"{s.name}: position noise {1e6 * s.position_noise_rms:g} µm RMS, quantum {1e6 * s.position_quantum:g} µm; "
+        f"pressure noise {1e-5 * s.pressure_noise_rms:g} bar RMS; "
+        + ("velocity measured" if s.velocity_measured else "no velocity sensor (estimated)")
+    )
+
+
+def placed(p, x) -> str:
+    """A drawn value with its place in the parameter's distribution (see the worst-runs table)."""
+    if p.distribution == "choice" or not isinstance(x, float) or not math.isfinite(x):
+        return str(x)
+    a, b = p.args
+    if p.distribution == "normal":
+        where = f"z = {(x - a) / b:+.1f}" if b > 0 else "mean"
+    elif p.distribution == "log-uniform":
+        where = f"{math.log(x / a) / math.log(b / a):.2f}" if b > a else "—"
+    else:
+        where = f"{(x - a) / (b - a):.2f}" if b > a else "—"
+    return f"{x:.4g} ({where})"
+
+
 def reproduce_command(result, r: dict) -> str:
     src = result.spec.source
     return f"eha-validation study {shlex.quote(src)} --sample {r['index']} --combo {shlex.quote(r['row_id'].rsplit('#', 1)[0])}"
@@ -129,8 +156,14 @@ def write_report(result) -> Path:
         f"{len(rows)} runs: {spec.n} samples (seed {spec.seed}) × {len(spec.combos)} combination(s) of "
         f"controller × preset × demand × sensing × control rate; load model `{spec.load_model}`, "
         f"{spec.stop_time:g} s each, metrics over t ∈ [{spec.metric_window[0]:g}, {spec.metric_window[1]:g}] s. "
-        f"Study file `{spec.source}`. Each run is one co-simulation of EhaController.fmu and EhaArmPlant.fmu "
-        "through the validation's master (Gauss-Seidel, controller first, u held over each step).",
+        f"Study file `{spec.source}` (fingerprint {spec.fingerprint()}). Each run is one co-simulation of "
+        "EhaController.fmu and EhaArmPlant.fmu through the validation's master (Gauss-Seidel, controller "
+        "first, u held over each step).",
+        "",
+        f"Written {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {platform.node()}. "
+        + (f"FMUs: {'; '.join(result.fmus)}. " if result.fmus else "")
+        + f"The whole study again: `eha-validation study {shlex.quote(spec.source)} --restart`; one run alone: "
+        "the command beside it under \"Worst runs\".",
         "",
         "Status: " + ", ".join(f"{k} {v}" for k, v in counts.items() if v or k == "ok") + ".",
         "",
@@ -147,13 +180,21 @@ def write_report(result) -> Path:
         ]
     if result.worker_notes:
         lines += ["Workers: " + "; ".join(result.worker_notes) + ".", ""]
+    lines += ["## Conditions", "", "| combination | controller | preset | demand | sensing | control rate (Hz) |",
+              "|---|---|---|---|---|---|"]
+    for c in spec.combos:
+        lines.append(f"| `{c.key}` | {controller_label(c.controller)} | {c.preset} | {c.demand_name} | "
+                     f"{sensing_text(c.sensing)} | {c.control_rate:g} |")
+    lines.append("")
     if spec.parameters:
-        lines += ["## Varied parameters", "", "| parameter | distribution | bounds |", "|---|---|---|"]
+        lines += ["## Varied parameters", "", "| parameter | unit | nominal (FMU start) | distribution | bounds |",
+                  "|---|---|---|---|---|"]
         for p in spec.parameters:
             b = ", ".join(map(str, p.values)) if p.distribution == "choice" else (
                 f"mean {p.args[0]:g}, std {p.args[1]:g}" if p.distribution == "normal" else f"[{p.args[0]:g}, {p.args[1]:g}]"
             )
-            lines.append(f"| `{p.column}` | {p.distribution} | {b} |")
+            nominal = f"{p.nominal:g}" if p.nominal is not None else "—"
+            lines.append(f"| `{p.column}` | {p.unit or '—'} | {nominal} | {p.distribution} | {b} |")
         lines.append("")
     lines += [
         "## Percentiles per controller and case",
@@ -173,17 +214,45 @@ def write_report(result) -> Path:
                 cells.append(" / ".join(_fmt(v) for v in percentiles(np.array([r[f"{m}_{i}"] for r in rs]))))
             head = [controller_label(ctrl), preset, demand, sensing, f"{rate:g}", str(len(rs)), str(bad)] if i == 1 else [""] * 7
             lines.append("| " + " | ".join(head + [str(i)] + cells) + " |")
-    lines += ["", "## Worst runs", ""]
-    ranked = sorted(rows, key=lambda r: (r["status"] == "ok", -(max_e(r) if math.isfinite(max_e(r)) else math.inf)))
-    for r in ranked[:WORST]:
-        params = ", ".join(f"{p.column} = {r[p.column]:.6g}" if isinstance(r[p.column], float) else f"{p.column} = {r[p.column]}" for p in spec.parameters)
+    failed = [r for r in rows if r["status"] != "ok"]
+    if failed:
+        lines += ["", "## Runs that did not finish cleanly", "", "| status | runs | samples | reason | repeat the first |",
+                  "|---|---|---|---|---|"]
+        reasons: dict[tuple[str, str], list[dict]] = {}
+        for r in failed:
+            reasons.setdefault((r["status"], r["message"]), []).append(r)
+        for (status, message), rs in sorted(reasons.items(), key=lambda kv: -len(kv[1]))[:REASONS]:
+            idx = sorted({r["index"] for r in rs})
+            shown = ", ".join(map(str, idx[:12])) + (", …" if len(idx) > 12 else "")
+            lines.append(f"| {status} | {len(rs)} | {shown} | {message.replace('|', '/')} | `{reproduce_command(result, rs[0])}` |")
+        if len(reasons) > REASONS:
+            lines.append(f"| … | | | {len(reasons) - REASONS} more reasons in results.csv | |")
+    lines += ["", "## Worst runs", "", "The runs with the largest max|e| over both actuators (of those that ran to the end).", ""]
+    finished = [r for r in rows if math.isfinite(max_e(r))]
+    worst = sorted(finished, key=lambda r: -max_e(r))[:WORST]
+    if not worst:
+        lines.append("No run ran to the end.")
+    for k, r in enumerate(worst, start=1):
         lines += [
-            f"- **{r['row_id']}** — status {r['status']}"
+            f"{k}. **{r['row_id']}** — status {r['status']}"
             + (f" ({r['message']})" if r["message"] else "")
-            + f", max|e| = {_fmt(r['max_e_mm_1'])} / {_fmt(r['max_e_mm_2'])} mm"
-            + (f"; {params}" if params else ""),
-            f"  repeat: `{reproduce_command(result, r)}`",
+            + f", max|e| = {_fmt(r['max_e_mm_1'])} / {_fmt(r['max_e_mm_2'])} mm, "
+            f"valve saturated {_fmt(r['sat_pct_1'])} / {_fmt(r['sat_pct_2'])} % of the time"
+            + (f", plant drawn after {r['redraws']} refused draw(s)" if r.get("redraws") else "")
+            + f"; repeat: `{reproduce_command(result, r)}`",
         ]
+    if spec.parameters and worst:
+        lines += [
+            "",
+            "Their parameters, each with its place in the drawn distribution in parentheses (uniform: 0 at the "
+            "low end, 1 at the high end; log-uniform: the same on a log scale; normal: z = (x − mean)/std):",
+            "",
+            "| parameter | nominal | " + " | ".join(f"run {k}" for k in range(1, len(worst) + 1)) + " |",
+            "|---|---|" + "---|" * len(worst),
+        ]
+        for p in spec.parameters:
+            nominal = f"{p.nominal:g}" if p.nominal is not None else "—"
+            lines.append(f"| `{p.column}` | {nominal} | " + " | ".join(placed(p, r[p.column]) for r in worst) + " |")
     lines += ["", "## Figures", "", f"![CDF of max|e|](figures/{cdf.name})", ""]
     if tornado is not None:
         lines += [f"![rank correlation of max|e| with each parameter](figures/{tornado.name})", ""]

@@ -10,8 +10,9 @@ its worker is lost.
 Results, under ``<out>/<study name>/``: ``results.csv`` is the journal, appended as rows arrive (a
 re-run of the same study reads it and skips the rows it holds); at the end it is rewritten sorted
 (combination, then sample index), beside ``results.parquet``, ``timing.csv`` (worker, wall time
-per run), ``report.md`` and ``figures/``. ``study.json`` holds the study's fingerprint: a study
-file changed since is refused unless restarted.
+per run), ``report.md`` and ``figures/``. ``study.json`` holds the study's fingerprint and the
+FMUs' digest: a study file changed since, or other FMUs (a rebuilt controller, say), are refused
+unless restarted, so that a table never mixes two studies or two builds.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from pathlib import Path
 from ..fmu import fmu_paths
 from . import sampling
 from .spec import StudyError, StudySpec
-from .worker import STATUSES, run_row, sample_values, state
+from .worker import STATUSES, fmu_digest, run_row, sample_values, state
 
 
 @dataclass
@@ -42,6 +43,7 @@ class StudyResult:
     wall: float  #: s, this call
     workers: int
     worker_notes: list[str] = field(default_factory=list)
+    fmus: list[str] = field(default_factory=list)  #: the two FMU builds, one line each (:func:`fmu_identity`)
     #: s from the first submission to each new row's arrival, in order (for throughput figures:
     #: the spacing of the arrivals is the per-run cost without the study's start-up).
     arrivals: list[float] = field(default_factory=list)
@@ -161,9 +163,15 @@ def write_parquet(path: Path, rows: list[dict], spec: StudySpec) -> None:
     tmp.replace(path)
 
 
-def _fmu_blobs(fmu_dir) -> tuple[bytes, bytes]:
-    c, p = fmu_paths(fmu_dir)
-    return c.read_bytes(), p.read_bytes()
+def fmu_identity(path: Path, blob: bytes) -> str:
+    """One line naming an FMU build: file, SHA-256 (first 16 hex digits), GUID, generation tool."""
+    import hashlib
+
+    import fmpy
+
+    md = fmpy.read_model_description(str(path))
+    tool = f", {md.generationTool}" if md.generationTool else ""
+    return f"`{path.name}` (SHA-256 {hashlib.sha256(blob).hexdigest()[:16]}, GUID {md.guid}{tool})"
 
 
 def order_key(spec: StudySpec):
@@ -191,6 +199,9 @@ def run_study(
     folder.mkdir(parents=True, exist_ok=True)
     meta_path = folder / "study.json"
     fp = spec.fingerprint()
+    paths = fmu_paths(fmu_dir)
+    blobs = (paths[0].read_bytes(), paths[1].read_bytes())
+    fmus_digest = fmu_digest(blobs)
     if meta_path.is_file():
         old = json.loads(meta_path.read_text())
         if old.get("fingerprint") != fp:
@@ -198,7 +209,13 @@ def run_study(
                 f"{folder} holds results of a different study (fingerprint {old.get('fingerprint')} from "
                 f"{old.get('source')}, now {fp}): run with --restart to discard them, or rename the study"
             )
-    meta_path.write_text(json.dumps({"fingerprint": fp, "source": spec.source, "name": spec.name}, indent=1) + "\n")
+        if old.get("fmus", fmus_digest) != fmus_digest:
+            raise StudyError(
+                f"{folder} holds results of other FMUs (digest {old['fmus']}, now {fmus_digest} from "
+                f"{paths[0].parent}): run with --restart to discard them, or rename the study"
+            )
+    meta = {"fingerprint": fp, "fmus": fmus_digest, "source": spec.source, "name": spec.name}
+    meta_path.write_text(json.dumps(meta, indent=1) + "\n")
     journal = folder / "results.csv"
     timing_path = folder / "timing.csv"
     done = read_journal(journal, spec)
@@ -213,7 +230,6 @@ def run_study(
     t0 = time.perf_counter()
     n_workers = 0
     if todo:
-        blobs = _fmu_blobs(fmu_dir)
         log(
             f"study {spec.name}: {total} runs ({len(spec.combos)} combinations × {spec.n} samples), "
             f"{len(done)} already in {journal}, {len(todo)} to run"
@@ -238,6 +254,7 @@ def run_study(
         workers=n_workers,
         worker_notes=notes,
         arrivals=arrivals,
+        fmus=[fmu_identity(path, blob) for path, blob in zip(paths, blobs, strict=True)],
     )
     if report:
         from .report import write_report

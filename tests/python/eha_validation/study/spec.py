@@ -93,6 +93,9 @@ class Parameter:
     distribution: str
     args: tuple[float, float] = (0.0, 0.0)
     values: tuple = ()
+    #: The FMU's start value (for the report; not part of the study's fingerprint).
+    nominal: float | None = field(default=None, compare=False, repr=False)
+    unit: str = field(default="", compare=False, repr=False)
 
     @property
     def column(self) -> str:
@@ -411,7 +414,8 @@ def _parameter(fmu_key: str, pname: str, pdef, variables: dict, md, where: str) 
         elif v.type == "Boolean":
             if not all(isinstance(x, bool) for x in values):
                 raise err(f"{pname} is Boolean: expected true/false, got {values!r}")
-        return Parameter(fmu_key, pname, dist, values=tuple(values))
+        nominal = float(v.start) if v.type in ("Real", "Integer") and v.start is not None else None
+        return Parameter(fmu_key, pname, dist, values=tuple(values), nominal=nominal, unit=v.unit or "")
     if v.type != "Real":
         raise err(f"{pname} is {v.type}: only `choice` applies to it")
     start = float(v.start) if v.start is not None else None
@@ -439,7 +443,7 @@ def _parameter(fmu_key: str, pname: str, pdef, variables: dict, md, where: str) 
             raise err(f"a log-uniform range must be positive, got [{lo:g}, {hi:g}]")
         _check_range(v, lo, err)
         _check_range(v, hi, err)
-        return Parameter(fmu_key, pname, dist, args=(lo, hi))
+        return Parameter(fmu_key, pname, dist, args=(lo, hi), nominal=start, unit=v.unit or "")
     # normal
     if "mean" in pdef and not _is_number(pdef["mean"]):
         raise err(f"mean must be a number, got {pdef['mean']!r}")
@@ -454,7 +458,7 @@ def _parameter(fmu_key: str, pname: str, pdef, variables: dict, md, where: str) 
     std = float(pdef[k]) if k == "std" else float(pdef[k]) * abs(mean)
     _check_range(v, mean - NORMAL_SIGMAS * std, err, f"mean − {NORMAL_SIGMAS:g} std")
     _check_range(v, mean + NORMAL_SIGMAS * std, err, f"mean + {NORMAL_SIGMAS:g} std")
-    return Parameter(fmu_key, pname, dist, args=(mean, std))
+    return Parameter(fmu_key, pname, dist, args=(mean, std), nominal=start, unit=v.unit or "")
 
 
 def _check_range(v, x: float, err, what: str = "value") -> None:
