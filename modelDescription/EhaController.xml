@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{c6751dc4-6eb4-59af-7c11-65cf19a2c96a}"
+  guid="{a576985d-1b19-928d-673b-a16cb1d6565a}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1249,6 +1249,16 @@
       variability="fixed"
       initial="exact">
       <Real unit="1/s" min="0" max="1e6" start="300"/>
+    </ScalarVariable>
+    <!-- index="116" -->
+    <ScalarVariable
+      name="velocity_estimator_min_periods"
+      valueReference="190"
+      description="Smallest pole time constant of the velocity estimator in sampling periods n: it runs at min(velocity_estimator_bandwidth, 1/(n*h)) (0: the bandwidth at every rate; bench: 5, i.e. 200 rad/s at 1 kHz)"
+      causality="parameter"
+      variability="fixed"
+      initial="exact">
+      <Real unit="1" min="0" max="1e6" start="5"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

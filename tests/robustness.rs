@@ -58,10 +58,9 @@ fn bench_is_the_default_and_satisfies_theorem_2() {
 }
 
 /// Nominal plant, realistic sensing, CDOB: max|e| within the targets (0.03 / 0.05 mm at 10 kHz,
-/// 0.1 / 0.2 mm at 1 kHz for case 1 / case 2), and the start-up from rest never beyond 30 mm.
-/// The 1 kHz saturation target (< 1 %) is asserted for case 1; case 2 at 1 kHz saturates about
-/// 2 % of the time (the shoulder needs ~9 V of the valve's 10 V there, see the README), so it
-/// is held to < 3 %.
+/// 0.1 / 0.2 mm at 1 kHz for case 1 / case 2), saturated under 1 % of the time at both rates
+/// (at 1 kHz thanks to the velocity estimator's rate cap, `bench::VELOCITY_MIN_PERIODS`), and
+/// the start-up from rest never beyond 30 mm.
 #[test]
 fn nominal_realistic_sensing_targets() {
     for (case, rate) in [
@@ -75,12 +74,11 @@ fn nominal_realistic_sensing_targets() {
         let n = if case == DemandCase::Case1 { 1 } else { 2 };
         let target = targets::nominal_mm(n, rate).unwrap();
         assert!(r.max_error_mm() <= target, "{}", describe(&r));
-        let sat_limit = if rate == 1_000.0 && n == 2 {
-            3.0
-        } else {
-            targets::NOMINAL_SAT_PCT
-        };
-        assert!(r.saturated_pct() < sat_limit, "{}", describe(&r));
+        assert!(
+            r.saturated_pct() < targets::NOMINAL_SAT_PCT,
+            "{}",
+            describe(&r)
+        );
         assert!(
             r.max_abs_position_mm() <= targets::STARTUP_MAX_Y_MM,
             "{}",

@@ -35,6 +35,14 @@ use super::flatness::FlatnessGains;
 /// Bandwidth of the model-aided velocity estimator (rad/s).
 pub const VELOCITY_BANDWIDTH: f64 = 300.0;
 
+/// Smallest pole time constant of the velocity estimator in sampling periods: it runs at
+/// min([`VELOCITY_BANDWIDTH`], 1/(n·h)), i.e. 300 rad/s at 10 kHz and 200 rad/s at 1 kHz. At
+/// 1 kHz, 300 rad/s passed √10 times the 10 kHz velocity noise (≈ 1.3·σ_y·√(ω³·h)) into the
+/// law, whose valve command then rode 1.4 V above the 8.6 V the plant needs and saturated
+/// 1.76 % of the time in case 2 (nominal plant; with exact sensors it peaks at the required
+/// 8.60 V). Measured with `eha-robustness --only nominal` (README, "The bench preset").
+pub const VELOCITY_MIN_PERIODS: f64 = 5.0;
+
 /// Smallest DSC time constant in sampling periods (τ_eff = max(τ, n·h)): one period, so that
 /// τ = 1 ms holds down to 1 kHz and grows with the period below.
 pub const DSC_MIN_PERIODS: f64 = 1.0;

@@ -132,6 +132,7 @@ impl ControllerConfig {
                 },
                 Preset::Bench => VelocityEstimatorParams {
                     bandwidth: bench::VELOCITY_BANDWIDTH,
+                    min_periods: bench::VELOCITY_MIN_PERIODS,
                     ..VelocityEstimatorParams::default()
                 },
             },
@@ -380,7 +381,7 @@ const GEOMETRY: [ParamSpec<ControllerConfig>; 8] = [
     ),
 ];
 
-const OTHERS: [ParamSpec<ControllerConfig>; 28] = [
+const OTHERS: [ParamSpec<ControllerConfig>; 29] = [
     p!("kp", "1/s", "PIDOB proportional gain k_p, eq. (51) (paper: 30)", -1e9, 1e9, flatness.kp),
     p!("ki", "1/s2", "PIDOB integral gain k_i, eq. (51) (paper: 300)", -1e9, 1e9, flatness.ki),
     p!("k0", "1/s3", "Flatness integral tracking gain k0, eq. (53) (paper: 100)", -1e12, 1e12, flatness.k0),
@@ -409,6 +410,7 @@ const OTHERS: [ParamSpec<ControllerConfig>; 28] = [
     p!("dsc_min_periods", "1", "Smallest time constant of the backstepping DSC filters in sampling periods: tau_eff = max(dsc_time_constant, n*h) (0: dsc_time_constant alone; bench: 2)", 0.0, 1e6, backstepping.dsc_min_periods),
     p!("pressure_observer_gain", "1/s", "Gain L_p of the backstepping law's pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 300)", 0.0, 1e6, backstepping.pressure_observer_gain),
     p!("spool_observer_gain", "1/s", "Gain L_s of the backstepping law's spool-stage observer of the model error in the servo-valve equation (0: off, as in the paper)", 0.0, 1e6, backstepping.spool_observer_gain),
+    p!("velocity_estimator_min_periods", "1", "Smallest pole time constant of the velocity estimator in sampling periods n: it runs at min(velocity_estimator_bandwidth, 1/(n*h)) (0: the bandwidth at every rate; bench: 5, i.e. 200 rad/s at 1 kHz)", 0.0, 1e6, velocity_estimator.min_periods),
 ];
 
 // The nominal hydraulics: the catalogue shared with the plant (names, units, ranges).
@@ -427,7 +429,7 @@ const HYD2: [ParamSpec<ControllerConfig>; 12] = hydraulic_parameters!(
 const MINE_A: [ParamSpec<ControllerConfig>; 38] = concat_params(GENERAL, GEOMETRY);
 const MINE_B: [ParamSpec<ControllerConfig>; 24] = concat_params(HYD1, HYD2);
 const MINE: [ParamSpec<ControllerConfig>; 62] = concat_params(MINE_A, MINE_B);
-static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 28, 90>(MINE, OTHERS);
+static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 29, 91>(MINE, OTHERS);
 
 #[cfg(test)]
 mod tests {

@@ -31,6 +31,9 @@ use crate::types::{Demand, StateVisitor, Vec2, VisitState};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChainObserver<const N: usize> {
     bandwidth: f64,
+    /// Smallest pole time constant in sampling periods: the design uses
+    /// ω_eff = min(ω_f, 1/(n·dt)) (0: ω_f at every rate). See [`Self::with_min_periods`].
+    min_periods: f64,
     gain: SVector<f64, N>,
     /// Sampling period the gain was designed for (s); 0 until the first sample with a usable
     /// period (a finite placeholder, so that every state serializes and restores).
@@ -63,10 +66,27 @@ impl<const N: usize> ChainObserver<N> {
         }
         Ok(Self {
             bandwidth,
+            min_periods: 0.0,
             gain: SVector::zeros(),
             dt_design: 0.0,
             xi: SVector::zeros(),
             started: false,
+        })
+    }
+
+    /// As [`Self::new`], with the bandwidth capped at 1/(`min_periods`·dt) for a sampling
+    /// period dt (`min_periods` ≥ 0; 0: no cap): the poles then never move closer to the origin
+    /// of the z-plane than e^{−1/min_periods}, so one setting serves a fast rate (ω_f governs)
+    /// and a slow one, where the same ω_f would pass √(ω_f³·dt) times more sensor noise.
+    pub fn with_min_periods(bandwidth: f64, min_periods: f64) -> Result<Self, String> {
+        if !(min_periods.is_finite() && min_periods >= 0.0) {
+            return Err(format!(
+                "observer min_periods must be a number >= 0, got {min_periods}"
+            ));
+        }
+        Ok(Self {
+            min_periods,
+            ..Self::new(bandwidth)?
         })
     }
 
@@ -75,10 +95,20 @@ impl<const N: usize> ChainObserver<N> {
         self.bandwidth
     }
 
+    /// The bandwidth (rad/s) the observer uses at sampling period `dt` (s): ω_f, capped at
+    /// 1/(min_periods·dt) when min_periods > 0.
+    pub fn effective_bandwidth(&self, dt: f64) -> f64 {
+        if self.min_periods > 0.0 {
+            self.bandwidth.min(1.0 / (self.min_periods * dt))
+        } else {
+            self.bandwidth
+        }
+    }
+
     /// Observer gain (Ackermann) placing all eigenvalues of (I − K·C)·Φ at z = e^{−ω_f·dt}.
     fn design(&mut self, dt: f64) -> bool {
         let phi = pascal::<N>();
-        let r = (-self.bandwidth * dt).exp();
+        let r = (-self.effective_bandwidth(dt) * dt).exp();
         // Observability matrix of (Φ, C·Φ), C = e_0ᵀ.
         let mut obs = SMatrix::<f64, N, N>::zeros();
         let mut row = phi.row(0).into_owned();
@@ -354,6 +384,26 @@ mod tests {
                 assert!((x[1] - yd(t)).abs() < 1e-6, "{k}: {} vs {}", x[1], yd(t));
                 assert!((x[2] - ydd(t)).abs() < 1e-3, "{k}: {} vs {}", x[2], ydd(t));
             }
+        }
+    }
+
+    #[test]
+    fn min_periods_caps_the_bandwidth_at_slow_rates_only() {
+        let c = ChainObserver::<3>::with_min_periods(300.0, 5.0).unwrap();
+        assert_eq!(c.effective_bandwidth(1e-4), 300.0);
+        assert_eq!(c.effective_bandwidth(1e-3), 200.0);
+        assert_eq!(
+            ChainObserver::<3>::new(300.0)
+                .unwrap()
+                .effective_bandwidth(1e-3),
+            300.0
+        );
+        assert!(ChainObserver::<3>::with_min_periods(300.0, -1.0).is_err());
+        // The capped observer at 1 kHz is the plain one at 200 rad/s, sample for sample.
+        let (mut capped, mut plain) = (c, ChainObserver::<3>::new(200.0).unwrap());
+        for k in 0..200 {
+            let y = (k as f64 * 1e-3 * 7.0).sin();
+            assert_eq!(capped.step(1e-3, y), plain.step(1e-3, y));
         }
     }
 

@@ -60,6 +60,10 @@ pub struct VelocityEstimatorParams {
     pub bandwidth: f64,
     /// Acceleration model used by [`VelocityEstimator::step_measured`]. Default kinematic.
     pub model: VelocityModel,
+    /// Smallest pole time constant in sampling periods n: the observer runs at
+    /// min(ω_v, 1/(n·dt)) (0: ω_v at every rate, the default). The `bench` preset's cap
+    /// (see [`crate::control::bench`]) keeps 1 kHz from passing √10 times the 10 kHz noise.
+    pub min_periods: f64,
 }
 
 impl Default for VelocityEstimatorParams {
@@ -67,6 +71,7 @@ impl Default for VelocityEstimatorParams {
         Self {
             bandwidth: 500.0,
             model: VelocityModel::Kinematic,
+            min_periods: 0.0,
         }
     }
 }
@@ -83,6 +88,7 @@ impl VelocityEstimatorParams {
         Self {
             bandwidth: 300.0,
             model: VelocityModel::Hydraulic,
+            min_periods: 0.0,
         }
     }
 }
@@ -99,7 +105,7 @@ pub struct VelocityEstimator {
 impl VelocityEstimator {
     /// Err if the bandwidth is not a positive number.
     pub fn new(params: VelocityEstimatorParams) -> Result<Self, String> {
-        let c = ChainObserver::<3>::new(params.bandwidth)?;
+        let c = ChainObserver::<3>::with_min_periods(params.bandwidth, params.min_periods)?;
         Ok(Self {
             params,
             ch: [c, c],
@@ -277,6 +283,7 @@ mod tests {
                 let params = VelocityEstimatorParams {
                     bandwidth: 100.0,
                     model,
+                    min_periods: 0.0,
                 };
                 let mut est = VelocityEstimator::new(params).unwrap();
                 let mut nominal = [NominalActuator::paper(0), NominalActuator::paper(1)];
