@@ -12,8 +12,9 @@ study) it measures:
   first (what every further run costs: the worker's run, its row, Dask's dispatch), and for the
   whole study of K runs, which adds the study's start-up once (client, the FMUs' broadcast, each
   worker's import of this package, extraction of the FMUs and reset check, ~0.4 s measured);
-* with ``--profiler``, also the 1-worker study with Dask's statistical profiler left on, as
-  distributed's defaults have it (the study's workers turn it off: see ``run.QUIET_WORKERS``);
+* with ``--dask-defaults``, also the 1-worker study with distributed's default worker
+  configuration (statistical profiler on, ``MALLOC_TRIM_THRESHOLD_``, fast monitors) instead of
+  the study's (``run.QUIET_WORKERS``): what the study's configuration gains;
 * the native Rust closed loop (``eha-closed-loop``, the same controller and plant without FMI or
   Python) — runs per hour on one core, the ceiling;
 * how many worker processes (cores) a 10 000-run study of this kind needs to finish within an hour,
@@ -37,7 +38,7 @@ from pathlib import Path
 from .. import cosim, native
 from ..fmu import ExtractedFmu, fmu_paths
 from . import load
-from .run import local_cluster, run_study
+from .run import dask_defaults, local_cluster, run_study
 from .worker import PlantProbe, buildable_draw, run_config
 
 RUNS_TARGET = 10_000
@@ -52,7 +53,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--rounds", type=int, default=2, help="interleaved rounds; the best of each measurement is kept")
     ap.add_argument("--no-native", action="store_true", help="skip the native closed loop")
     ap.add_argument(
-        "--profiler", action="store_true", help="also measure 1 worker with Dask's profiler on (distributed's default)"
+        "--dask-defaults",
+        action="store_true",
+        help="also measure 1 worker with distributed's default worker configuration instead of the study's",
     )
     return ap.parse_args(argv)
 
@@ -127,9 +130,9 @@ def main(argv: list[str]) -> int:
         ("1 worker", lambda: on_cluster(spec, 1, a.fmu_dir)),
         ("2 workers", lambda: on_cluster(spec, 2, a.fmu_dir)),
     ]
-    if a.profiler:
-        profiling = {"distributed.worker.profile.enabled": True}
-        measurements.append(("1 worker, Dask profiler on", lambda: on_cluster(spec, 1, a.fmu_dir, profiling)))
+    if a.dask_defaults:
+        defaults = dask_defaults()
+        measurements.append(("1 worker, distributed's defaults", lambda: on_cluster(spec, 1, a.fmu_dir, defaults)))
     bests: dict[str, tuple[float, float, float, float]] = {}
     for rnd in range(1, a.rounds + 1):
         for name, fn in measurements:
@@ -154,7 +157,7 @@ def main(argv: list[str]) -> int:
         "",
         f"K = {k} runs: samples 0..{k - 1} of `{spec.combos[0].key}` from `{spec.source}`, {spec.stop_time:g} s each "
         f"at {spec.combos[0].control_rate:g} Hz. Command: `eha-validation study-bench --runs {k} --rounds {a.rounds}"
-        f"{' --profiler' if a.profiler else ''}` (best of {a.rounds} interleaved rounds).",
+        f"{' --dask-defaults' if a.dask_defaults else ''}` (best of {a.rounds} interleaved rounds).",
         "",
         "| measurement | wall for K runs | runs/hour | wall per run after the first | CPU s per run (process / the run's thread) |",
         "|---|---|---|---|---|",
@@ -170,10 +173,10 @@ def main(argv: list[str]) -> int:
         f"(after the first row); for the whole study of {k} runs {100 * overhead_study:+.1f} % "
         f"(start-up {t1 - (k - 1) * r1 - per_bare:.2f} s once, beyond the first run)",
     ]
-    if "1 worker, Dask profiler on" in bests:
-        wp, rp, cp, thp = bests["1 worker, Dask profiler on"]
+    if "1 worker, distributed's defaults" in bests:
+        wp, rp, cp, thp = bests["1 worker, distributed's defaults"]
         tail.append(
-            f"- with Dask's profiler on (distributed's default): per run {100 * (rp / per_bare - 1):+.1f} %, "
+            f"- with distributed's default worker configuration: per run {100 * (rp / per_bare - 1):+.1f} %, "
             f"whole study {100 * (wp / t_bare - 1):+.1f} %; CPU per run {cp:.3f} s (the run's thread {thp:.3f} s)"
         )
     tail += [

@@ -289,23 +289,41 @@ def _merge_timing(path: Path, new: list[dict]) -> list[dict]:
     return rows
 
 
-#: The study's worker configuration (measured: ``eha-validation study-bench``, README "Robustness
-#: studies"). A study's tasks are long, compute-bound and in Python between their FMI calls, and
-#: everything else a worker process does runs in its event-loop thread, which must take the GIL
-#: from the run to do it. The largest of these is Dask's statistical profiler: every 10 ms
-#: (``distributed.worker.profile.interval``) it walks the task thread's stack through
-#: ``sys._current_frames()`` and merges it into the worker's profile, which costs the run ~5 % of
-#: its time (measured in the worker process's CPU beside the run's own thread: 0.035–0.046 s per
-#: 10 s run with it, 0.006–0.009 s without); the study's workers do not profile. The event-loop
-#: tick monitor (20 ms by default) and the system and memory monitors (0.5 s / 0.1 s) look less
-#: often. Heartbeats and the scheduler connection are left alone (they carry the lost-worker
-#: detection and the retries).
+#: The study's worker configuration (measured: ``eha-validation study-bench --dask-defaults``,
+#: README "Robustness studies"). A study's tasks are long, compute-bound and in Python between
+#: their FMI calls, and everything else a worker process does runs in its event-loop thread, which
+#: must take the GIL from the run to do it:
+#:
+#: * Dask's statistical profiler, every 10 ms (``distributed.worker.profile.interval``), walks the
+#:   task thread's stack through ``sys._current_frames()`` and merges it into the worker's profile,
+#:   holding the GIL: measured 0.035–0.046 s of the worker process's CPU per 10 s run beside the
+#:   run's own thread (~100 GIL hand-offs per run, voluntary context switches of the run's thread),
+#:   against 0.006–0.009 s (~1) without. The study's workers do not profile.
+#: * The nannies start their workers with ``MALLOC_TRIM_THRESHOLD_=65536``, which also fixes glibc's
+#:   mmap threshold: every run's record arrays (~40 MB) are then fresh mmap'd pages, 6 800 page
+#:   faults per run against 1 400 (measured). The study's workers keep glibc's own thresholds
+#:   (their memory is one run's arrays, freed at its end).
+#: * The event-loop tick monitor (20 ms by default) and the system and memory monitors (0.5 s /
+#:   0.1 s) look less often. Heartbeats and the scheduler connection are left alone (they carry the
+#:   lost-worker detection and the retries).
 QUIET_WORKERS = {
     "distributed.worker.profile.enabled": False,
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
     "distributed.admin.tick.interval": "1s",
     "distributed.admin.system-monitor.interval": "2s",
     "distributed.worker.memory.monitor-interval": "1s",
 }
+
+
+def dask_defaults() -> dict:
+    """distributed's own defaults of the keys :data:`QUIET_WORKERS` sets (for measurements)."""
+    import dask
+    import distributed  # noqa: F401 - registers distributed's defaults
+
+    merged: dict = {}
+    for d in dask.config.defaults:
+        dask.config.update(merged, d)
+    return {k: dask.config.get(k, config=merged) for k in QUIET_WORKERS}
 
 
 def local_cluster(workers: int | None = None, security=None, worker_config: dict | None = None):
