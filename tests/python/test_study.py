@@ -249,6 +249,16 @@ def test_unbuildable_plants_are_redrawn_and_other_refusals_stay_rows(mds):
 
 
 @pytest.fixture(scope="module")
+def cluster():
+    """A 2-worker LocalCluster as the study makes it, shared by the tests that bring their own
+    scheduler (the killed-worker test runs last: its killed worker is restarted by its nanny)."""
+    from eha_validation.study.run import local_cluster
+
+    with local_cluster(2) as cl:
+        yield cl
+
+
+@pytest.fixture(scope="module")
 def small_study(tmp_path_factory):
     root = tmp_path_factory.mktemp("study")
     path = root / "small.toml"
@@ -327,7 +337,7 @@ def test_a_redrawn_run_is_repeated_alone_by_its_command(small_study, tmp_path, c
     assert f"max_e_mm = {r['max_e_mm_1']:.6g}" in out and f"max_e_mm = {r['max_e_mm_2']:.6g}" in out
 
 
-def test_a_resumed_study_equals_the_uninterrupted_one(small_study, tmp_path):
+def test_a_resumed_study_equals_the_uninterrupted_one(small_study, cluster, tmp_path):
     spec, result, _ = small_study
     whole = (result.folder / "results.csv").read_text()
     # Interrupted after three rows and half of a fourth.
@@ -335,7 +345,7 @@ def test_a_resumed_study_equals_the_uninterrupted_one(small_study, tmp_path):
     shutil.copytree(result.folder, out / spec.name)
     lines = whole.splitlines(keepends=True)
     (out / spec.name / "results.csv").write_text("".join(lines[:4]) + lines[4][: len(lines[4]) // 2])
-    resumed = study.run_study(spec, out, packaged_fmu_dir(), workers=1, progress=False)
+    resumed = study.run_study(spec, out, packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
     assert resumed.ran == 9
     assert (out / spec.name / "results.csv").read_text() == whole
     assert _table(out / spec.name / "results.parquet") == _table(result.folder / "results.parquet")
@@ -389,13 +399,11 @@ def test_a_study_runs_on_a_tls_scheduler(tmp_path, mds):
     assert any("Dask's profiler is on" in n for n in result.worker_notes)
 
 
-def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_study, tmp_path):
+def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_study, cluster, tmp_path):
     import os
     import signal
     import socket
     import threading
-
-    from eha_validation.study.run import local_cluster
 
     spec, result, _ = small_study
     journal = tmp_path / "out" / spec.name / "results.csv"
@@ -418,14 +426,13 @@ def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_st
             os.kill(pid, signal.SIGKILL)
             return
 
-    with local_cluster(2) as cluster:
-        killer = threading.Thread(target=kill_a_busy_worker, args=(cluster,))
-        killer.start()
-        try:
-            retried = study.run_study(spec, tmp_path / "out", packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
-        finally:
-            study_done.set()
-            killer.join()
+    killer = threading.Thread(target=kill_a_busy_worker, args=(cluster,))
+    killer.start()
+    try:
+        retried = study.run_study(spec, tmp_path / "out", packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
+    finally:
+        study_done.set()
+        killer.join()
     assert killed, "no worker was killed"
     key, pid, rows_then = killed[0]
     assert rows_then < len(retried.rows)
