@@ -12,9 +12,10 @@
 //! stated number of elements; strings are NUL-terminated. Within that contract nothing the
 //! environment passes can make these functions misbehave.
 
+use super::baked::{self, BakedSet};
 use super::instance::{
-    check_boolean, check_integer, check_real, check_settable, lookup, magic_of, real_in_range,
-    settable, Core, Instance, Snapshot,
+    check_boolean, check_integer, check_real, check_settable, fresh_model, lookup, magic_of,
+    real_in_range, settable, Core, Instance, Snapshot,
 };
 use super::log::{Category, LogMask, Logger};
 use super::model::{BaseType, Causality, Model, VarType, Variable};
@@ -180,7 +181,7 @@ pub unsafe extern "C" fn instantiate<M: Model>(
                 format_args!("fmi2Instantiate: fmuType {fmu_type} ({kind}) is not supported: this FMU is Co-Simulation only"),
             );
         }
-        let expected = match xml::guid::<M>() {
+        let own = match xml::guid::<M>() {
             Ok(g) => g,
             Err(e) => {
                 return fail(
@@ -189,6 +190,26 @@ pub unsafe extern "C" fn instantiate<M: Model>(
                 )
             }
         };
+        // SAFETY: non-NULL, NUL-terminated per the contract.
+        let location = (!fmu_resource_location.is_null())
+            .then(|| unsafe { CStr::from_ptr(fmu_resource_location) }.to_string_lossy());
+        // An unusable location is no error here: a model that needs its resources says so
+        // when it reads them (at initialisation), naming what it got.
+        let resources = location
+            .as_deref()
+            .and_then(|uri| resource::directory_from_uri(uri).ok());
+        // A baked parameter set in the resources defines the start values and the GUID.
+        let baked = match resources.as_deref().map(BakedSet::<M>::load) {
+            Some(Err(e)) => {
+                return fail(
+                    name,
+                    format_args!("fmi2Instantiate: the FMU's baked parameter set is unusable: {e}"),
+                )
+            }
+            Some(Ok(b)) => b,
+            None => None,
+        };
+        let expected = baked.as_ref().map_or_else(|| own.clone(), BakedSet::guid);
         if fmu_guid.is_null() {
             return fail(
                 name,
@@ -198,31 +219,49 @@ pub unsafe extern "C" fn instantiate<M: Model>(
         // SAFETY: non-NULL, NUL-terminated per the contract.
         let given = unsafe { CStr::from_ptr(fmu_guid) };
         if given.to_bytes() != expected.as_bytes() {
-            return fail(
-                name,
-                format_args!(
-                    "fmi2Instantiate: GUID {} does not match this binary's {expected}: the modelDescription.xml and the shared library come from different builds",
-                    given.to_string_lossy()
+            let given = given.to_string_lossy();
+            return match &baked {
+                Some(b) if given == own => fail(
+                    name,
+                    format_args!(
+                        "fmi2Instantiate: GUID {given} is the one of the unbaked {}, but the resources hold the parameter set of '{}' ({}), whose GUID is {expected}: the modelDescription.xml does not belong to these resources",
+                        M::info().model_identifier,
+                        b.model_name,
+                        baked::FILE
+                    ),
                 ),
-            );
+                Some(_) => fail(
+                    name,
+                    format_args!(
+                        "fmi2Instantiate: GUID {given} does not match {expected}, the GUID derived from this binary and resources/{}: the modelDescription.xml, the binary or the parameter set was changed after packaging",
+                        baked::FILE
+                    ),
+                ),
+                None => fail(
+                    name,
+                    format_args!(
+                        "fmi2Instantiate: GUID {given} does not match this binary's {expected}: the modelDescription.xml and the shared library come from different builds (an FMU with a baked parameter set also needs its resources/{}; fmuResourceLocation was {})",
+                        baked::FILE,
+                        location.as_deref().map_or("NULL".into(), |l| format!("'{l}'"))
+                    ),
+                ),
+            };
         }
         let real_outputs: Vec<fmi2ValueReference> = M::variables()
             .iter()
             .filter(|v| v.causality == Causality::Output && matches!(v.ty, VarType::Real { .. }))
             .map(|v| v.vr)
             .collect();
-        // An unusable location is no error here: a model that needs its resources says so
-        // when it reads them (at initialisation), naming what it got.
-        let resources = (!fmu_resource_location.is_null())
-            // SAFETY: non-NULL, NUL-terminated per the contract.
-            .then(|| unsafe { CStr::from_ptr(fmu_resource_location) })
-            .and_then(|uri| resource::directory_from_uri(&uri.to_string_lossy()).ok());
-        let mut model = M::new();
-        model.set_resources(resources.clone());
+        let model = match fresh_model(resources.as_ref(), baked.as_ref()) {
+            Ok(m) => m,
+            Err(e) => return fail(name, format_args!("fmi2Instantiate: {e}")),
+        };
         let inst = Box::new(Instance::<M> {
             magic: magic_of::<M>(),
             model,
             resources,
+            baked,
+            guid: expected,
             core: Core::fresh(),
             name: name.to_owned(),
             logger,
@@ -471,7 +510,10 @@ pub unsafe extern "C" fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2Reset", state::FREE_RESET, |inst| {
             inst.trace(format_args!("fmi2Reset"));
-            inst.model = inst.fresh_model();
+            inst.model = match inst.fresh_model() {
+                Ok(m) => m,
+                Err(e) => return inst.fail(format_args!("fmi2Reset: {e}")),
+            };
             inst.core = Core::fresh();
             inst.held.fill(0.0);
             inst.logger.mask = inst.initial_mask;
@@ -954,11 +996,10 @@ pub unsafe extern "C" fn free_fmu_state<M: Model>(
     }
 }
 
-fn serialized<M: Model>(s: fmi2FMUstate) -> Result<Vec<u8>, String> {
-    let guid = xml::guid::<M>()?;
+fn serialized<M: Model>(s: fmi2FMUstate, guid: &str) -> Vec<u8> {
     // SAFETY: callers checked `inst.owns(s)`; the snapshot is exclusively reached through it.
     let snap = unsafe { &mut *(s as *mut Snapshot<M>) };
-    Ok(serialize::serialize(snap, &guid))
+    serialize::serialize(snap, guid)
 }
 
 /// `fmi2SerializedFMUstateSize`.
@@ -981,13 +1022,8 @@ pub unsafe extern "C" fn serialized_fmu_state_size<M: Model>(
                     "fmi2SerializedFMUstateSize: size pointer is NULL"
                 ));
             }
-            match serialized::<M>(fmu_state) {
-                Ok(b) => {
-                    *size = b.len();
-                    fmi2OK
-                }
-                Err(e) => inst.fail(format_args!("fmi2SerializedFMUstateSize: {e}")),
-            }
+            *size = serialized::<M>(fmu_state, &inst.guid).len();
+            fmi2OK
         })
     }
 }
@@ -1008,10 +1044,7 @@ pub unsafe extern "C" fn serialize_fmu_state<M: Model>(
             if !inst.owns(fmu_state) {
                 return inst.fail(format_args!("fmi2SerializeFMUstate: FMUstate is NULL or not a live FMU state of this instance"));
             }
-            let bytes = match serialized::<M>(fmu_state) {
-                Ok(b) => b,
-                Err(e) => return inst.fail(format_args!("fmi2SerializeFMUstate: {e}")),
-            };
+            let bytes = serialized::<M>(fmu_state, &inst.guid);
             if size < bytes.len() {
                 return inst.fail(format_args!(
                     "fmi2SerializeFMUstate: buffer of {size} bytes is too small: {} needed (fmi2SerializedFMUstateSize)",
@@ -1056,9 +1089,9 @@ pub unsafe extern "C" fn de_serialize_fmu_state<M: Model>(
             if !cur.is_null() && !inst.owns(cur) {
                 return inst.fail(format_args!("fmi2DeSerializeFMUstate: *FMUstate is neither NULL nor a live FMU state of this instance"));
             }
-            let fresh = inst.fresh_model();
-            let snap = match xml::guid::<M>()
-                .and_then(|g| serialize::deserialize::<M>(bytes, &g, fresh))
+            let snap = match inst
+                .fresh_model()
+                .and_then(|fresh| serialize::deserialize::<M>(bytes, &inst.guid, fresh))
             {
                 Ok(s) => s,
                 Err(e) => return inst.fail(format_args!("fmi2DeSerializeFMUstate: {e}")),

@@ -1,9 +1,8 @@
 //! One FMU instance: the model, the layer's own state, the logger, and the FMU states it owns.
 
+use super::baked::BakedSet;
 use super::log::{Category, LogMask, Logger};
-use super::model::{
-    BaseType, Causality, Initial, Model, TypeDefinition, VarType, Variability, Variable,
-};
+use super::model::{BaseType, Causality, Initial, Model, VarType, Variability, Variable};
 use super::state::State;
 use super::types::*;
 use std::ffi::CString;
@@ -71,6 +70,12 @@ pub struct Instance<M: Model> {
     /// The FMU's resources folder, decoded from fmi2Instantiate's fmuResourceLocation (None if
     /// the importer gave none or no local `file:` URI); handed to every fresh model.
     pub resources: Option<std::path::PathBuf>,
+    /// The parameter set baked into the FMU (`resources/baked_parameters.txt`), applied to every
+    /// fresh model; `None` for an FMU without one.
+    pub baked: Option<BakedSet<M>>,
+    /// The GUID the instance was created with: the model's, or the baked set's. FMU states
+    /// carry it, so a state of a baked FMU is refused by the unbaked one and vice versa.
+    pub guid: String,
     /// The layer state.
     pub core: Core,
     /// instanceName.
@@ -91,18 +96,30 @@ pub struct Instance<M: Model> {
     pub scratch: Vec<f64>,
 }
 
+/// [`Model::new`], given the resources folder, with the baked set applied.
+pub fn fresh_model<M: Model>(
+    resources: Option<&std::path::PathBuf>,
+    baked: Option<&BakedSet<M>>,
+) -> Result<M, String> {
+    let mut m = M::new();
+    m.set_resources(resources.cloned());
+    if let Some(b) = baked {
+        b.apply(&mut m)
+            .map_err(|e| format!("the baked parameter set cannot be applied: {e}"))?;
+    }
+    Ok(m)
+}
+
 /// Tag of live instances of `M`.
 pub fn magic_of<M: Model>() -> u64 {
     super::hash::fnv1a_64(M::info().model_identifier.as_bytes()) | 1
 }
 
 impl<M: Model> Instance<M> {
-    /// A model at its start values that knows the instance's resources folder (fmi2Reset,
-    /// fmi2DeSerializeFMUstate).
-    pub fn fresh_model(&self) -> M {
-        let mut m = M::new();
-        m.set_resources(self.resources.clone());
-        m
+    /// A model at its start values (the baked set's, if any) that knows the instance's resources
+    /// folder (fmi2Instantiate, fmi2Reset, fmi2DeSerializeFMUstate).
+    pub fn fresh_model(&self) -> Result<M, String> {
+        fresh_model(self.resources.as_ref(), self.baked.as_ref())
     }
 
     /// Logs a message through the filter (no allocation).
@@ -282,13 +299,7 @@ pub fn check_integer<M: Model>(v: &Variable<M>, x: i32) -> Result<(), String> {
             Ok(())
         }
         VarType::Enumeration(t) => {
-            let items = M::type_definitions()
-                .iter()
-                .find_map(|d| match d {
-                    TypeDefinition::Enumeration { name, items, .. } if *name == t => Some(*items),
-                    _ => None,
-                })
-                .unwrap_or(&[]);
+            let items = v.enumeration_items();
             if items.iter().any(|it| it.value == x) {
                 Ok(())
             } else {

@@ -8,6 +8,8 @@
 //!   [`export_fmi2!`] macro that exports them for one model as one-line `#[no_mangle]` shims.
 //!   All argument checks, the state machine ([`state`]), logging ([`log`]) and FMU states
 //!   ([`serialize`]) live here, so a model never sees a pointer or the FMI handle.
+//! * [`baked`] — a parameter set baked into an FMU's resources: start values of its own under
+//!   a new model name, modelIdentifier and GUID, applied at instantiation and reset.
 //! * [`instance`] — one instance: the model, the layer's own state, the per-value checks.
 //! * [`xml`] — the modelDescription.xml generated from the table (with its
 //!   UnitDefinitions from [`units`]), and the GUID derived from it.
@@ -27,6 +29,7 @@
 #![allow(non_upper_case_globals, non_snake_case, non_camel_case_types)]
 
 pub mod abi;
+pub mod baked;
 pub mod hash;
 pub mod instance;
 pub mod log;

@@ -447,6 +447,23 @@ impl<M> Variable<M> {
     }
 }
 
+impl<M: Model> Variable<M> {
+    /// The items of an Enumeration variable's type (empty for other types, or an undeclared
+    /// type, which [`super::xml::validate_table`] refuses).
+    pub fn enumeration_items(&self) -> &'static [EnumItem] {
+        let VarType::Enumeration(t) = self.ty else {
+            return &[];
+        };
+        M::type_definitions()
+            .iter()
+            .find_map(|d| match d {
+                TypeDefinition::Enumeration { name, items, .. } if *name == t => Some(*items),
+                _ => None,
+            })
+            .unwrap_or(&[])
+    }
+}
+
 /// Marks a value reference without a variable in [`VariableTable`]'s position index.
 const NO_VARIABLE: u16 = u16::MAX;
 

@@ -142,7 +142,6 @@ fn is_structured_name(name: &str) -> bool {
 /// table is built.)
 pub fn validate_table<M: Model>() -> Result<(), String> {
     let vars = M::variables();
-    let fresh = M::new();
     let types = M::type_definitions();
     units_used::<M>()?;
     let mut names = std::collections::BTreeSet::new();
@@ -230,36 +229,15 @@ pub fn validate_table<M: Model>() -> Result<(), String> {
                         return Err(format!("'{n}': min {lo} > max {hi}"));
                     }
                 }
-                if v.has_start() {
-                    let s = v.get_real(&fresh);
-                    if !s.is_finite()
-                        || min.is_some_and(|lo| s < lo)
-                        || max.is_some_and(|hi| s > hi)
-                    {
-                        return Err(format!(
-                            "'{n}': start value {s} is not finite or outside its bounds"
-                        ));
-                    }
-                }
             }
-            VarType::Integer { min, max } => {
-                if v.has_start() {
-                    let s = v.get_integer(&fresh);
-                    if min.is_some_and(|lo| s < lo) || max.is_some_and(|hi| s > hi) {
-                        return Err(format!("'{n}': start value {s} outside its bounds"));
-                    }
-                }
-            }
+            VarType::Integer { .. } => {}
             VarType::Enumeration(t) => {
                 let items = types.iter().find_map(|d| match d {
                     TypeDefinition::Enumeration { name, items, .. } if *name == t => Some(*items),
                     _ => None,
                 });
-                let Some(items) = items else {
+                if items.is_none() {
                     return Err(format!("'{n}': undeclared Enumeration type '{t}'"));
-                };
-                if v.has_start() && !items.iter().any(|it| it.value == v.get_integer(&fresh)) {
-                    return Err(format!("'{n}': start value is not an item of '{t}'"));
                 }
             }
             VarType::Boolean => {}
@@ -278,22 +256,72 @@ pub fn validate_table<M: Model>() -> Result<(), String> {
             return Err(format!("duplicate type name '{}'", t.name()));
         }
     }
+    check_start_values(&M::new())
+}
+
+/// Checks the start values the XML would declare for the model `m`: each finite and within
+/// its variable's bounds, an Enumeration's one of its items.
+pub fn check_start_values<M: Model>(m: &M) -> Result<(), String> {
+    for v in M::variables().iter().filter(|v| v.has_start()) {
+        let n = v.name;
+        match v.ty {
+            VarType::Real { min, max, .. } => {
+                let s = v.get_real(m);
+                if !s.is_finite() || min.is_some_and(|lo| s < lo) || max.is_some_and(|hi| s > hi) {
+                    return Err(format!(
+                        "'{n}': start value {s} is not finite or outside its bounds"
+                    ));
+                }
+            }
+            VarType::Integer { min, max } => {
+                let s = v.get_integer(m);
+                if min.is_some_and(|lo| s < lo) || max.is_some_and(|hi| s > hi) {
+                    return Err(format!("'{n}': start value {s} outside its bounds"));
+                }
+            }
+            VarType::Enumeration(t) => {
+                if !v
+                    .enumeration_items()
+                    .iter()
+                    .any(|it| it.value == v.get_integer(m))
+                {
+                    return Err(format!("'{n}': start value is not an item of '{t}'"));
+                }
+            }
+            VarType::Boolean => {}
+        }
+    }
     Ok(())
 }
 
 /// The modelDescription.xml with the given `guid` attribute.
 pub fn model_description_with_guid<M: Model>(guid: &str) -> Result<String, String> {
+    let info = M::info();
+    model_description_for::<M>(&M::new(), info.model_name, info.model_identifier, guid)
+}
+
+/// The modelDescription.xml of model `M` with the start values of `starts` (every parameter's
+/// and input's current value there), under `model_name` and `model_identifier`, with the given
+/// `guid` attribute: one generator for the FMU ([`model_description_with_guid`]) and for an FMU
+/// with a baked parameter set ([`super::baked`]). The start values must be finite and within
+/// the table's bounds, as [`validate_table`] checks them for [`Model::new`].
+pub fn model_description_for<M: Model>(
+    fresh: &M,
+    model_name: &str,
+    model_identifier: &str,
+    guid: &str,
+) -> Result<String, String> {
     validate_table::<M>()?;
+    check_start_values(fresh)?;
     let info = M::info();
     let vars = M::variables();
-    let fresh = M::new();
     let mut x = String::with_capacity(64 * 1024);
     let e = escape;
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let _ = writeln!(
         x,
         "<fmiModelDescription\n  fmiVersion=\"2.0\"\n  modelName=\"{}\"\n  guid=\"{}\"\n  description=\"{}\"\n  author=\"{}\"\n  version=\"{}\"\n  copyright=\"{}\"\n  license=\"{}\"\n  generationTool=\"{}\"\n  variableNamingConvention=\"structured\"\n  numberOfEventIndicators=\"0\">",
-        e(info.model_name),
+        e(model_name),
         e(guid),
         e(info.description),
         e(info.author),
@@ -305,7 +333,7 @@ pub fn model_description_with_guid<M: Model>(guid: &str) -> Result<String, Strin
     let _ = writeln!(
         x,
         "  <CoSimulation\n    modelIdentifier=\"{}\"\n    needsExecutionTool=\"false\"\n    canHandleVariableCommunicationStepSize=\"true\"\n    canInterpolateInputs=\"false\"\n    maxOutputDerivativeOrder=\"0\"\n    canRunAsynchronuously=\"false\"\n    canBeInstantiatedOnlyOncePerProcess=\"false\"\n    canNotUseMemoryManagementFunctions=\"true\"\n    canGetAndSetFMUstate=\"true\"\n    canSerializeFMUstate=\"true\"\n    providesDirectionalDerivative=\"false\"/>",
-        e(info.model_identifier)
+        e(model_identifier)
     );
     let units = units_used::<M>()?;
     if !units.is_empty() {
@@ -399,7 +427,7 @@ pub fn model_description_with_guid<M: Model>(guid: &str) -> Result<String, Strin
         }
         x.push_str(">\n      ");
         let start = if v.has_start() {
-            format!(" start=\"{}\"", start_text(&fresh, v))
+            format!(" start=\"{}\"", start_text(fresh, v))
         } else {
             String::new()
         };
@@ -505,18 +533,24 @@ pub fn model_description_with_guid<M: Model>(guid: &str) -> Result<String, Strin
 /// The GUID of model `M`: FNV-1a 128 of its modelDescription generated with an empty guid,
 /// formatted as a UUID in braces.
 pub fn guid<M: Model>() -> Result<String, String> {
-    let h = fnv1a_128(model_description_with_guid::<M>("")?.as_bytes());
+    Ok(uuid_of(fnv1a_128(
+        model_description_with_guid::<M>("")?.as_bytes(),
+    )))
+}
+
+/// A 128-bit hash formatted as a UUID in braces, the GUIDs' form.
+pub fn uuid_of(h: u128) -> String {
     let b = h.to_be_bytes();
     let hex =
         |r: std::ops::Range<usize>| b[r].iter().map(|x| format!("{x:02x}")).collect::<String>();
-    Ok(format!(
+    format!(
         "{{{}-{}-{}-{}-{}}}",
         hex(0..4),
         hex(4..6),
         hex(6..8),
         hex(8..10),
         hex(10..16)
-    ))
+    )
 }
 
 /// The complete modelDescription.xml of model `M`.

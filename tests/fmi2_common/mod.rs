@@ -386,6 +386,17 @@ impl<M: Model> Fmu<M> {
 
     /// Instantiates with the given arguments (the component may be NULL).
     pub fn try_new(name: &str, guid: &CStr, ty: fmi2Type, logging_on: bool) -> Self {
+        Self::try_new_with_resources(name, guid, ty, logging_on, None)
+    }
+
+    /// Instantiates with the given arguments and `fmuResourceLocation` (NULL if `None`).
+    pub fn try_new_with_resources(
+        name: &str,
+        guid: &CStr,
+        ty: fmi2Type,
+        logging_on: bool,
+        resources: Option<&CStr>,
+    ) -> Self {
         let sink = Box::new(Sink::default());
         let callbacks = Box::new(fmi2CallbackFunctions {
             logger: recording_logger(),
@@ -400,7 +411,7 @@ impl<M: Model> Fmu<M> {
                 name.as_ptr(),
                 ty,
                 guid.as_ptr(),
-                std::ptr::null(),
+                resources.map_or(std::ptr::null(), CStr::as_ptr),
                 &*callbacks,
                 fmi2False,
                 logging_on as i32,

@@ -21,6 +21,7 @@ import io
 import os
 import shutil
 import subprocess
+import tomllib
 import zipfile
 from pathlib import Path
 
@@ -33,6 +34,7 @@ from eha_validation.cosim import DEMAND, MEASURED
 from test_fmus import FMI2_CS_FUNCTIONS
 
 HOST_SOURCE = REPO_ROOT / "tests" / "host" / "eha_closed_loop_host.c"
+BAKED_EXAMPLE = REPO_ROOT / "build" / "fmus" / "customer-example.toml"
 STOP_TIME, STEP = 1.0, 1e-4
 #: Agreement required between the linux64 and the win64 run, relative to each signal's range.
 RELATIVE_TOLERANCE = 1e-9
@@ -61,12 +63,17 @@ def _file_uri(path: Path, windows: bool) -> str:
     return path.as_uri() + "/"
 
 
+def baked_identifier() -> str:
+    """The modelIdentifier of the customer example the packaging bakes (test_baked.py)."""
+    return tomllib.loads(BAKED_EXAMPLE.read_text())["model_identifier"]
+
+
 @pytest.fixture(scope="module")
 def unpacked(tmp_path_factory) -> dict[str, tuple[Path, object]]:
-    """Each FMU unpacked: its folder and its modelDescription."""
+    """Each FMU unpacked (the two, and the baked controller): its folder and modelDescription."""
     root = tmp_path_factory.mktemp("win64")
     out = {}
-    for mid in ("EhaController", "EhaArmPlant"):
+    for mid in ("EhaController", "EhaArmPlant", baked_identifier()):
         fmu = packaged_fmu(mid)
         with zipfile.ZipFile(fmu) as z:
             z.extractall(root / mid)
@@ -74,8 +81,10 @@ def unpacked(tmp_path_factory) -> dict[str, tuple[Path, object]]:
     return out
 
 
-def _run_host(exe: list[str], unpacked, platform: str, suffix: str, windows: bool, env=None):
-    (ctl_dir, ctl_md), (plant_dir, plant_md) = unpacked["EhaController"], unpacked["EhaArmPlant"]
+def _run_host(
+    exe: list[str], unpacked, platform: str, suffix: str, windows: bool, env=None, controller="EhaController"
+):
+    (ctl_dir, ctl_md), (plant_dir, plant_md) = unpacked[controller], unpacked["EhaArmPlant"]
 
     def lib(d: Path, mid: str) -> str:
         p = d / "binaries" / platform / f"{mid}{suffix}"
@@ -83,7 +92,7 @@ def _run_host(exe: list[str], unpacked, platform: str, suffix: str, windows: boo
         return "Z:" + str(p).replace("/", "\\") if windows else str(p)
 
     args = [
-        lib(ctl_dir, "EhaController"),
+        lib(ctl_dir, controller),
         ctl_md.guid,
         _file_uri(ctl_dir / "resources", windows),
         lib(plant_dir, "EhaArmPlant"),
@@ -106,8 +115,8 @@ def _run_host(exe: list[str], unpacked, platform: str, suffix: str, windows: boo
 
 
 @pytest.fixture(scope="module")
-def runs(unpacked, tmp_path_factory):
-    """(linux64 run, win64 run under wine) of the same host source."""
+def hosts(tmp_path_factory):
+    """The host built for Linux and for Windows: (the two commands, wine's environment)."""
     build = tmp_path_factory.mktemp("host")
     cc = _tool("cc", "gcc")
     mingw = _tool("x86_64-w64-mingw32-gcc")
@@ -120,13 +129,23 @@ def runs(unpacked, tmp_path_factory):
     subprocess.run([mingw, *flags, "-static", "-o", str(win_exe), str(HOST_SOURCE)], check=True)
     env = dict(os.environ)
     env.update(WINEPREFIX=str(REPO_ROOT / "target" / "wine"), WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=")
-    linux = _run_host([str(linux_exe)], unpacked, "linux64", ".so", windows=False)
-    win = _run_host([wine, str(win_exe)], unpacked, "win64", ".dll", windows=True, env=env)
+    return ([str(linux_exe)], [wine, str(win_exe)]), env
+
+
+def _both(hosts, unpacked, controller="EhaController"):
+    """(linux64 run, win64 run under wine) of the same host source."""
+    (linux_exe, win_exe), env = hosts
+    linux = _run_host(linux_exe, unpacked, "linux64", ".so", windows=False, controller=controller)
+    win = _run_host(win_exe, unpacked, "win64", ".dll", windows=True, env=env, controller=controller)
     return linux, win
 
 
-def test_win64_closed_loop_matches_linux64(runs):
-    linux, win = runs
+@pytest.fixture(scope="module")
+def runs(hosts, unpacked):
+    return _both(hosts, unpacked)
+
+
+def _worst_relative_difference(linux, win) -> dict[str, float]:
     names = ["t", "y1", "y2", "u1", "u2", "e1", "e2"]
     worst = {}
     for j, name in enumerate(names):
@@ -137,6 +156,12 @@ def test_win64_closed_loop_matches_linux64(runs):
         scale = np.ptp(a[ok])
         assert scale > 0 or name == "t", f"{name} does not move: nothing compared"
         worst[name] = float(np.max(np.abs(a[ok] - b[ok])) / scale) if scale > 0 else 0.0
+    return worst
+
+
+def test_win64_closed_loop_matches_linux64(runs):
+    linux, win = runs
+    worst = _worst_relative_difference(linux, win)
     print("win64 vs linux64, max |difference| / range:", {k: f"{v:.2e}" for k, v in worst.items()})
     assert all(v <= RELATIVE_TOLERANCE for v in worst.values()), worst
     # The loop tracks: the run compares a working closed loop, not two diverged ones. The default
@@ -148,6 +173,17 @@ def test_win64_closed_loop_matches_linux64(runs):
     ramp_error = y - s * (y - e)
     assert np.nanmax(np.abs(ramp_error[int(0.5 / STEP) :])) < 1e-3
 
+
+
+def test_a_baked_controller_dll_runs_under_its_modelidentifier_with_its_set(hosts, unpacked, runs):
+    """The customer FMU's DLL is EhaController's under the baked modelIdentifier; loaded by that
+    name with the baked GUID, it finds its parameter set through the Windows form of the resource
+    URI (file:///Z:/...) and computes what its linux64 library computes, which is not the
+    unbaked controller's loop."""
+    linux, win = _both(hosts, unpacked, controller=baked_identifier())
+    worst = _worst_relative_difference(linux, win)
+    assert all(v <= RELATIVE_TOLERANCE for v in worst.values()), worst
+    assert not np.array_equal(linux, runs[0]), "the baked set changes nothing: a weak test"
 
 
 def test_win64_dlls_export_exactly_the_fmi2_functions(unpacked):

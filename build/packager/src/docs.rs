@@ -285,7 +285,41 @@ fn binaries_section(out: &mut String, model_identifier: &str, glibc: (u32, u32))
 /// `glibc` is the newest glibc symbol version (major, minor) the linux64 library needs.
 pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> String {
     let info = M::info();
-    let m = M::new();
+    page(&Page {
+        model: &M::new(),
+        model_name: info.model_name,
+        model_identifier: info.model_identifier,
+        baked: None,
+        prose: model_prose,
+        xml,
+        glibc,
+    })
+}
+
+/// What one `documentation/index.html` shows.
+pub struct Page<'a, M> {
+    /// The model at the FMU's start values.
+    pub model: &'a M,
+    /// `modelName`.
+    pub model_name: &'a str,
+    /// `modelIdentifier`.
+    pub model_identifier: &'a str,
+    /// An FMU with a baked parameter set: the HTML section that records it (`id="baked"`).
+    pub baked: Option<&'a str>,
+    /// The hand-written part of the model.
+    pub prose: &'a str,
+    /// The modelDescription packaged with it.
+    pub xml: &'a str,
+    /// The newest glibc symbol version (major, minor) the linux64 library needs.
+    pub glibc: (u32, u32),
+}
+
+/// The whole `documentation/index.html` of an FMU of model `M` (with a baked parameter set or
+/// without).
+pub fn page<M: Model>(p: &Page<M>) -> String {
+    let info = M::info();
+    let m = p.model;
+    let (model_prose, xml, glibc) = (p.prose, p.xml, p.glibc);
     let de = M::default_experiment();
     let mut out = String::with_capacity(64 * 1024);
     let _ = writeln!(
@@ -296,15 +330,20 @@ pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> 
          <table>\n<tr><th>modelIdentifier</th><td><code>{id}</code></td></tr>\n\
          <tr><th>FMI version</th><td>2.0, Co-Simulation</td></tr>\n\
          <tr><th>platforms</th><td>{platforms} (see <a href=\"#binaries\">binaries</a>)</td></tr>\n\
-         <tr><th>GUID</th><td><code>{guid}</code> (derived from the modelDescription content)</td></tr>\n\
+         <tr><th>GUID</th><td><code>{guid}</code> ({guid_from})</td></tr>\n\
          <tr><th>version</th><td>{ver}</td></tr>\n<tr><th>author</th><td>{author}</td></tr>\n\
          <tr><th>license</th><td>{lic} (see <a href=\"licenses/license.txt\">licenses/</a>)</td></tr>\n\
          <tr><th>default experiment</th><td>start {t0} s, stop {t1} s, communication step {dt} s</td></tr>\n\
          </table>",
-        id = esc(info.model_identifier),
-        name = esc(info.model_name),
+        id = esc(p.model_identifier),
+        name = esc(p.model_name),
         desc = esc(info.description),
         guid = esc(guid_of(xml).unwrap_or("")),
+        guid_from = if p.baked.is_some() {
+            "derived from the unbaked FMU's GUID and the baked parameter set, see <a href=\"#baked\">below</a>"
+        } else {
+            "derived from the modelDescription content"
+        },
         ver = esc(info.version),
         author = esc(info.author),
         lic = esc(info.license),
@@ -316,8 +355,16 @@ pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> 
     out.push_str(
         "<p>Contents: <a href=\"#model\">the model</a> · <a href=\"#sampling\">sampling convention</a> · \
          <a href=\"#variables\">variables</a> · <a href=\"#fmpy\">use from fmpy</a> · \
-         <a href=\"#fmi\">FMI capabilities</a> · <a href=\"#binaries\">binaries and platforms</a></p>\n<div id=\"model\">\n",
+         <a href=\"#fmi\">FMI capabilities</a> · <a href=\"#binaries\">binaries and platforms</a>",
     );
+    if let Some(baked) = p.baked {
+        out.push_str(" · <a href=\"#baked\">the baked parameter set</a></p>\n");
+        out.push_str(baked.trim());
+        out.push('\n');
+    } else {
+        out.push_str("</p>\n");
+    }
+    out.push_str("<div id=\"model\">\n");
     out.push_str(model_prose.trim());
     out.push_str(
         "\n</div>\n<h2 id=\"sampling\">Sampling convention and coupling</h2>\n\
@@ -357,16 +404,16 @@ pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> 
          a wrong type or an output is rejected with <code>fmi2Error</code> and a message naming the \
          variable.</p>\n",
     );
-    variable_table(&mut out, &m, "Inputs", Causality::Input);
-    variable_table(&mut out, &m, "Outputs", Causality::Output);
-    variable_table(&mut out, &m, "Parameters", Causality::Parameter);
+    variable_table(&mut out, m, "Inputs", Causality::Input);
+    variable_table(&mut out, m, "Outputs", Causality::Output);
+    variable_table(&mut out, m, "Parameters", Causality::Parameter);
     variable_table(
         &mut out,
-        &m,
+        m,
         "Calculated parameters",
         Causality::CalculatedParameter,
     );
-    variable_table(&mut out, &m, "Local variables", Causality::Local);
+    variable_table(&mut out, m, "Local variables", Causality::Local);
     type_definitions::<M>(&mut out);
     let _ = writeln!(
         out,
@@ -374,8 +421,11 @@ pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> 
          <code>fmpy.simulate_fmu(\"{id}.fmu\", stop_time=1.0, output_interval=1e-3)</code> (inputs at \
          their start values). The pair in closed loop, demand case 1 of the paper, Gauss–Seidel with the \
          controller first, 1 s at 10 kHz:</p>\n<pre>{ex}</pre>",
-        id = esc(info.model_identifier),
-        ex = esc(FMPY_EXAMPLE)
+        id = esc(p.model_identifier),
+        ex = esc(&FMPY_EXAMPLE.replace(
+            &format!("\"{}.fmu\"", info.model_identifier),
+            &format!("\"{}.fmu\"", p.model_identifier)
+        ))
     );
     out.push_str("<h2 id=\"fmi\">FMI capabilities</h2>\n<table>\n");
     for (k, v) in cosimulation_attributes(xml) {
@@ -404,7 +454,7 @@ pub fn index_html<M: Model>(model_prose: &str, xml: &str, glibc: (u32, u32)) -> 
         );
     }
     out.push_str("</table>\n");
-    binaries_section(&mut out, info.model_identifier, glibc);
+    binaries_section(&mut out, p.model_identifier, glibc);
     out.push_str("</body>\n</html>\n");
     out
 }

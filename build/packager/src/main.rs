@@ -3,7 +3,13 @@
 //!
 //! ```text
 //! cargo run --release -p eha-packager [-- --out DIR]
+//! cargo run --release -p eha-packager -- --bake SET.toml [--bake ...] [--out DIR]
 //! ```
+//!
+//! With `--bake`, it writes only the pre-tuned controller FMUs of the given parameter-set files
+//! ([`bake`]): `DIR/<modelIdentifier>.fmu`, `EhaController` with the set's start values under
+//! the set's model name, modelIdentifier and GUID. Without, it also bakes the example set
+//! `build/fmus/customer-example.toml` beside the three FMUs.
 //!
 //! Packaging writes `DIR/EhaController.fmu`, `DIR/EhaArmPlant.fmu` and `DIR/EhaDemand.fmu` (default DIR:
 //! `<workspace>/target/fmu`), each holding exactly one binary per platform of
@@ -21,6 +27,7 @@
 //! win64 DLL that imports anything but Windows system libraries, is an error, not an FMU.
 
 mod archive;
+mod bake;
 mod cargo_build;
 mod docs;
 mod elf;
@@ -113,14 +120,21 @@ struct Options {
     build_dir: PathBuf,
     tools: PathBuf,
     build: bool,
+    /// Parameter-set files to bake; empty: the default packaging.
+    bake: Vec<PathBuf>,
 }
 
 const USAGE: &str = "\
 usage: cargo run --release -p eha-packager -- [--out DIR] [--build-dir DIR] [--no-build]
-                                              [--workspace DIR] [--tools DIR]
+                                              [--workspace DIR] [--tools DIR] [--bake FILE]...
 
   --out DIR                    where to write EhaController.fmu, EhaArmPlant.fmu, EhaDemand.fmu
-                               (default <workspace>/target/fmu)
+                               and the baked FMUs (default <workspace>/target/fmu)
+  --bake FILE                  write only the controller FMU pre-tuned by the parameter set
+                               FILE (TOML: model_name, optional model_identifier, preset,
+                               [parameters] overrides by variable name), as
+                               DIR/<modelIdentifier>.fmu; may be repeated. Without --bake the
+                               packaging also bakes build/fmus/customer-example.toml
   --ssp-out DIR                where to write EhaArmClosedLoop.ssp (default
                                <workspace>/target/ssp)
   --build-dir DIR              target directory of the FMU library build
@@ -140,12 +154,13 @@ fn parse_args() -> Result<Option<Options>, String> {
     let mut build_dir = None;
     let mut tools = None;
     let mut build = true;
+    let mut bake = Vec::new();
     let mut args = std::env::args_os().skip(1);
     while let Some(a) = args.next() {
         let mut value = |name: &str| {
             args.next()
                 .map(PathBuf::from)
-                .ok_or_else(|| format!("{name} needs a directory\n{USAGE}"))
+                .ok_or_else(|| format!("{name} needs a path\n{USAGE}"))
         };
         match a.to_str() {
             Some("--workspace") => workspace = Some(value("--workspace")?),
@@ -154,6 +169,7 @@ fn parse_args() -> Result<Option<Options>, String> {
             Some("--build-dir") => build_dir = Some(value("--build-dir")?),
             Some("--tools") => tools = Some(value("--tools")?),
             Some("--no-build") => build = false,
+            Some("--bake") => bake.push(value("--bake")?),
             Some("-h" | "--help") => {
                 println!("{USAGE}");
                 return Ok(None);
@@ -178,6 +194,7 @@ fn parse_args() -> Result<Option<Options>, String> {
         tools: absolute(
             tools.unwrap_or_else(|| workspace_root().join("target").join("tools").join("bin")),
         ),
+        bake: bake.into_iter().map(absolute).collect(),
         workspace,
         build,
     }))
@@ -223,22 +240,21 @@ fn write_atomically(path: &Path, data: &[u8]) -> Result<(), String> {
     })
 }
 
-/// The FMU's archive: exactly the binaries (one per platform), the modelDescription, the
-/// documentation and the licenses.
+/// The FMU's archive: exactly the binaries (one per platform, named after the modelIdentifier
+/// `id`), the modelDescription, the resources, the documentation and the licenses.
 fn fmu_archive(
-    f: &FmuSpec,
+    id: &str,
     xml: &str,
-    libraries: Vec<(Platform, Vec<u8>)>,
-    glibc: (u32, u32),
+    html: String,
+    resources: &[(&str, &[u8])],
+    libraries: Libraries,
 ) -> Result<Archive, String> {
-    let id = f.model_identifier;
-    let html = (f.documentation)(xml, glibc);
     let mut a = Archive::new();
     for (platform, library) in libraries {
         a.add_executable(&platform.fmu_library_path(id), library)?;
     }
     a.add_file("modelDescription.xml", xml.as_bytes().to_vec())?;
-    for (name, data) in f.resources {
+    for (name, data) in resources {
         a.add_file(&format!("resources/{name}"), data.to_vec())?;
     }
     a.add_file("documentation/index.html", html.into_bytes())?;
@@ -307,54 +323,155 @@ fn report(path: &Path, bytes: &[u8]) {
     );
 }
 
-fn package(o: &Options) -> Result<(), String> {
-    let ws = o.workspace.as_path();
-    let specs = fmus();
-    // Check the modelDescriptions before spending minutes on a build.
-    let xmls = specs
-        .iter()
-        .map(|f| model_description(ws, f))
-        .collect::<Result<Vec<_>, _>>()?;
+/// An FMU's shared libraries, one per platform.
+type Libraries = Vec<(Platform, Vec<u8>)>;
+
+/// The built libraries of `model_identifier`, one per platform, each checked (glibc symbol
+/// versions, Windows imports), and the newest glibc version the linux64 one needs.
+fn libraries(build_dir: &Path, model_identifier: &str) -> Result<(Libraries, (u32, u32)), String> {
+    let mut libraries = Vec::new();
+    let mut glibc = cargo_build::OLDEST_GLIBC;
+    for platform in Platform::ALL {
+        let lib = cargo_build::library_path(build_dir, platform, model_identifier);
+        let library = std::fs::read(&lib).map_err(|e| {
+            format!(
+                "cannot read {} ({e}); build it (omit --no-build)",
+                lib.display()
+            )
+        })?;
+        match platform {
+            Platform::Linux64 => {
+                glibc = linux_glibc_requirement(&library)
+                    .map_err(|e| format!("{}: {e}", lib.display()))?;
+            }
+            Platform::Win64 => windows_system_imports_only(&library)
+                .map_err(|e| format!("{}: {e}", lib.display()))?,
+        }
+        libraries.push((platform, library));
+    }
+    Ok((libraries, glibc))
+}
+
+/// Builds `packages` for every platform (unless `--no-build`).
+fn build_libraries(o: &Options, packages: &[&str]) -> Result<(), String> {
     if o.build {
         let tools = cargo_build::Tools::find(&o.tools)?;
-        let packages: Vec<&str> = specs.iter().map(|f| f.package).collect();
         let plan = cargo_build::BuildPlan {
-            workspace: ws,
+            workspace: &o.workspace,
             target_dir: &o.build_dir,
-            packages: &packages,
+            packages,
         };
         for platform in Platform::ALL {
             cargo_build::build(&plan, platform, &tools)?;
         }
     }
+    Ok(())
+}
+
+/// The archive of a baked controller FMU: the controller's binaries under the set's
+/// modelIdentifier, the modelDescription generated from the controller's table with the set's
+/// start values and GUID, the set in `resources/`, and its record in the documentation.
+fn baked_archive(
+    b: &bake::BakeFile,
+    commit: &str,
+    libraries: Libraries,
+    glibc: (u32, u32),
+) -> Result<Archive, String> {
+    let set = &b.set;
+    let xml = set.model_description()?;
+    let html = baked_documentation(b, commit, &xml, glibc)?;
+    let text = set.to_text();
+    fmu_archive(
+        &set.model_identifier,
+        &xml,
+        html,
+        &[(eha::fmi2::baked::FILE, text.as_bytes())],
+        libraries,
+    )
+}
+
+/// The baked FMU's `documentation/index.html`: the controller's, at the set's start values and
+/// identity, with the section that records the set.
+fn baked_documentation(
+    b: &bake::BakeFile,
+    commit: &str,
+    xml: &str,
+    glibc: (u32, u32),
+) -> Result<String, String> {
+    let set = &b.set;
+    Ok(docs::page(&docs::Page {
+        model: &set.model()?,
+        model_name: &set.model_name,
+        model_identifier: &set.model_identifier,
+        baked: Some(&bake::documentation_section(b, commit)),
+        prose: prose(<bake::Baked as Model>::info().model_identifier),
+        xml,
+        glibc,
+    }))
+}
+
+/// Writes `DIR/<modelIdentifier>.fmu` for each set.
+fn package_baked(o: &Options, sets: &[bake::BakeFile]) -> Result<(), String> {
+    let commit = bake::source_commit(&o.workspace);
+    let (libraries, glibc) = libraries(
+        &o.build_dir,
+        <bake::Baked as Model>::info().model_identifier,
+    )?;
+    for b in sets {
+        let bytes = baked_archive(b, &commit, libraries.clone(), glibc)?.to_zip()?;
+        let path = o.out.join(format!("{}.fmu", b.set.model_identifier));
+        write_atomically(&path, &bytes)?;
+        report(&path, &bytes);
+    }
+    Ok(())
+}
+
+fn package(o: &Options) -> Result<(), String> {
+    let ws = o.workspace.as_path();
+    let specs = fmus();
+    // Check the modelDescriptions and the parameter sets before spending minutes on a build.
+    let xmls = specs
+        .iter()
+        .map(|f| model_description(ws, f))
+        .collect::<Result<Vec<_>, _>>()?;
+    let baking_only = !o.bake.is_empty();
+    let set_files = if baking_only {
+        o.bake.clone()
+    } else {
+        vec![ws.join(bake::EXAMPLE)]
+    };
+    let sets = set_files
+        .iter()
+        .map(|p| bake::load(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(i) = (1..sets.len()).find(|&i| {
+        sets[..i]
+            .iter()
+            .any(|s| s.set.model_identifier == sets[i].set.model_identifier)
+    }) {
+        return Err(format!(
+            "{}: modelIdentifier '{}' is baked twice",
+            sets[i].path.display(),
+            sets[i].set.model_identifier
+        ));
+    }
+    if baking_only {
+        build_libraries(o, &["eha-controller-fmu"])?;
+        return package_baked(o, &sets);
+    }
+    let packages: Vec<&str> = specs.iter().map(|f| f.package).collect();
+    build_libraries(o, &packages)?;
     let mut packaged = Vec::new();
     for (f, xml) in specs.iter().zip(&xmls) {
-        let mut libraries = Vec::new();
-        let mut glibc = cargo_build::OLDEST_GLIBC;
-        for platform in Platform::ALL {
-            let lib = cargo_build::library_path(&o.build_dir, platform, f.model_identifier);
-            let library = std::fs::read(&lib).map_err(|e| {
-                format!(
-                    "cannot read {} ({e}); build it (omit --no-build)",
-                    lib.display()
-                )
-            })?;
-            match platform {
-                Platform::Linux64 => {
-                    glibc = linux_glibc_requirement(&library)
-                        .map_err(|e| format!("{}: {e}", lib.display()))?;
-                }
-                Platform::Win64 => windows_system_imports_only(&library)
-                    .map_err(|e| format!("{}: {e}", lib.display()))?,
-            }
-            libraries.push((platform, library));
-        }
-        let bytes = fmu_archive(f, xml, libraries, glibc)?.to_zip()?;
+        let (libraries, glibc) = libraries(&o.build_dir, f.model_identifier)?;
+        let html = (f.documentation)(xml, glibc);
+        let bytes = fmu_archive(f.model_identifier, xml, html, f.resources, libraries)?.to_zip()?;
         let path = o.out.join(format!("{}.fmu", f.model_identifier));
         write_atomically(&path, &bytes)?;
         report(&path, &bytes);
         packaged.push((f.model_identifier, bytes));
     }
+    package_baked(o, &sets)?;
     let mut fmu = |id: &str| {
         packaged
             .iter()
@@ -367,7 +484,7 @@ fn package(o: &Options) -> Result<(), String> {
         ssp::Component::new::<eha::fmu::EhaController>(
             "controller",
             fmu("EhaController")?,
-            "preset",
+            bake::PRESET,
         )?,
         ssp::Component::new::<eha::fmu::EhaArmPlant>("plant", fmu("EhaArmPlant")?, "load_model")?,
     ];
@@ -402,8 +519,9 @@ mod tests {
         for f in fmus() {
             let xml = (f.model_description)().unwrap();
             let libraries = Platform::ALL.map(|p| (p, b"\x7fELF".to_vec())).to_vec();
-            let a = fmu_archive(&f, &xml, libraries, (2, 17)).unwrap();
             let id = f.model_identifier;
+            let html = (f.documentation)(&xml, (2, 17));
+            let a = fmu_archive(id, &xml, html, f.resources, libraries).unwrap();
             let mut expected = vec![
                 format!("binaries/linux64/{id}.so"),
                 format!("binaries/win64/{id}.dll"),
@@ -419,6 +537,36 @@ mod tests {
             assert_eq!(a.paths().collect::<Vec<_>>(), expected);
             assert_eq!(a.to_zip().unwrap(), a.to_zip().unwrap());
         }
+    }
+
+    #[test]
+    fn a_baked_archive_holds_the_controller_binaries_under_its_identifier_and_the_set() {
+        let b = bake::load(&workspace_root().join(bake::EXAMPLE)).unwrap();
+        let libraries = Platform::ALL.map(|p| (p, b"\x7fELF".to_vec())).to_vec();
+        let a = baked_archive(&b, "abc", libraries, (2, 17)).unwrap();
+        let id = &b.set.model_identifier;
+        assert_eq!(
+            a.paths().collect::<Vec<_>>(),
+            [
+                format!("binaries/linux64/{id}.so"),
+                format!("binaries/win64/{id}.dll"),
+                "documentation/index.html".to_owned(),
+                "documentation/licenses/LICENSE-APACHE.txt".to_owned(),
+                "documentation/licenses/LICENSE-MIT.txt".to_owned(),
+                "documentation/licenses/license.txt".to_owned(),
+                "modelDescription.xml".to_owned(),
+                format!("resources/{}", eha::fmi2::baked::FILE),
+            ]
+        );
+        let xml = b.set.model_description().unwrap();
+        assert_eq!(docs::guid_of(&xml), Some(b.set.guid().as_str()));
+        let html = baked_documentation(&b, "abc", &xml, (2, 17)).unwrap();
+        assert!(html.contains("<h2 id=\"baked\">") && html.contains("href=\"#baked\""));
+        assert!(html.contains(&format!(
+            "<h1>{}</h1>",
+            eha::fmi2::xml::escape(&b.set.model_name)
+        )));
+        assert!(html.contains(&format!("load(&quot;{id}.fmu&quot;")));
     }
 
     #[test]

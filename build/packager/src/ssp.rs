@@ -20,7 +20,7 @@ use std::fmt::Write as _;
 
 use eha::fmi2::units;
 use eha::fmi2::xml::{base_unit_xml, escape, fmt_real};
-use eha::fmi2::{Causality, Model, TypeDefinition, VarType, Variable};
+use eha::fmi2::{Causality, Model, VarType, Variable};
 
 use crate::archive::Archive;
 
@@ -79,15 +79,14 @@ impl Component {
         let VarType::Enumeration(type_name) = sel.ty else {
             return Err(format!("{id}.{selector} is not an Enumeration"));
         };
-        let items = M::type_definitions()
+        let items: Vec<(&'static str, i32)> = sel
+            .enumeration_items()
             .iter()
-            .find_map(|t| match t {
-                TypeDefinition::Enumeration { name, items, .. } if *name == type_name => {
-                    Some(items.iter().map(|i| (i.name, i.value)).collect::<Vec<_>>())
-                }
-                _ => None,
-            })
-            .ok_or_else(|| format!("{id}: no Enumeration type {type_name}"))?;
+            .map(|i| (i.name, i.value))
+            .collect();
+        if items.is_empty() {
+            return Err(format!("{id}: no Enumeration type {type_name}"));
+        }
         let start = sel.get_integer(&M::new());
         if !items.iter().any(|(_, v)| *v == start) {
             return Err(format!("{id}.{selector}: start value {start} is no item"));
@@ -265,6 +264,7 @@ pub fn archive(components: &[Component]) -> Result<Archive, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use eha::fmi2::TypeDefinition;
     use eha::fmu::{EhaArmPlant, EhaController, EhaDemand};
 
     fn components() -> Vec<Component> {

@@ -15,7 +15,18 @@ mod packaged_fmus;
 use packaged_fmus::fmu_path;
 use std::io::Read;
 
-const MODEL_IDENTIFIERS: [&str; 3] = ["EhaController", "EhaArmPlant", "EhaDemand"];
+/// The packaged FMUs: ours, and the customer example the default packaging bakes from
+/// `build/fmus/customer-example.toml` (the controller's binaries under its modelIdentifier).
+fn model_identifiers() -> Vec<String> {
+    let example = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fmus/customer-example.toml");
+    let set: toml::Table = std::fs::read_to_string(&example).unwrap().parse().unwrap();
+    let baked = set["model_identifier"].as_str().unwrap().to_owned();
+    ["EhaController", "EhaArmPlant", "EhaDemand"]
+        .map(str::to_owned)
+        .into_iter()
+        .chain([baked])
+        .collect()
+}
 
 /// One file of a packaged FMU.
 fn fmu_entry(model_identifier: &str, name: &str) -> Vec<u8> {
@@ -36,7 +47,7 @@ fn glibc_version(name: &str) -> Option<(u32, u32)> {
 
 #[test]
 fn linux64_libraries_need_no_glibc_newer_than_2_17() {
-    for id in MODEL_IDENTIFIERS {
+    for id in &model_identifiers() {
         let so = fmu_entry(id, &format!("binaries/linux64/{id}.so"));
         let versions = elf::needed_versions(&so).unwrap();
         assert!(
@@ -62,7 +73,7 @@ fn linux64_libraries_need_no_glibc_newer_than_2_17() {
 
 #[test]
 fn win64_dlls_import_only_windows_system_libraries() {
-    for id in MODEL_IDENTIFIERS {
+    for id in &model_identifiers() {
         let dll = fmu_entry(id, &format!("binaries/win64/{id}.dll"));
         let imports = pe::imported_dlls(&dll).unwrap();
         assert!(
@@ -84,7 +95,7 @@ fn win64_dlls_import_only_windows_system_libraries() {
 
 #[test]
 fn documentation_names_the_oldest_systems() {
-    for id in MODEL_IDENTIFIERS {
+    for id in &model_identifiers() {
         let html = String::from_utf8(fmu_entry(id, "documentation/index.html")).unwrap();
         assert!(html.contains("glibc 2.17 or newer"), "{id}");
         assert!(html.contains("RHEL/CentOS 7"), "{id}");

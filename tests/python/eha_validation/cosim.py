@@ -126,6 +126,10 @@ class RunConfig:
     #: None: the FMU's default for analytic demands, dsc for CSV demands (see `effective_derivative_method`).
     derivative_method: str | None = None
     controller_params: dict = field(default_factory=dict)  #: extra parameters by name.
+    #: False: set no controller parameter but `controller_params`, not even the law, preset and
+    #: sources above: the run uses the controller FMU's start values (a pre-tuned FMU with a
+    #: baked parameter set, see the README's "Shipping a pre-tuned controller FMU").
+    set_controller: bool = True
     plant_params: dict = field(default_factory=dict)
     sensing: Sensing = IDEAL_SENSING
     sensing_seed: int = 1  #: seed of the sensor noise (numpy default_rng).
@@ -192,6 +196,8 @@ class RunConfig:
         return replace(self, **kw)
 
     def controller_parameters(self) -> dict[str, float | int | str]:
+        if not self.set_controller:
+            return dict(self.controller_params)
         p: dict[str, float | int | str] = {
             "controller": self.controller,
             "preset": self.effective_preset,
