@@ -149,15 +149,22 @@ fn run(f: &Ctl) -> Vec<u64> {
     bits
 }
 
+/// An instance of the set baked into resources of its own, initialised: its parameters must be
+/// the set's start values (those the baked modelDescription declares). Also answers them.
+fn baked_instance(tag: &str) -> (BakedSet<EhaController>, Resources, Ctl, Vec<(String, u64)>) {
+    let set = the_set();
+    let res = Resources::new(tag, &set.to_text());
+    let f = instantiate(&set.guid(), Some(&res));
+    assert!(!f.c.is_null(), "{:?}", f.messages());
+    let starts = parameters_of(&set.model().unwrap());
+    assert_eq!(initialise(&f), starts);
+    (set, res, f, starts)
+}
+
 #[test]
 fn a_baked_instance_starts_at_the_set_and_steps_like_explicit_sets() {
-    let set = the_set();
-    let res = Resources::new("starts", &set.to_text());
-    let baked = instantiate(&set.guid(), Some(&res));
-    assert!(!baked.c.is_null(), "{:?}", baked.messages());
     // Its parameters are the declared start values, the set's ...
-    let starts = parameters_of(&set.model().unwrap());
-    assert_eq!(initialise(&baked), starts);
+    let (set, _res, baked, starts) = baked_instance("starts");
     // ... which are not the unbaked FMU's.
     assert_ne!(starts, parameters_of(&EhaController::new()));
     // The unbaked FMU with the same values set explicitly steps bit for bit alike.
@@ -180,12 +187,7 @@ fn a_baked_instance_starts_at_the_set_and_steps_like_explicit_sets() {
 
 #[test]
 fn reset_and_deserialized_states_return_to_the_baked_values() {
-    let set = the_set();
-    let res = Resources::new("reset", &set.to_text());
-    let f = instantiate(&set.guid(), Some(&res));
-    assert!(!f.c.is_null(), "{:?}", f.messages());
-    let starts = parameters_of(&set.model().unwrap());
-    assert_eq!(initialise(&f), starts);
+    let (_set, _res, f, starts) = baked_instance("reset");
     let first = run(&f);
     let s = f.get_state();
     let saved = f.serialize(s);

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import shutil
-import subprocess
 import tomllib
 import zipfile
 from pathlib import Path
@@ -24,6 +23,7 @@ from eha_validation.fmu import ExtractedFmu, FmuError, Slave, enumeration_code
 from fmpy.validation import validate_fmu
 
 from conftest import REPO_ROOT, packaged_fmu
+from test_fmus import run_packager
 
 EXAMPLE = REPO_ROOT / "build" / "fmus" / "customer-example.toml"
 BAKED_FILE = "resources/baked_parameters.txt"
@@ -213,11 +213,6 @@ def test_a_guid_not_derived_from_the_binary_and_its_resources_is_refused(baked_f
     (fmu.unzipdir / BAKED_FILE).unlink()
     msg = instantiate_fails(fmu)
     assert "come from different builds" in msg and "baked_parameters.txt" in msg, msg
-
-
-def run_packager(*args: str) -> subprocess.CompletedProcess:
-    cmd = ["cargo", "run", "--quiet", "--release", "--locked", "-p", "eha-packager", "--", *args]
-    return subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True, timeout=600)
 
 
 def test_the_packager_bakes_a_set_file_and_refuses_bad_ones(tmp_path, example):

@@ -514,6 +514,21 @@ fn main() -> ExitCode {
 mod tests {
     use super::*;
 
+    /// The sorted entries of the FMU `id` with these files under `resources/`.
+    fn fmu_layout(id: &str, resources: &[&str]) -> Vec<String> {
+        let mut paths = vec![
+            format!("binaries/linux64/{id}.so"),
+            format!("binaries/win64/{id}.dll"),
+            "documentation/index.html".to_owned(),
+            "documentation/licenses/LICENSE-APACHE.txt".to_owned(),
+            "documentation/licenses/LICENSE-MIT.txt".to_owned(),
+            "documentation/licenses/license.txt".to_owned(),
+            "modelDescription.xml".to_owned(),
+        ];
+        paths.extend(resources.iter().map(|r| format!("resources/{r}")));
+        paths
+    }
+
     #[test]
     fn archive_holds_exactly_the_fmu_layout() {
         for f in fmus() {
@@ -522,19 +537,12 @@ mod tests {
             let id = f.model_identifier;
             let html = (f.documentation)(&xml, (2, 17));
             let a = fmu_archive(id, &xml, html, f.resources, libraries).unwrap();
-            let mut expected = vec![
-                format!("binaries/linux64/{id}.so"),
-                format!("binaries/win64/{id}.dll"),
-                "documentation/index.html".to_owned(),
-                "documentation/licenses/LICENSE-APACHE.txt".to_owned(),
-                "documentation/licenses/LICENSE-MIT.txt".to_owned(),
-                "documentation/licenses/license.txt".to_owned(),
-                "modelDescription.xml".to_owned(),
-            ];
-            if id == "EhaDemand" {
-                expected.push("resources/demand.csv".to_owned());
-            }
-            assert_eq!(a.paths().collect::<Vec<_>>(), expected);
+            let resources: &[&str] = if id == "EhaDemand" {
+                &["demand.csv"]
+            } else {
+                &[]
+            };
+            assert_eq!(a.paths().collect::<Vec<_>>(), fmu_layout(id, resources));
             assert_eq!(a.to_zip().unwrap(), a.to_zip().unwrap());
         }
     }
@@ -547,16 +555,7 @@ mod tests {
         let id = &b.set.model_identifier;
         assert_eq!(
             a.paths().collect::<Vec<_>>(),
-            [
-                format!("binaries/linux64/{id}.so"),
-                format!("binaries/win64/{id}.dll"),
-                "documentation/index.html".to_owned(),
-                "documentation/licenses/LICENSE-APACHE.txt".to_owned(),
-                "documentation/licenses/LICENSE-MIT.txt".to_owned(),
-                "documentation/licenses/license.txt".to_owned(),
-                "modelDescription.xml".to_owned(),
-                format!("resources/{}", eha::fmi2::baked::FILE),
-            ]
+            fmu_layout(id, &[eha::fmi2::baked::FILE])
         );
         let xml = b.set.model_description().unwrap();
         assert_eq!(docs::guid_of(&xml), Some(b.set.guid().as_str()));

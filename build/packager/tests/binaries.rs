@@ -14,6 +14,7 @@ mod pe;
 mod packaged_fmus;
 use packaged_fmus::fmu_path;
 use std::io::Read;
+use std::path::PathBuf;
 
 /// The packaged FMUs: ours, and the customer example the default packaging bakes from
 /// `build/fmus/customer-example.toml` (the controller's binaries under its modelIdentifier).
