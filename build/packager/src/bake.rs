@@ -97,13 +97,24 @@ fn value<M: Model>(v: &Variable<M>, x: &toml::Value) -> Result<Value, String> {
                 _ => String::new(),
             };
             Err(format!(
-                "'{}' is {}; got a {}{hint}",
+                "'{}' is {}; got {}{hint}",
                 v.name,
                 baked::type_name(&ty),
-                x.type_str()
+                a_type(x)
             ))
         }
     }
+}
+
+/// "a string", "an integer", … for messages.
+fn a_type(x: &toml::Value) -> String {
+    let t = x.type_str();
+    let article = if t.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    };
+    format!("{article} {t}")
 }
 
 /// The assignment `key = x`, checked against `M`'s table.
@@ -121,10 +132,7 @@ fn string<'a>(t: &'a toml::Table, key: &str) -> Result<Option<&'a str>, String> 
     match t.get(key) {
         None => Ok(None),
         Some(toml::Value::String(s)) => Ok(Some(s)),
-        Some(x) => Err(format!(
-            "{key}: a string is expected, got a {}",
-            x.type_str()
-        )),
+        Some(x) => Err(format!("{key}: a string is expected, got {}", a_type(x))),
     }
 }
 
@@ -172,8 +180,8 @@ pub fn parse<M: Model>(text: &str, selector: &str) -> Result<BakedSet<M>, String
         Some(toml::Value::Table(p)) => Some(p),
         Some(x) => {
             return Err(format!(
-                "parameters: a table ([parameters]) is expected, got a {}",
-                x.type_str()
+                "parameters: a table ([parameters]) is expected, got {}",
+                a_type(x)
             ))
         }
     };
@@ -357,8 +365,9 @@ mod tests {
             ("preset = \"paper\"\n", "model_name: missing"),
             ("model_name = \"A B\"\npreset = \"paper\"\n", "model_identifier: missing, and model_name 'A B' is not a C identifier"),
             ("model_name = \"X\"\npreset = \"fast\"\n", "preset: 'preset': 'fast' is not an item of its enumeration (coupled_arm, paper, bench)"),
-            ("model_name = \"X\"\npreset = 2\n", "preset: 'preset' is an Enumeration (Preset), given by item name; got a integer (give the item name: one of coupled_arm, paper, bench)"),
+            ("model_name = \"X\"\npreset = 2\n", "preset: 'preset' is an Enumeration (Preset), given by item name; got an integer (give the item name: one of coupled_arm, paper, bench)"),
             ("model_name = \"X\"\npreset = \"paper\"\ngain = 3\n", "gain: unknown key"),
+            ("model_name = 3\npreset = \"paper\"\n", "model_name: a string is expected, got an integer"),
             ("model_name = \"X\"\npreset = \"paper\"\n[parameters]\nk99 = 1.0\n", "parameters.k99: 'k99' is not a variable of EhaController"),
             ("model_name = \"X\"\npreset = \"paper\"\n[parameters]\nu1 = 1.0\n", "parameters.u1: 'u1' is not a parameter (causality output"),
             ("model_name = \"X\"\npreset = \"paper\"\n[parameters]\ny1 = 1.0\n", "parameters.y1: 'y1' is not a parameter (causality input"),
@@ -367,7 +376,7 @@ mod tests {
             ("model_name = \"X\"\npreset = \"paper\"\n[parameters]\nu_max = nan\n", "parameters.u_max: non-finite value NaN"),
             ("model_name = \"X\"\npreset = \"paper\"\n[parameters]\ncontroller = \"pid\"\n", "parameters.controller: 'controller': 'pid' is not an item"),
             ("model_name = \"X\"\npreset = \"paper\"\n[parameters]\npreset = \"bench\"\n", "parameters.preset: give preset at the top of the file"),
-            ("model_name = \"X\"\npreset = \"paper\"\nparameters = 3\n", "parameters: a table ([parameters]) is expected, got a integer"),
+            ("model_name = \"X\"\npreset = \"paper\"\nparameters = 3\n", "parameters: a table ([parameters]) is expected, got an integer"),
             ("model_name = \"EhaController\"\npreset = \"paper\"\n", "modelIdentifier 'EhaController' is the unbaked FMU's own"),
             ("model_name = \"X\"\nmodel_identifier = \"9lives\"\npreset = \"paper\"\n", "modelIdentifier \"9lives\" is not a C identifier"),
             ("model_name = \"X\"\npreset = \"paper\"\n[parameters]\nk11 = \n", "TOML parse error at line 4"),
