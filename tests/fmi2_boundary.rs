@@ -4,6 +4,11 @@
 
 mod fmi2_common;
 
+/// A parameter set baked into the FMU's resources: the rules of fmi2Instantiate, fmi2Reset and
+/// FMU states for it, on the controller (a module of this test binary, not a binary of its own).
+#[path = "fmi2_boundary/baked.rs"]
+mod baked;
+
 use eha::fmi2::abi;
 use eha::fmi2::types::*;
 use fmi2_common::*;

@@ -3,13 +3,11 @@
 //! de-serialized FMU state return to it; the unbaked GUID with baked resources, the baked GUID
 //! without them, a changed value and a set of another build are refused with a message.
 
-mod fmi2_common;
-
+use crate::fmi2_common::*;
 use eha::fmi2::baked::{Assignment, BakedSet, Value, FILE};
 use eha::fmi2::types::*;
 use eha::fmi2::{Model, VarType};
 use eha::fmu::EhaController;
-use fmi2_common::*;
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
 
