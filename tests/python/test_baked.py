@@ -183,6 +183,26 @@ def test_after_reset_the_baked_values_hold(baked_fmu, example, extracted):
         slave.unload()
 
 
+def test_libcosim_runs_the_baked_values_with_nothing_set(baked_fmu, example):
+    """libcosim ignores FMI Enumerations (it cannot set `preset` or `controller`): a baked FMU is
+    how it gets them. It passes the resources, and the binary's parameters are the set's."""
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    log_output_level(CosimLogLevel.ERROR)
+    md = fmpy.read_model_description(str(baked_fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    reals = {n: float(x) for n, x in example["parameters"].items() if not isinstance(x, str)}
+    ex = CosimExecution.from_step_size(step_size=100_000)  # ns
+    index = ex.add_local_slave(CosimLocalSlave(fmu_path=str(baked_fmu), instance_name="ctl"))
+    observer = CosimObserver.create_last_value()
+    ex.add_observer(observer)
+    assert ex.step()
+    assert observer.last_real_values(index, [vr[n] for n in reals]) == list(reals.values())
+
+
 def instantiate_fails(fmu: ExtractedFmu) -> str:
     slave = Slave(fmu, "refused")
     try:
