@@ -243,25 +243,8 @@ impl<M: Model> BakedSet<M> {
         model_identifier: &str,
         assignments: Vec<Assignment<M>>,
     ) -> Result<Self, String> {
-        if model_name.is_empty()
-            || model_name.trim() != model_name
-            || model_name.chars().any(char::is_control)
-        {
-            return Err(format!(
-                "model name {model_name:?} must be a non-empty line without leading or trailing blanks"
-            ));
-        }
-        if !is_c_identifier(model_identifier) {
-            return Err(format!(
-                "modelIdentifier {model_identifier:?} is not a C identifier (letters, digits, _; not starting with a digit)"
-            ));
-        }
-        let own = M::info().model_identifier;
-        if model_identifier == own {
-            return Err(format!(
-                "modelIdentifier '{model_identifier}' is the unbaked FMU's own: a tool that caches FMUs by modelIdentifier would mix the two; choose another"
-            ));
-        }
+        Self::check_model_name(model_name)?;
+        Self::check_model_identifier(model_identifier)?;
         for (i, a) in assignments.iter().enumerate() {
             if assignments[..i]
                 .iter()
@@ -276,6 +259,34 @@ impl<M: Model> BakedSet<M> {
             model_identifier: model_identifier.to_owned(),
             assignments,
         })
+    }
+
+    /// Checks a baked FMU's model name: a non-empty line without surrounding blanks.
+    pub fn check_model_name(model_name: &str) -> Result<(), String> {
+        if model_name.is_empty()
+            || model_name.trim() != model_name
+            || model_name.chars().any(char::is_control)
+        {
+            return Err(format!(
+                "model name {model_name:?} must be a non-empty line without leading or trailing blanks"
+            ));
+        }
+        Ok(())
+    }
+
+    /// Checks a baked FMU's modelIdentifier: a C identifier other than the model's own.
+    pub fn check_model_identifier(model_identifier: &str) -> Result<(), String> {
+        if !is_c_identifier(model_identifier) {
+            return Err(format!(
+                "modelIdentifier {model_identifier:?} is not a C identifier (letters, digits, _; not starting with a digit)"
+            ));
+        }
+        if model_identifier == M::info().model_identifier {
+            return Err(format!(
+                "modelIdentifier '{model_identifier}' is the unbaked FMU's own: a tool that caches FMUs by modelIdentifier would mix the two; choose another"
+            ));
+        }
+        Ok(())
     }
 
     /// The canonical text of the set: the contents of [`FILE`].

@@ -149,20 +149,19 @@ pub fn parse<M: Model>(text: &str, selector: &str) -> Result<BakedSet<M>, String
     }
     let model_name =
         string(&t, "model_name")?.ok_or("model_name: missing (the modelName of the baked FMU)")?;
+    BakedSet::<M>::check_model_name(model_name).map_err(|e| format!("model_name: {e}"))?;
     let model_identifier = match string(&t, "model_identifier")? {
         Some(id) => id,
-        None if model_name
-            .chars()
-            .all(|c| c == '_' || c.is_ascii_alphanumeric()) =>
-        {
-            model_name
-        }
+        None if BakedSet::<M>::check_model_identifier(model_name).is_ok() => model_name,
         None => {
             return Err(format!(
-                "model_identifier: missing, and model_name '{model_name}' is not a C identifier to default to"
+                "model_identifier: missing, and model_name '{model_name}' cannot be the modelIdentifier (a C identifier other than {})",
+                M::info().model_identifier
             ))
         }
     };
+    BakedSet::<M>::check_model_identifier(model_identifier)
+        .map_err(|e| format!("model_identifier: {e}"))?;
     let preset = t.get(selector).ok_or_else(|| {
         let items: Vec<&str> = M::variables()
             .by_name(selector)
@@ -363,7 +362,8 @@ mod tests {
         for (text, expected) in [
             ("model_name = \"X\"\n", "preset: missing (the preset the set starts from: one of coupled_arm, paper, bench)"),
             ("preset = \"paper\"\n", "model_name: missing"),
-            ("model_name = \"A B\"\npreset = \"paper\"\n", "model_identifier: missing, and model_name 'A B' is not a C identifier"),
+            ("model_name = \"A B\"\npreset = \"paper\"\n", "model_identifier: missing, and model_name 'A B' cannot be the modelIdentifier (a C identifier other than EhaController)"),
+            ("model_name = \" A\"\npreset = \"paper\"\n", "model_name: model name \" A\" must be a non-empty line"),
             ("model_name = \"X\"\npreset = \"fast\"\n", "preset: 'preset': 'fast' is not an item of its enumeration (coupled_arm, paper, bench)"),
             ("model_name = \"X\"\npreset = 2\n", "preset: 'preset' is an Enumeration (Preset), given by item name; got an integer (give the item name: one of coupled_arm, paper, bench)"),
             ("model_name = \"X\"\npreset = \"paper\"\ngain = 3\n", "gain: unknown key"),
@@ -377,8 +377,9 @@ mod tests {
             ("model_name = \"X\"\npreset = \"paper\"\n[parameters]\ncontroller = \"pid\"\n", "parameters.controller: 'controller': 'pid' is not an item"),
             ("model_name = \"X\"\npreset = \"paper\"\n[parameters]\npreset = \"bench\"\n", "parameters.preset: give preset at the top of the file"),
             ("model_name = \"X\"\npreset = \"paper\"\nparameters = 3\n", "parameters: a table ([parameters]) is expected, got an integer"),
-            ("model_name = \"EhaController\"\npreset = \"paper\"\n", "modelIdentifier 'EhaController' is the unbaked FMU's own"),
-            ("model_name = \"X\"\nmodel_identifier = \"9lives\"\npreset = \"paper\"\n", "modelIdentifier \"9lives\" is not a C identifier"),
+            ("model_name = \"EhaController\"\nmodel_identifier = \"EhaController\"\npreset = \"paper\"\n", "model_identifier: modelIdentifier 'EhaController' is the unbaked FMU's own"),
+            ("model_name = \"EhaController\"\npreset = \"paper\"\n", "model_identifier: missing, and model_name 'EhaController' cannot be the modelIdentifier"),
+            ("model_name = \"X\"\nmodel_identifier = \"9lives\"\npreset = \"paper\"\n", "model_identifier: modelIdentifier \"9lives\" is not a C identifier"),
             ("model_name = \"X\"\npreset = \"paper\"\n[parameters]\nk11 = \n", "TOML parse error at line 4"),
         ] {
             let e = err(text);
