@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{a576985d-1b19-928d-673b-a16cb1d6565a}"
+  guid="{b65386ac-1b0f-b7c6-1b47-40c743bf2bff}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -398,7 +398,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s" min="1e-9" max="1e7" start="300"/>
+      <Real unit="1/s" min="1e-9" max="1e7" start="900"/>
     </ScalarVariable>
     <!-- index="31" -->
     <ScalarVariable
@@ -1198,7 +1198,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="rad/s" min="1e-3" max="1e7" start="300"/>
+      <Real unit="rad/s" min="1e-3" max="1e7" start="400"/>
     </ScalarVariable>
     <!-- index="111" -->
     <ScalarVariable

@@ -26,10 +26,19 @@
 //!
 //! # Verdicts
 //!
-//! A run is *stable* if it completes (the plant accepts every step) and max|e| over the metrics
-//! window stays below [`STABLE_LIMIT_MM`]: a loop that limit-cycles on the valve rail or diverges
-//! is far above it, a working one far below. *End stop*: any sample in end-stop contact over the
-//! whole run, start-up included.
+//! Where the demand is infeasible (the true plant needs more than the 10 V limit) no controller
+//! tracks it, so a run is judged where the valve *can* follow: the *settled* samples of the
+//! metrics window, those at least [`RECOVERY_TIME`] after the last instant at which the true plant
+//! needed more than the limit ([`Recovery`]; on a feasible plant, every sample). A run is
+//! *stable* if it completes (the plant accepts every step) and max|e| over its settled samples
+//! stays below [`STABLE_LIMIT_MM`]: the loop stays bounded through the infeasible stretches and
+//! is back on the demand within [`RECOVERY_TIME`] of each; a loop that diverges, winds up or
+//! limit-cycles with amplitude is far above it, a working one far below. The run also reports
+//! max|e| over the whole window (`max_error_mm`, infeasible stretches included) and whether it
+//! *chatters*: saturated on more than [`CHATTER_PCT`] of its settled samples, i.e. on the valve
+//! rail where the plant does not need the rail (a limit cycle of the loop, the controller's
+//! fault, not the valve's). *End stop*: any sample in end-stop contact over the whole run,
+//! start-up included.
 
 use crate::control::{ControllerConfig, ControllerKind, Preset};
 use crate::plant::inverse::{Feasibility, InversePlant};
@@ -154,6 +163,87 @@ pub mod targets {
 
 /// max|e| (mm) above which a run counts as unstable (see the module docs).
 pub const STABLE_LIMIT_MM: f64 = 2.0;
+
+/// Time (s) after the true plant last needed more than the voltage limit from which a run must
+/// track again (see the module docs): 0.1 s, about eight time constants of the bench preset's
+/// position loop (k_i1 = 80 1/s).
+pub const RECOVERY_TIME: f64 = 0.25;
+
+/// Share (%) of the settled samples above which a saturating run *chatters* (module docs): the
+/// issue's 2 % saturation target for the envelope's corners.
+pub const CHATTER_PCT: f64 = 2.0;
+
+/// How a run behaves where the valve can follow the demand (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Recovery {
+    /// Share of the metrics window's samples that are settled (%).
+    pub settled_pct: f64,
+    /// max|e| over the settled samples, both actuators (mm).
+    pub max_error_mm: f64,
+    /// Share of the settled samples at which either valve command saturated (%).
+    pub saturated_pct: f64,
+}
+
+impl Recovery {
+    /// From a run's time series recorded at every sample of rate `rate_hz` (Hz) from t = 0, and
+    /// per sample of the metrics window (from t = `metrics_start`) whether the true plant needed
+    /// more than the limit there; `u_max` (V) is the controller's saturation.
+    pub fn from_series(
+        series: &sim::TimeSeries,
+        infeasible: &[bool],
+        rate_hz: f64,
+        metrics_start: f64,
+        u_max: f64,
+    ) -> Self {
+        let first = (metrics_start * rate_hz).round() as usize;
+        let hold = (RECOVERY_TIME * rate_hz).round() as usize;
+        // Samples since the plant last needed more than the limit (the start-up ramp before
+        // the window counts as feasible).
+        let mut since = hold;
+        let (mut settled, mut saturated, mut max_e) = (0usize, 0usize, 0.0f64);
+        let mut window = 0usize;
+        for (j, &over) in infeasible.iter().enumerate() {
+            let k = first + j;
+            if k >= series.time.len() {
+                break;
+            }
+            window += 1;
+            since = if over { 0 } else { since + 1 };
+            if since >= hold {
+                settled += 1;
+                max_e = max_e.max((series.demand[k] - series.position[k]).amax());
+                saturated += usize::from(series.voltage[k].amax() >= u_max);
+            }
+        }
+        let pct = |n: usize, of: usize| 100.0 * n as f64 / of.max(1) as f64;
+        Self {
+            settled_pct: pct(settled, window),
+            max_error_mm: max_e * 1e3,
+            saturated_pct: pct(saturated, settled),
+        }
+    }
+}
+
+/// Per sample of the metrics window [`metrics_start`, `end`) at `rate_hz`, whether the true
+/// plant `plant` needs more than its voltage limit to follow `demand` there.
+pub fn infeasible_samples(
+    plant: &PlantConfig,
+    demand: &sim::DemandSource,
+    metrics_start: f64,
+    end: f64,
+    rate_hz: f64,
+) -> Result<Vec<bool>, String> {
+    let limit = plant.voltage_limit;
+    let mut out = Vec::new();
+    InversePlant::new(plant)?.sweep(
+        |t| demand.at(t),
+        metrics_start,
+        end,
+        1.0 / rate_hz,
+        |_, r| out.push(r.voltage.amax() > limit),
+    );
+    Ok(out)
+}
 
 /// Peak required voltage (V) up to which a plant counts as feasible *with margin* (see the
 /// module docs): 0.5 V of the 10 V left for the controller's own corrections.
@@ -300,6 +390,8 @@ pub struct Run {
     pub result: Result<RunResult, SimError>,
     /// What the true plant needs to follow the demand ([`feasibility`]), if the plant is valid.
     pub feasibility: Option<Feasibility>,
+    /// The run where the valve can follow the demand ([`Recovery`]), if it completed.
+    pub recovery: Option<Recovery>,
     /// Wall time of the run (s).
     pub seconds: f64,
 }
@@ -328,9 +420,25 @@ impl Run {
         })
     }
 
-    /// See the module docs.
+    /// max|e| (mm) over the settled samples (module docs), infinity for a failed run.
+    pub fn settled_error_mm(&self) -> f64 {
+        self.recovery.map_or(f64::INFINITY, |r| r.max_error_mm)
+    }
+
+    /// Stable: completed, and max|e| over the settled samples below [`STABLE_LIMIT_MM`] (module docs).
     pub fn stable(&self) -> bool {
+        self.result.is_ok() && self.settled_error_mm() < STABLE_LIMIT_MM
+    }
+
+    /// Within [`STABLE_LIMIT_MM`] over the whole metrics window, infeasible stretches included.
+    pub fn within_limit_everywhere(&self) -> bool {
         self.max_error_mm() < STABLE_LIMIT_MM
+    }
+
+    /// Saturated on more than [`CHATTER_PCT`] of the settled samples (module docs); a failed run
+    /// counts.
+    pub fn chatters(&self) -> bool {
+        self.recovery.is_none_or(|r| r.saturated_pct > CHATTER_PCT)
     }
 
     /// The peak voltage (V) the true plant needs to follow the demand, both actuators;
@@ -439,14 +547,53 @@ pub fn run_jobs_recorded(
     .into_iter()
     .map(|(f, _)| f)
     .collect();
+    // Every run records every sample for its Recovery, then keeps every `record_every`-th.
+    let run_one = |c: &ClosedLoopConfig| -> (Result<RunResult, SimError>, Option<Recovery>) {
+        let mut full = *c;
+        full.record_every = 1;
+        let mut result = sim::run(&full);
+        let recovery = result.as_ref().ok().and_then(|r| {
+            let series = r.series.as_ref()?;
+            let infeasible = infeasible_samples(
+                &c.plant,
+                &c.demand,
+                c.metrics_start,
+                c.duration,
+                c.control_rate,
+            )
+            .ok()?;
+            Some(Recovery::from_series(
+                series,
+                &infeasible,
+                c.control_rate,
+                c.metrics_start,
+                c.controller.u_max,
+            ))
+        });
+        if let Ok(r) = result.as_mut() {
+            r.series = match (record_every, r.series.take()) {
+                (0, _) | (_, None) => None,
+                (n, Some(s)) => Some(sim::TimeSeries {
+                    time: s.time.iter().step_by(n).copied().collect(),
+                    demand: s.demand.iter().step_by(n).copied().collect(),
+                    position: s.position.iter().step_by(n).copied().collect(),
+                    voltage: s.voltage.iter().step_by(n).copied().collect(),
+                    disturbance: s.disturbance.iter().step_by(n).copied().collect(),
+                    estimate: s.estimate.iter().step_by(n).copied().collect(),
+                    pressure: s.pressure.iter().step_by(n).copied().collect(),
+                }),
+            };
+        }
+        (result, recovery)
+    };
     sim::run_parallel(cfgs.len(), threads, |k| match &cfgs[k] {
-        Ok(c) => sim::run(c),
-        Err(e) => Err(SimError::Config(e.clone())),
+        Ok(c) => run_one(c),
+        Err(e) => (Err(SimError::Config(e.clone())), None),
     })
     .into_iter()
     .zip(jobs)
     .zip(plant_of)
-    .map(|(((result, seconds), j), plant)| Run {
+    .map(|((((result, recovery), seconds), j), plant)| Run {
         kind: j.kind,
         case: j.case,
         rate_hz: j.rate_hz,
@@ -454,6 +601,7 @@ pub fn run_jobs_recorded(
         perturbation: j.perturbation,
         result,
         feasibility: feasible[plant],
+        recovery,
         seconds,
     })
     .collect()
@@ -481,7 +629,8 @@ fn status(r: &Run) -> String {
 const METRIC_COLUMNS: &str =
     "max_e1_mm,max_e2_mm,rms_e1_mm,rms_e2_mm,max_u1_V,max_u2_V,sat1_pct,sat2_pct,\
 max_abs_y1_mm,max_abs_y2_mm,stop_samples,rms_obs1_m_s2,rms_obs2_m_s2,stable,end_stop,status,\
-u_req1_V,u_req2_V,u_req_over1_pct,u_req_over2_pct,feasible,feasible_with_margin";
+u_req1_V,u_req2_V,u_req_over1_pct,u_req_over2_pct,feasible,feasible_with_margin,\
+settled_pct,settled_max_e_mm,settled_sat_pct,chatters";
 
 /// The feasibility columns of a run: required peak voltages, shares above the limit, verdicts.
 fn feasibility_cells(r: &Run) -> String {
@@ -496,6 +645,20 @@ fn feasibility_cells(r: &Run) -> String {
             r.feasible(FEASIBLE_MARGIN_V)
         ),
         None => ",,,,false,false".into(),
+    }
+}
+
+/// The recovery columns of a run (see [`Recovery`]).
+fn recovery_cells(r: &Run) -> String {
+    match &r.recovery {
+        Some(c) => format!(
+            "{:.3},{:.5},{:.3},{}",
+            c.settled_pct,
+            c.max_error_mm,
+            c.saturated_pct,
+            r.chatters()
+        ),
+        None => ",,,true".into(),
     }
 }
 
@@ -560,6 +723,8 @@ pub fn to_csv(runs: &[Run]) -> String {
         s.push_str(&metric_cells(r));
         s.push(',');
         s.push_str(&feasibility_cells(r));
+        s.push(',');
+        s.push_str(&recovery_cells(r));
         s.push('\n');
     }
     s
@@ -611,6 +776,45 @@ mod tests {
             }
             perturbed(&base, p).unwrap().validate().unwrap();
         }
+    }
+
+    /// Settled samples start RECOVERY_TIME after the last infeasible one; errors and
+    /// saturation are counted there only.
+    #[test]
+    fn recovery_counts_only_the_settled_samples() {
+        use crate::types::Vec2;
+        let rate = 100.0; // 10 ms samples: RECOVERY_TIME = 25 samples
+        let n = 300;
+        let mut s = sim::TimeSeries::default();
+        for k in 0..n {
+            s.time.push(k as f64 / rate);
+            s.demand.push(Vec2::zeros());
+            // 5 mm behind and on the rail while infeasible (samples 100..110) and just after.
+            let behind = (100..130).contains(&k);
+            s.position
+                .push(Vec2::new(if behind { 5e-3 } else { 1e-5 }, 0.0));
+            s.voltage
+                .push(Vec2::new(if behind { 10.0 } else { 3.0 }, 0.0));
+            s.disturbance.push(Vec2::zeros());
+            s.estimate.push(Vec2::zeros());
+            s.pressure.push(Vec2::zeros());
+        }
+        // The metrics window starts at sample 100 (t = 1 s); infeasible for its first 10.
+        let infeasible: Vec<bool> = (0..200).map(|j| j < 10).collect();
+        let r = Recovery::from_series(&s, &infeasible, rate, 1.0, 10.0);
+        let hold = (RECOVERY_TIME * rate).round() as usize;
+        let settled = 200 - 10 - (hold - 1);
+        assert!(
+            (r.settled_pct - 100.0 * settled as f64 / 200.0).abs() < 1e-9,
+            "{r:?}"
+        );
+        assert!((r.max_error_mm - 0.01).abs() < 1e-9, "{r:?}");
+        assert_eq!(r.saturated_pct, 0.0);
+        // A loop still 5 mm behind after the hold is not settled: it counts.
+        let late: Vec<bool> = (0..200).map(|j| j < 2).collect();
+        let r = Recovery::from_series(&s, &late, rate, 1.0, 10.0);
+        assert!((r.max_error_mm - 5.0).abs() < 1e-9, "{r:?}");
+        assert!(r.saturated_pct > 0.0);
     }
 
     #[test]

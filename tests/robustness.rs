@@ -11,6 +11,10 @@ use eha::types::DemandCase;
 
 const SHORT: f64 = 3.0;
 
+/// The run of the valve-limit test: long enough to hold a stretch where the low-flow plant
+/// cannot follow case 2 and the recovery after it.
+const LIMIT_RUN: f64 = 5.0;
+
 fn run(kind: ControllerKind, case: DemandCase, rate: f64, p: &rb::Perturbation) -> rb::Run {
     let jobs = [rb::Job {
         kind,
@@ -192,4 +196,34 @@ fn feasibility_is_the_true_plants_inverse() {
             i + 1
         );
     }
+}
+
+/// Graceful at the valve limit: with 20 % less rated flow, case 2 is infeasible (the true plant
+/// needs more than 10 V, see `feasibility_is_the_true_plants_inverse`), so the valve saturates
+/// and the error grows while it is; the loop must stay bounded (no end stop), not limit-cycle on
+/// the rail where the plant does not need it (no chattering) and be back within the corner
+/// target (0.3 mm) once the plant has needed ≤ 10 V for `RECOVERY_TIME`.
+#[test]
+fn graceful_at_the_valve_limit() {
+    let mut r = rb::run_jobs(
+        &[rb::Job {
+            kind: ControllerKind::CdobBackstepping,
+            case: DemandCase::Case2,
+            rate_hz: 10_000.0,
+            label: "rated_flow low".into(),
+            perturbation: rb::corner("rated_flow", false),
+            seed: 0x8_2017,
+        }],
+        LIMIT_RUN,
+        1,
+    )
+    .pop()
+    .unwrap();
+    r.label = "rated_flow low".into();
+    let rec = r.recovery.unwrap();
+    eprintln!("{}; {rec:?}; {:?}", describe(&r), r.feasibility);
+    assert!(r.feasibility.unwrap().over_limit_pct[0] > 0.0, "infeasible");
+    assert!(r.saturated_pct() > 0.0, "{}", describe(&r));
+    assert!(!r.end_stop() && r.stable() && !r.chatters(), "{rec:?}");
+    assert!(rec.max_error_mm <= targets::CORNER_CASE2_MM, "{rec:?}");
 }

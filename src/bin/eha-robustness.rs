@@ -386,6 +386,7 @@ fn corner_section(rep: &mut Report, corners: &[&Run], rates: &[f64]) {
                     case.name().into(),
                     format!("{rate}"),
                     format!("{stable}/{}", sel.len()),
+                    format!("{}", sel.iter().filter(|r| r.chatters()).count()),
                     format!("{stops}"),
                     format!("{} ({})", f(worst_e.max_error_mm(), 4), worst_e.label),
                     format!("{} ({})", f(worst_s.saturated_pct(), 2), worst_s.label),
@@ -403,6 +404,7 @@ fn corner_section(rep: &mut Report, corners: &[&Run], rates: &[f64]) {
                 "case",
                 "rate (Hz)",
                 "stable",
+                "chattering",
                 "end stop",
                 "worst max|e| (mm)",
                 "worst sat (%)",
@@ -517,6 +519,12 @@ fn mc_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &[DemandCase]
                     format!("{rate}"),
                     format!("{n}"),
                     format!("{:.1}", 100.0 * stable as f64 / n as f64),
+                    format!(
+                        "{:.1}",
+                        100.0 * sel.iter().filter(|r| r.within_limit_everywhere()).count() as f64
+                            / n as f64
+                    ),
+                    format!("{}", sel.iter().filter(|r| r.chatters()).count()),
                     format!("{stops}"),
                     f(p50, 4),
                     f(p95, 4),
@@ -537,6 +545,8 @@ fn mc_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &[DemandCase]
                 "rate (Hz)",
                 "plants",
                 "stable (%)",
+                "max|e| < 2 mm throughout (%)",
+                "chattering",
                 "end stop",
                 "p50 max|e| (mm)",
                 "p95 max|e| (mm)",
@@ -614,6 +624,7 @@ fn mc_feasibility_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &
                         );
                     }
                     let sat: Vec<f64> = sel.iter().map(|r| r.saturated_pct()).collect();
+                    let settled: Vec<f64> = sel.iter().map(|r| r.settled_error_mm()).collect();
                     rows.push(vec![
                         sim::controller_name(kind).to_string(),
                         case.name().into(),
@@ -625,6 +636,8 @@ fn mc_feasibility_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &
                         f(rb::quantile(&e, 0.5), 4),
                         f(p95, 4),
                         format!("{} ({worst_label})", f(worst, 4)),
+                        f(rb::quantile(&settled, 1.0), 4),
+                        format!("{}", sel.iter().filter(|r| r.chatters()).count()),
                         f(rb::quantile(&sat, 1.0), 2),
                     ]);
                 }
@@ -647,6 +660,8 @@ fn mc_feasibility_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &
                 "p50 max|e| (mm)",
                 "p95 max|e| (mm)",
                 "worst max|e| (mm)",
+                "worst settled max|e| (mm)",
+                "chattering",
                 "worst sat (%)",
             ],
             &rows,
@@ -774,13 +789,18 @@ fn main() {
          parameters; realistic sensing: Gaussian noise 1 µm RMS on y and 0.05 bar RMS on p_L at \
          every controller sample, y then quantised to 1 µm, velocity estimated (not measured). \
          {} s per run, metrics on t ∈ [1, {}] s, max|y| and end stops over the whole run. \
-         Stable: the run completes with max|e| < {} mm. Seed {}, {} Monte Carlo plants drawn \
+         Stable: the run completes with max|e| < {} mm over its settled samples, those at least \
+         {} s after the true plant last needed more than the valve's 10 V (its inverse dynamics; \
+         every sample of a feasible plant). Chattering: saturated on more than {} % of the \
+         settled samples (on the rail where the plant does not need it). Seed {}, {} Monte Carlo plants drawn \
          uniformly over the envelope ({} further draws rejected: their combined mount offsets put \
          a dead point of the mount inside the ±32 mm stroke, a plant the model refuses).\n\n\
          ## Targets (issue 8, CDOB)\n\n",
         args.duration,
         args.duration,
         rb::STABLE_LIMIT_MM,
+        rb::RECOVERY_TIME,
+        rb::CHATTER_PCT,
         args.seed,
         args.samples,
         rejected

@@ -6,12 +6,14 @@
 //! structure) with every setting chosen for that situation:
 //!
 //! * **velocity estimated** (`velocity_source = estimated`) by the model-aided tracking observer
-//!   of [`super::velocity_estimator`] at [`VELOCITY_BANDWIDTH`]; a rig that has a velocity signal
-//!   can still select `velocity_source = measured`;
+//!   of [`super::velocity_estimator`] at [`VELOCITY_BANDWIDTH`], capped at 1/(5·h) for a
+//!   sampling period h ([`VELOCITY_MIN_PERIODS`]); a rig that has a velocity signal can still
+//!   select `velocity_source = measured`;
 //! * **virtual-control derivatives by dynamic surface control** (`derivative_method = dsc`) with
-//!   a time constant of 20 samples at 10 kHz, so that the position noise is not differentiated
+//!   a time constant of 1 ms (10 samples at 10 kHz, never under one sample), so that the
+//!   position noise is not differentiated
 //!   (the one-sample difference turns 1 µm RMS into volts);
-//! * **lower position and velocity gains** than `coupled_arm` (k_i1 = k_i2 = 60 1/s against
+//! * **lower position and velocity gains** than `coupled_arm` (k_i1 = k_i2 = 80 1/s against
 //!   120): (m_i/A_p)·k_i1·k_i2 is the design's position-to-pressure stiffness, and with a few
 //!   hundred kilograms of reflected mass 1 µm of noise must not become tenths of a bar;
 //! * **start-up ramp-in** ([`STARTUP_RAMP_TIME`]): the demand is blended in from the measured
@@ -32,15 +34,23 @@ use nalgebra::Matrix2;
 use super::backstepping::BacksteppingGains;
 use super::flatness::FlatnessGains;
 
-/// Bandwidth of the model-aided velocity estimator (rad/s).
-pub const VELOCITY_BANDWIDTH: f64 = 300.0;
+/// Bandwidth of the model-aided velocity estimator (rad/s) at 10 kHz (capped at 1 kHz, see
+/// [`VELOCITY_MIN_PERIODS`]). 400 rather than 300: the estimator's lag sits inside the
+/// pressure–spool loop, and on plants with a slower valve and less leakage than modelled
+/// (T_sv × 1.5…2, C_tl × 0.7…0.9) 300 rad/s left that loop linearly unstable — a 50 Hz limit
+/// cycle on the valve rail, 20–50 % of the time saturated on plants that need only 6–8 V
+/// (with the measured velocity, or no sensor noise and 1000 rad/s, the same plants do not
+/// saturate at all). Higher bandwidths pass more position noise: 600 rad/s saturates the
+/// nominal plant 0.4 % of the time in case 2.
+pub const VELOCITY_BANDWIDTH: f64 = 400.0;
 
 /// Smallest pole time constant of the velocity estimator in sampling periods: it runs at
 /// min([`VELOCITY_BANDWIDTH`], 1/(n·h)), i.e. 300 rad/s at 10 kHz and 200 rad/s at 1 kHz. At
 /// 1 kHz, 300 rad/s passed √10 times the 10 kHz velocity noise (≈ 1.3·σ_y·√(ω³·h)) into the
 /// law, whose valve command then rode 1.4 V above the 8.6 V the plant needs and saturated
 /// 1.76 % of the time in case 2 (nominal plant; with exact sensors it peaks at the required
-/// 8.60 V). Measured with `eha-robustness --only nominal` (README, "The bench preset").
+/// 8.60 V), against 0.1 % with the cap. Measured with `eha-robustness --only nominal` (README,
+/// "The bench preset").
 pub const VELOCITY_MIN_PERIODS: f64 = 5.0;
 
 /// Smallest DSC time constant in sampling periods (τ_eff = max(τ, n·h)): one period, so that
@@ -57,12 +67,19 @@ pub const SPOOL_OBSERVER_GAIN: f64 = 300.0;
 pub const STARTUP_RAMP_TIME: f64 = 1.0;
 
 /// Backstepping and observer gains of the `bench` preset (scaled coordinates m / MPa / V, see
-/// [`super::backstepping`]): k_i = 60, 60, 150, 150 1/s; Kd = [300 30; −30 300] 1/s, which
-/// satisfies Theorem 2 (Kd_ii = 300 > 1/(4·k_i2) = 0.0042; Kd12 = −Kd21; −Kd Hurwitz with
-/// eigenvalues −300 ± 30j and diagonally dominant); DSC time constant 2 ms.
+/// [`super::backstepping`]): k_i = 80, 80, 150, 900 (shoulder) / 150 (elbow) 1/s;
+/// Kd = [300 30; −30 300] 1/s, which satisfies Theorem 2 (Kd_ii = 300 > 1/(4·k_i2) = 0.003;
+/// Kd12 = −Kd21; −Kd Hurwitz with eigenvalues −300 ± 30j and diagonally dominant); DSC time
+/// constant 1 ms. The shoulder's spool gain k_14 = 900 (was 300): the spool loop is what a
+/// valve slower than modelled weakens (its effective gain is k_14·T_sv,nominal/T_sv), and the
+/// stiffer loop keeps the pressure–spool pair damped on such plants; 900·h = 0.09 at 10 kHz and
+/// 0.9 at 1 kHz, inside the one-sample stability bound h·k_14 < 2 of the discrete spool loop.
+/// Measured over the 200 Monte Carlo plants (case 2, 10 kHz, realistic sensing) with the
+/// velocity estimator at 400 rad/s: plants saturating on more than 2 % of the time while
+/// feasible 66 → 20, worst max|e| over the feasible plants 0.33 → 0.18 mm (README).
 pub fn backstepping_gains() -> BacksteppingGains {
     BacksteppingGains {
-        k: [[80.0, 80.0, 150.0, 300.0], [80.0, 80.0, 150.0, 150.0]],
+        k: [[80.0, 80.0, 150.0, 900.0], [80.0, 80.0, 150.0, 150.0]],
         kd: Matrix2::new(300.0, 30.0, -30.0, 300.0),
         tanh_k: 10.0,
         dsc_min_periods: DSC_MIN_PERIODS,
