@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{b65386ac-1b0f-b7c6-1b47-40c743bf2bff}"
+  guid="{45d06c6a-44d0-befe-8d00-6ad13df59cd4}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1259,6 +1259,16 @@
       variability="fixed"
       initial="exact">
       <Real unit="1" min="0" max="1e6" start="5"/>
+    </ScalarVariable>
+    <!-- index="117" -->
+    <ScalarVariable
+      name="spool_gain_min_periods"
+      valueReference="191"
+      description="Smallest time constant 1/k_i4 of the backstepping law&apos;s spool loop in sampling periods n: it uses min(k_i4, 1/(n*h)) (0: k_i4 at every rate; bench: 3, i.e. k_14 = 900 at 10 kHz, 333 at 1 kHz)"
+      causality="parameter"
+      variability="fixed"
+      initial="exact">
+      <Real unit="1" min="0" max="1e6" start="3"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

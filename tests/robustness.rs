@@ -227,3 +227,37 @@ fn graceful_at_the_valve_limit() {
     assert!(!r.end_stop() && r.stable() && !r.chatters(), "{rec:?}");
     assert!(rec.max_error_mm <= targets::CORNER_CASE2_MM, "{rec:?}");
 }
+
+/// The spool-gain cap (`bench::SPOOL_GAIN_MIN_PERIODS`): the shoulder's k_14 = 900 1/s serves
+/// 10 kHz, and at 1 kHz the law uses 333 1/s, so a valve twice as fast as modelled does not
+/// limit-cycle there (measured, case 1 over 3 s: saturated 0 % with the cap, 51 % without).
+#[test]
+fn spool_gain_cap_keeps_1_khz_off_the_rail_with_a_fast_valve() {
+    let p = rb::corner("valve_time_constant", false);
+    let r = run(
+        ControllerKind::CdobBackstepping,
+        DemandCase::Case1,
+        1_000.0,
+        &p,
+    );
+    eprintln!("{}", describe(&r));
+    assert!(
+        r.saturated_pct() < targets::NOMINAL_SAT_PCT,
+        "{}",
+        describe(&r)
+    );
+    let mut cfg = rb::config(
+        ControllerKind::CdobBackstepping,
+        DemandCase::Case1,
+        1_000.0,
+        &p,
+        0x8_2017,
+        SHORT,
+    )
+    .unwrap();
+    cfg.controller.backstepping.spool_gain_min_periods = 0.0;
+    let uncapped = sim::run(&cfg).unwrap();
+    let sat = uncapped.metrics[0].saturated_pct;
+    eprintln!("without the cap: saturated {sat:.2} %");
+    assert!(sat > 10.0 * targets::NOMINAL_SAT_PCT, "{sat}");
+}

@@ -103,6 +103,11 @@ pub struct BacksteppingGains {
     /// (τ governs) and 1 kHz (n·h governs), since a DSC filter faster than a couple of samples
     /// differentiates the sensor noise.
     pub dsc_min_periods: f64,
+    /// Smallest time constant 1/k_i4 of the spool loop in sampling periods: the law uses
+    /// k_i4,eff = min(k_i4, 1/(n·h)) (0: k_i4 alone). The discrete spool loop
+    /// x4[k+1] − x4[k] ≈ −h·k_i4·(T_sv,nominal/T_sv)·z4 oscillates as h·k_i4 approaches 1 on a
+    /// valve faster than modelled; the cap lets one gain serve 10 kHz and 1 kHz.
+    pub spool_gain_min_periods: f64,
     /// Position unit σ_y of the design coordinates (m).
     pub position_scale: f64,
     /// Pressure unit σ_p of the design coordinates (Pa).
@@ -124,6 +129,7 @@ impl BacksteppingGains {
             tanh_k: 10.0,
             dsc_time_constant: 5e-4,
             dsc_min_periods: 0.0,
+            spool_gain_min_periods: 0.0,
             position_scale: 1.0,
             pressure_scale: 1e6,
             pressure_observer_gain: 0.0,
@@ -294,6 +300,11 @@ impl Controller for Backstepping {
         let h = if dt > 0.0 && dt.is_finite() { dt } else { 0.0 };
         let elapsed = self.last_period;
         let tau = g.dsc_time_constant.max(g.dsc_min_periods * h);
+        let spool_gain_cap = if g.spool_gain_min_periods > 0.0 && h > 0.0 {
+            1.0 / (g.spool_gain_min_periods * h)
+        } else {
+            f64::INFINITY
+        };
         let (mass, n12) = self.mass.evaluate(&self.nominal, &meas.position);
         // Inertia coupling feed-forward per model mass (m/s²): N_12·ÿ_2d on actuator 1, N_21·ÿ_1d
         // on actuator 2 (N symmetric); zero unless coupling_feedforward > 0.
@@ -381,7 +392,8 @@ impl Controller for Backstepping {
             let (a3_used, a3_dot) =
                 Self::derivative(self.method, tau, elapsed, h, first, &mut st.a3, a3);
             let z4 = x4 - a3_used;
-            let u = (-k[3] * z4 - g2 * z3 - f3 + delta4_hat[i] + a3_dot) / g3;
+            let k4 = k[3].min(spool_gain_cap);
+            let u = (-k4 * z4 - g2 * z3 - f3 + delta4_hat[i] + a3_dot) / g3;
             let (u, sat) = saturate(if u.is_finite() { u } else { 0.0 }, self.u_max);
             out.voltage[i] = u;
             out.saturated[i] = sat;

@@ -57,6 +57,12 @@ pub const VELOCITY_MIN_PERIODS: f64 = 5.0;
 /// τ = 1 ms holds down to 1 kHz and grows with the period below.
 pub const DSC_MIN_PERIODS: f64 = 1.0;
 
+/// Smallest spool-loop time constant 1/k_i4 in sampling periods (see
+/// [`BacksteppingGains::spool_gain_min_periods`]): k_14 = 900 1/s at 10 kHz, 333 1/s at 1 kHz.
+/// Without the cap k_14 = 900 at 1 kHz (h·k_14 = 0.9) limit-cycles on a valve twice as fast as
+/// modelled: the T_sv × 0.5 corner saturated 24.5 % of the time in case 2 and 41 % in case 1.
+pub const SPOOL_GAIN_MIN_PERIODS: f64 = 3.0;
+
 /// Gain L_p of the pressure-stage observer (1/s), see [`super::backstepping`].
 pub const PRESSURE_OBSERVER_GAIN: f64 = 100.0;
 
@@ -72,8 +78,8 @@ pub const STARTUP_RAMP_TIME: f64 = 1.0;
 /// Kd12 = −Kd21; −Kd Hurwitz with eigenvalues −300 ± 30j and diagonally dominant); DSC time
 /// constant 1 ms. The shoulder's spool gain k_14 = 900 (was 300): the spool loop is what a
 /// valve slower than modelled weakens (its effective gain is k_14·T_sv,nominal/T_sv), and the
-/// stiffer loop keeps the pressure–spool pair damped on such plants; 900·h = 0.09 at 10 kHz and
-/// 0.9 at 1 kHz, inside the one-sample stability bound h·k_14 < 2 of the discrete spool loop.
+/// stiffer loop keeps the pressure–spool pair damped on such plants; capped at 333 1/s at 1 kHz
+/// by [`SPOOL_GAIN_MIN_PERIODS`].
 /// Measured over the 200 Monte Carlo plants (case 2, 10 kHz, realistic sensing) with the
 /// velocity estimator at 400 rad/s: plants saturating on more than 2 % of the time while
 /// feasible 66 → 20, worst max|e| over the feasible plants 0.33 → 0.18 mm (README).
@@ -83,6 +89,7 @@ pub fn backstepping_gains() -> BacksteppingGains {
         kd: Matrix2::new(300.0, 30.0, -30.0, 300.0),
         tanh_k: 10.0,
         dsc_min_periods: DSC_MIN_PERIODS,
+        spool_gain_min_periods: SPOOL_GAIN_MIN_PERIODS,
         dsc_time_constant: 1e-3,
         position_scale: 1.0,
         pressure_scale: 1e6,

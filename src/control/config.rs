@@ -258,6 +258,7 @@ fn coupled_arm_gains() -> BacksteppingGains {
         kd: Matrix2::new(300.0, 30.0, -30.0, 300.0),
         tanh_k: 10.0,
         dsc_min_periods: 0.0,
+        spool_gain_min_periods: 0.0,
         dsc_time_constant: 5e-3,
         position_scale: 1.0,
         pressure_scale: 1e6,
@@ -381,7 +382,7 @@ const GEOMETRY: [ParamSpec<ControllerConfig>; 8] = [
     ),
 ];
 
-const OTHERS: [ParamSpec<ControllerConfig>; 29] = [
+const OTHERS: [ParamSpec<ControllerConfig>; 30] = [
     p!("kp", "1/s", "PIDOB proportional gain k_p, eq. (51) (paper: 30)", -1e9, 1e9, flatness.kp),
     p!("ki", "1/s2", "PIDOB integral gain k_i, eq. (51) (paper: 300)", -1e9, 1e9, flatness.ki),
     p!("k0", "1/s3", "Flatness integral tracking gain k0, eq. (53) (paper: 100)", -1e12, 1e12, flatness.k0),
@@ -411,6 +412,7 @@ const OTHERS: [ParamSpec<ControllerConfig>; 29] = [
     p!("pressure_observer_gain", "1/s", "Gain L_p of the backstepping law's pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 300)", 0.0, 1e6, backstepping.pressure_observer_gain),
     p!("spool_observer_gain", "1/s", "Gain L_s of the backstepping law's spool-stage observer of the model error in the servo-valve equation (0: off, as in the paper)", 0.0, 1e6, backstepping.spool_observer_gain),
     p!("velocity_estimator_min_periods", "1", "Smallest pole time constant of the velocity estimator in sampling periods n: it runs at min(velocity_estimator_bandwidth, 1/(n*h)) (0: the bandwidth at every rate; bench: 5, i.e. 200 rad/s at 1 kHz)", 0.0, 1e6, velocity_estimator.min_periods),
+    p!("spool_gain_min_periods", "1", "Smallest time constant 1/k_i4 of the backstepping law's spool loop in sampling periods n: it uses min(k_i4, 1/(n*h)) (0: k_i4 at every rate; bench: 3, i.e. k_14 = 900 at 10 kHz, 333 at 1 kHz)", 0.0, 1e6, backstepping.spool_gain_min_periods),
 ];
 
 // The nominal hydraulics: the catalogue shared with the plant (names, units, ranges).
@@ -429,7 +431,7 @@ const HYD2: [ParamSpec<ControllerConfig>; 12] = hydraulic_parameters!(
 const MINE_A: [ParamSpec<ControllerConfig>; 38] = concat_params(GENERAL, GEOMETRY);
 const MINE_B: [ParamSpec<ControllerConfig>; 24] = concat_params(HYD1, HYD2);
 const MINE: [ParamSpec<ControllerConfig>; 62] = concat_params(MINE_A, MINE_B);
-static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 29, 91>(MINE, OTHERS);
+static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 30, 92>(MINE, OTHERS);
 
 #[cfg(test)]
 mod tests {

@@ -22,3 +22,16 @@ def test_reads_the_worse_actuator_and_counts_failed_runs_as_infinite(tmp_path):
     assert data[("case2", 1000.0)]["HDOB"] == [0.06]
     out = robustness_plot.figure(data, tmp_path / "fig.png")
     assert out.stat().st_size > 10_000
+
+
+def test_feasible_plants_get_their_own_curve(tmp_path):
+    csv = tmp_path / "montecarlo.csv"
+    csv.write_text(
+        "controller,case,rate_Hz,label,max_e1_mm,max_e2_mm,feasible\n"
+        + "CDOB,case2,10000,mc0,0.01,0.04,true\n"
+        + "CDOB,case2,10000,mc1,3.0,0.02,false\n"
+    )
+    data = robustness_plot.load(csv)
+    assert data[("case2", 10000.0)]["CDOB"] == [0.04, 3.0]
+    assert data[("case2", 10000.0)]["CDOB" + robustness_plot.FEASIBLE_SUFFIX] == [0.04]
+    assert robustness_plot.figure(data, tmp_path / "fig.png").stat().st_size > 10_000

@@ -5,7 +5,9 @@ case, rate and plant; ``max_e1_mm``/``max_e2_mm`` over t ∈ [1, 10] s, ``status
 case and control rate, the empirical cumulative distribution of max|e| (the larger of the two
 actuators, mm, log scale) for every controller, with the issue-8 targets for CDOB (95th percentile
 ≤ 0.2 mm, worst ≤ 0.5 mm) as reference lines. A plant whose run failed or went unstable counts at
-the right edge of the axis (it has no finite max|e| worth plotting).
+the right edge of the axis (it has no finite max|e| worth plotting). Where the CSV has the
+``feasible`` column (the true plant can follow the demand within the valve's 10 V, from its
+inverse dynamics), each controller also gets a dashed curve over the feasible plants only.
 
 Usage: ``python -m eha_validation.robustness_plot [--csv target/robustness/montecarlo.csv]
 [--out target/robustness/montecarlo_max_error.png]``.
@@ -27,6 +29,7 @@ import numpy as np
 
 P95_TARGET_MM = 0.2
 WORST_TARGET_MM = 0.5
+FEASIBLE_SUFFIX = ", feasible plants"
 COLORS = {"CDOB": "tab:green", "HDOB": "tab:olive", "flatness+PIDOB": "tab:orange", "Hinf": "tab:purple"}
 
 
@@ -39,7 +42,10 @@ def load(path: Path) -> dict[tuple[str, float], dict[str, list[float]]]:
                 e = max(float(row["max_e1_mm"]), float(row["max_e2_mm"]))
             except ValueError:
                 e = math.inf
-            out[(row["case"], float(row["rate_Hz"]))][row["controller"]].append(e)
+            key = (row["case"], float(row["rate_Hz"]))
+            out[key][row["controller"]].append(e)
+            if row.get("feasible") == "true":
+                out[key][row["controller"] + FEASIBLE_SUFFIX].append(e)
     return out
 
 
@@ -57,11 +63,13 @@ def figure(data: dict[tuple[str, float], dict[str, list[float]]], out: Path) -> 
             v = np.sort(np.minimum(np.asarray(values, dtype=float), hi))
             n = len(v)
             p95 = v[max(math.ceil(0.95 * n), 1) - 1]
+            base = ctrl.removesuffix(FEASIBLE_SUFFIX)
             ax.step(
                 v,
                 np.arange(1, n + 1) / n,
                 where="post",
-                color=COLORS.get(ctrl),
+                color=COLORS.get(base),
+                ls="--" if base != ctrl else "-",
                 label=f"{ctrl}: p95 {p95:.3g} mm, worst {v[-1]:.3g} mm (n = {n})",
             )
         ax.axvline(P95_TARGET_MM, color="k", ls="--", lw=0.8, label=f"target p95 ≤ {P95_TARGET_MM} mm")
