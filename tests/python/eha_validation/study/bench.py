@@ -57,6 +57,14 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         action="store_true",
         help="also measure 1 worker with distributed's default worker configuration instead of the study's",
     )
+    ap.add_argument(
+        "--alternate",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also N single runs alternated between this process, a study worker and (with --dask-defaults) a "
+        "worker with distributed's defaults: minimum and median per run (robust to a shared machine's load)",
+    )
     return ap.parse_args(argv)
 
 
@@ -98,6 +106,76 @@ def on_cluster(spec, workers: int, fmu_dir, worker_config=None) -> tuple[float, 
     return res.wall, per_run, sum(t["cpu_s"] for t in res.timing) / n, sum(t["thread_cpu_s"] for t in res.timing) / n
 
 
+def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tuple[float, float]]]:
+    """{measurement: [(wall s, CPU s of the run's thread)] per run}: `n` runs, each one sample run
+    in turn bare in this process (fresh instances), as a task on a 1-worker LocalCluster of the
+    study, and (`with_defaults`) on one with distributed's default worker configuration. A task's
+    wall is the client's, from submission to result (Dask's dispatch included). The clusters are
+    started and warmed (FMUs extracted, reset check) first. Under a load that moves, neighbouring
+    runs see the same machine: compare minima and medians."""
+    from distributed import Client
+
+    from .worker import run_row
+
+    c, p = fmu_paths(fmu_dir)
+    blobs = (c.read_bytes(), p.read_bytes())
+    fmus = (ExtractedFmu.open(c), ExtractedFmu.open(p))
+    combo = spec.combos[0]
+    demand = spec.demand(combo)
+    probe = PlantProbe(fmus[1]) if spec.redraw_unbuildable else None
+    configs = {"study worker": None}
+    if with_defaults:
+        configs["worker with distributed's defaults"] = dask_defaults()
+    clusters, clients, scattered = {}, {}, {}
+    out: dict[str, list[tuple[float, float]]] = {"bare": []}
+    try:
+        draws = [buildable_draw(spec, i, probe)[0] for i in range(spec.n)]
+        for name, cfg in configs.items():
+            clusters[name] = local_cluster(1, worker_config=cfg)
+            clients[name] = Client(clusters[name])
+            scattered[name] = clients[name].scatter(blobs, broadcast=True, hash=False)
+            clients[name].submit(run_row, spec, 0, 0, scattered[name], pure=False).result()  # warm-up
+            out[name] = []
+        for j in range(n):
+            i = j % spec.n
+            t0, c0 = time.perf_counter(), time.thread_time()
+            cosim.run(run_config(spec, combo, i, draws[i], demand), *fmus)
+            out["bare"].append((time.perf_counter() - t0, time.thread_time() - c0))
+            for name in configs:
+                t0 = time.perf_counter()
+                _, tm = clients[name].submit(run_row, spec, 0, i, scattered[name], pure=False).result()
+                out[name].append((time.perf_counter() - t0, tm["thread_cpu_s"]))
+    finally:
+        for name in clusters:
+            clients[name].close()
+            clusters[name].close()
+        if probe is not None:
+            probe.close()
+        for f in fmus:
+            f.close()
+    return out
+
+
+def alternating_table(runs: dict[str, list[tuple[float, float]]]) -> list[str]:
+    import statistics
+
+    base = runs["bare"]
+    bw, bc = min(w for w, _ in base), min(c for _, c in base)
+    mw, mc = statistics.median(w for w, _ in base), statistics.median(c for _, c in base)
+    lines = [
+        "| per run, alternated | wall min / median | vs bare (min / median) | the run's thread CPU min / median | vs bare |",
+        "|---|---|---|---|---|",
+    ]
+    for name, v in runs.items():
+        w = [x for x, _ in v]
+        c = [x for _, x in v]
+        w_min, w_med, c_min, c_med = min(w), statistics.median(w), min(c), statistics.median(c)
+        vs_w = "—" if name == "bare" else f"{100 * (w_min / bw - 1):+.1f} % / {100 * (w_med / mw - 1):+.1f} %"
+        vs_c = "—" if name == "bare" else f"{100 * (c_min / bc - 1):+.1f} % / {100 * (c_med / mc - 1):+.1f} %"
+        lines.append(f"| {name} ({len(v)} runs) | {w_min:.3f} / {w_med:.3f} s | {vs_w} | {c_min:.3f} / {c_med:.3f} s | {vs_c} |")
+    return lines
+
+
 def native_runs_per_hour() -> tuple[float, str]:
     """Native closed-loop runs per hour on one core, and the command measured."""
     exe = native.build()
@@ -120,6 +198,18 @@ def main(argv: list[str]) -> int:
     k = a.runs
     load0 = os.getloadavg()[0]
     print(f"{k} runs of {spec.combos[0].key}, {spec.stop_time:g} s each ({spec.source})", flush=True)
+    if a.rounds < 1:  # only the alternated runs
+        lines = [
+            f"# Study per-run cost, alternated ({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {os.cpu_count()} cores)",
+            "",
+            f"Samples 0..{k - 1} of `{spec.combos[0].key}` from `{spec.source}`, {spec.stop_time:g} s each. Command: "
+            f"`eha-validation study-bench --runs {k} --rounds 0 --alternate {a.alternate}"
+            f"{' --dask-defaults' if a.dask_defaults else ''}`.",
+            "",
+        ]
+        lines += alternating_table(alternating(spec, a.alternate, a.fmu_dir, a.dask_defaults))
+        lines += ["", f"- 1-min load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end"]
+        return _write(a.out, lines)
     # Interleaved rounds, the best of each kept: on a shared machine the load moves between them.
     def bare_measurement():
         per_run, cpu, thread = bare(spec, k, a.fmu_dir)
@@ -193,8 +283,15 @@ def main(argv: list[str]) -> int:
         except (native.NativeUnavailable, RuntimeError) as exc:
             lines.append(f"| native closed loop | not measured ({str(exc).splitlines()[0]}) | | |")
     lines += tail
+    if a.alternate:
+        lines += ["", *alternating_table(alternating(spec, a.alternate, a.fmu_dir, a.dask_defaults))]
+        lines.append(f"- 1-min load average {os.getloadavg()[0]:.1f} after the alternated runs")
+    return _write(a.out, lines)
+
+
+def _write(out: Path, lines: list[str]) -> int:
     text = "\n".join(lines) + "\n"
     print(text)
-    a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / "bench.md").write_text(text)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench.md").write_text(text)
     return 0
