@@ -106,30 +106,50 @@ def on_cluster(spec, workers: int, fmu_dir, worker_config=None) -> tuple[float, 
     return res.wall, per_run, sum(t["cpu_s"] for t in res.timing) / n, sum(t["thread_cpu_s"] for t in res.timing) / n
 
 
-def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tuple[float, float]]]:
-    """{measurement: [(wall s, CPU s of the run's thread)] per run}: `n` runs, each one sample run
-    in turn bare in this process (fresh instances), as a task on a 1-worker LocalCluster of the
-    study, and (`with_defaults`) on one with distributed's default worker configuration. A task's
-    wall is the client's, from submission to result (Dask's dispatch included). The clusters are
-    started and warmed (FMUs extracted, reset check) first. Under a load that moves, neighbouring
-    runs see the same machine: compare minima and medians."""
+_BARE: dict = {}
+
+
+def _bare_init(spec, fmu_dir) -> None:
+    """In the plain process of :func:`alternating`: the FMUs, the draws and the demand."""
+    c, p = fmu_paths(fmu_dir)
+    fmus = (ExtractedFmu.open(c), ExtractedFmu.open(p))
+    probe = PlantProbe(fmus[1]) if spec.redraw_unbuildable else None
+    draws = [buildable_draw(spec, i, probe)[0] for i in range(spec.n)]
+    _BARE.update(spec=spec, fmus=fmus, draws=draws, demand=spec.demand(spec.combos[0]))
+
+
+def _bare_run(i: int) -> tuple[float, float, float]:
+    """One bare run of sample `i` in the plain process: (wall, thread CPU, process CPU) seconds."""
+    spec = _BARE["spec"]
+    t0, c0, p0 = time.perf_counter(), time.thread_time(), time.process_time()
+    cosim.run(run_config(spec, spec.combos[0], i, _BARE["draws"][i], _BARE["demand"]), *_BARE["fmus"])
+    return time.perf_counter() - t0, time.thread_time() - c0, time.process_time() - p0
+
+
+def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tuple[float, float, float]]]:
+    """{measurement: [(wall s, CPU s of the run's thread, of its whole process)] per run}: `n`
+    runs, each one sample run in turn bare in a plain Python process (fresh instances; a process of
+    its own, since this one hosts the clusters' schedulers and nannies), as a task on a 1-worker
+    LocalCluster of the study, and (`with_defaults`) on one with distributed's default worker
+    configuration. A task's wall is the client's, from submission to result (Dask's dispatch
+    included). Everything is started and warmed (FMUs extracted, reset check) first. Under a load
+    that moves, neighbouring runs see the same machine: compare minima and medians."""
+    import multiprocessing
+
     from distributed import Client
 
     from .worker import run_row
 
     c, p = fmu_paths(fmu_dir)
     blobs = (c.read_bytes(), p.read_bytes())
-    fmus = (ExtractedFmu.open(c), ExtractedFmu.open(p))
-    combo = spec.combos[0]
-    demand = spec.demand(combo)
-    probe = PlantProbe(fmus[1]) if spec.redraw_unbuildable else None
     configs = {"study worker": None}
     if with_defaults:
         configs["worker with distributed's defaults"] = dask_defaults()
     clusters, clients, scattered = {}, {}, {}
-    out: dict[str, list[tuple[float, float]]] = {"bare": []}
+    out: dict[str, list[tuple[float, float, float]]] = {"bare": []}
+    plain = multiprocessing.get_context("spawn").Pool(1, initializer=_bare_init, initargs=(spec, fmu_dir))
     try:
-        draws = [buildable_draw(spec, i, probe)[0] for i in range(spec.n)]
+        plain.apply(_bare_run, (0,))  # warm-up
         for name, cfg in configs.items():
             clusters[name] = local_cluster(1, worker_config=cfg)
             clients[name] = Client(clusters[name])
@@ -138,41 +158,40 @@ def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tu
             out[name] = []
         for j in range(n):
             i = j % spec.n
-            t0, c0 = time.perf_counter(), time.thread_time()
-            cosim.run(run_config(spec, combo, i, draws[i], demand), *fmus)
-            out["bare"].append((time.perf_counter() - t0, time.thread_time() - c0))
+            out["bare"].append(plain.apply(_bare_run, (i,)))
             for name in configs:
                 t0 = time.perf_counter()
                 _, tm = clients[name].submit(run_row, spec, 0, i, scattered[name], pure=False).result()
-                out[name].append((time.perf_counter() - t0, tm["thread_cpu_s"]))
+                out[name].append((time.perf_counter() - t0, tm["thread_cpu_s"], tm["cpu_s"]))
     finally:
+        plain.terminate()
         for name in clusters:
             clients[name].close()
             clusters[name].close()
-        if probe is not None:
-            probe.close()
-        for f in fmus:
-            f.close()
     return out
 
 
-def alternating_table(runs: dict[str, list[tuple[float, float]]]) -> list[str]:
+def alternating_table(runs: dict[str, list[tuple[float, float, float]]]) -> list[str]:
+    """Minimum / median per run of each measurement of :func:`alternating`, and against bare."""
     import statistics
 
-    base = runs["bare"]
-    bw, bc = min(w for w, _ in base), min(c for _, c in base)
-    mw, mc = statistics.median(w for w, _ in base), statistics.median(c for _, c in base)
+    def stats(v, j):
+        x = [r[j] for r in v]
+        return min(x), statistics.median(x)
+
     lines = [
-        "| per run, alternated | wall min / median | vs bare (min / median) | the run's thread CPU min / median | vs bare |",
-        "|---|---|---|---|---|",
+        "| per run, alternated | wall min / median (s) | vs bare | the run's thread CPU min / median (s) | vs bare "
+        "| its process's CPU min / median (s) | vs bare |",
+        "|---|---|---|---|---|---|---|",
     ]
     for name, v in runs.items():
-        w = [x for x, _ in v]
-        c = [x for _, x in v]
-        w_min, w_med, c_min, c_med = min(w), statistics.median(w), min(c), statistics.median(c)
-        vs_w = "—" if name == "bare" else f"{100 * (w_min / bw - 1):+.1f} % / {100 * (w_med / mw - 1):+.1f} %"
-        vs_c = "—" if name == "bare" else f"{100 * (c_min / bc - 1):+.1f} % / {100 * (c_med / mc - 1):+.1f} %"
-        lines.append(f"| {name} ({len(v)} runs) | {w_min:.3f} / {w_med:.3f} s | {vs_w} | {c_min:.3f} / {c_med:.3f} s | {vs_c} |")
+        cells = [f"{name} ({len(v)} runs)"]
+        for j in range(3):
+            lo, med = stats(v, j)
+            blo, bmed = stats(runs["bare"], j)
+            cells.append(f"{lo:.3f} / {med:.3f}")
+            cells.append("—" if name == "bare" else f"{100 * (lo / blo - 1):+.1f} % / {100 * (med / bmed - 1):+.1f} %")
+        lines.append("| " + " | ".join(cells) + " |")
     return lines
 
 
