@@ -399,6 +399,21 @@ def test_a_study_runs_on_a_tls_scheduler(tmp_path, mds):
     assert any("Dask's profiler is on" in n for n in result.worker_notes)
 
 
+def _worker_environment(dask_worker):
+    import os
+
+    return "profile" in dask_worker.periodic_callbacks, os.environ.get("MALLOC_TRIM_THRESHOLD_")
+
+
+def test_the_study_workers_neither_profile_nor_fix_glibc_malloc_thresholds(cluster):
+    # Both cost every run (README "Robustness studies", throughput): Dask's profiler takes the GIL
+    # every 10 ms, MALLOC_TRIM_THRESHOLD_ turns each run's arrays into fresh mmap'd pages.
+    from distributed import Client
+
+    with Client(cluster) as client:
+        assert set(client.run(_worker_environment).values()) == {(False, None)}
+
+
 def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_study, cluster, tmp_path):
     import os
     import signal
