@@ -293,7 +293,8 @@ def test_a_small_study_on_a_local_cluster_records_every_run(small_study):
     hi = [r for r in rows if r["status"] == "ok" and r["controller"] == "robust_hinf"]
     assert max(r["max_e_mm_1"] for r in cd) < min(r["max_e_mm_1"] for r in hi)  # CDOB ahead on every plant
     assert any("reset instance equals a fresh one" in n for n in result.worker_notes)
-    assert not any("profiler is on" in n for n in result.worker_notes)  # the study's workers do not profile
+    # The study's workers neither profile nor get MALLOC_TRIM_THRESHOLD_ (README, throughput).
+    assert not any("profiler is on" in n or "MALLOC_TRIM_THRESHOLD_" in n for n in result.worker_notes)
 
 
 def test_the_study_writes_parquet_csv_report_and_figures(small_study):
@@ -395,23 +396,9 @@ def test_a_study_runs_on_a_tls_scheduler(tmp_path, mds):
         with dask.config.set(tls):
             result = study.run_study(spec, tmp_path / "out", packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
     assert [r["status"] for r in result.rows] == ["ok"]
-    # A cluster with distributed's default configuration profiles its workers: the report says so.
-    assert any("Dask's profiler is on" in n for n in result.worker_notes)
-
-
-def _worker_environment(dask_worker):
-    import os
-
-    return "profile" in dask_worker.periodic_callbacks, os.environ.get("MALLOC_TRIM_THRESHOLD_")
-
-
-def test_the_study_workers_neither_profile_nor_fix_glibc_malloc_thresholds(cluster):
-    # Both cost every run (README "Robustness studies", throughput): Dask's profiler takes the GIL
-    # every 10 ms, MALLOC_TRIM_THRESHOLD_ turns each run's arrays into fresh mmap'd pages.
-    from distributed import Client
-
-    with Client(cluster) as client:
-        assert set(client.run(_worker_environment).values()) == {(False, None)}
+    # A cluster with distributed's default configuration profiles its workers and fixes glibc's
+    # malloc thresholds: the report says so (each costs every run).
+    assert any("Dask's profiler is on" in n and "MALLOC_TRIM_THRESHOLD_=65536" in n for n in result.worker_notes)
 
 
 def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_study, cluster, tmp_path):

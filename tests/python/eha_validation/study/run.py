@@ -419,10 +419,17 @@ def _worker_note(dask_worker=None) -> str:
 
     st = worker._STATE
     note = "no run on this worker" if st is None else st.reset_check
+    # A cluster the study did not start may run its workers as distributed's defaults have it,
+    # which costs every run (see QUIET_WORKERS): the report says so.
     if dask_worker is not None and "profile" in getattr(dask_worker, "periodic_callbacks", {}):
-        # A cluster the study did not start may profile its workers (see QUIET_WORKERS).
         note += (
             "; Dask's profiler is on in this worker, which costs each run ~5 % "
             "(distributed.worker.profile.enabled: false in the workers' Dask configuration turns it off)"
+        )
+    trim = os.environ.get("MALLOC_TRIM_THRESHOLD_")
+    if trim is not None:
+        note += (
+            f"; this worker runs with MALLOC_TRIM_THRESHOLD_={trim}, which makes every run's arrays fresh pages "
+            "(distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_: null in the nannies' configuration)"
         )
     return note
