@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{45d06c6a-44d0-befe-8d00-6ad13df59cd4}"
+  guid="{d794c9ea-105a-3f60-0d99-454182aeb4db}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1269,6 +1269,36 @@
       variability="fixed"
       initial="exact">
       <Real unit="1" min="0" max="1e6" start="3"/>
+    </ScalarVariable>
+    <!-- index="118" -->
+    <ScalarVariable
+      name="observer_coupling"
+      valueReference="192"
+      description="Weight w_o of the off-diagonal reflected inertia [R^-1 M R^-1]_12 in the disturbance observer&apos;s model (eq. 47 on the 2x2 inertia [m_1, w_o*N_12; w_o*N_12, m_2]): the coupling N_12 times the other actuator&apos;s estimated acceleration is modelled instead of left to the observer (0: diagonal model; excludes coupling_feedforward)"
+      causality="parameter"
+      variability="fixed"
+      initial="exact">
+      <Real unit="1" min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <!-- index="119" -->
+    <ScalarVariable
+      name="observer_bias"
+      valueReference="193"
+      description="Weight w_b of the nominal arm&apos;s bias forces R^-1 (C dtheta + G - M R^-1 dR dtheta) (gravity, Coriolis, centrifugal; at the measured positions and the velocity in use) in the disturbance observer&apos;s model (0: left to the observer)"
+      causality="parameter"
+      variability="fixed"
+      initial="exact">
+      <Real unit="1" min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <!-- index="120" -->
+    <ScalarVariable
+      name="observer_coupling_bandwidth"
+      valueReference="194"
+      description="Bandwidth of the low-pass on the observer&apos;s known coupling term (from the measured forces, observer_coupling &gt; 0), which keeps the other actuator&apos;s pressure noise out of the pressure demand (0: unfiltered)"
+      causality="parameter"
+      variability="fixed"
+      initial="exact">
+      <Real unit="rad/s" min="0" max="1e7" start="300"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -37,6 +37,7 @@ pub use eha_fmi2 as fmi2;
 /// Exports one model's fmi2 symbols (see [`eha_fmi2::export_fmi2!`]).
 pub use eha_fmi2::export_fmi2;
 pub mod fmu;
+pub mod observer_study;
 pub mod params;
 pub mod plant;
 pub mod rng;

@@ -149,6 +149,10 @@ pub struct ActuatorMetrics {
     pub max_disturbance: f64,
     /// RMS(d̂ − d) (m/s²); for controllers without an observer this is RMS(d).
     pub rms_observer_error: f64,
+    /// RMS(δ̂ − δ) (m/s²) of the observer's own estimate against the residual per design mass
+    /// δ = F/m_model − a (see [`model_residual`]); for controllers without an observer (no design
+    /// mass, so m_model = m_i) this is RMS(d).
+    pub rms_model_observer_error: f64,
     /// max|p_L| (bar).
     pub max_pressure_bar: f64,
     /// Percentage of samples in end-stop contact (%).
@@ -255,8 +259,26 @@ struct Accumulator {
     n_sat: usize,
     max_d: f64,
     sum_obs2: f64,
+    sum_model_obs2: f64,
     max_p: f64,
     n_stop: usize,
+}
+
+/// The plant's true residual per design mass of actuator `i`, δ_i = F_i/m_model − a_i (m/s²),
+/// the quantity a disturbance observer on the design mass `model_mass` (kg) estimates: F_i =
+/// A_p·p_L − K·y − b·v (+ end-stop force) is the plant's hydraulic force on the rod, recovered from
+/// its load force and acceleration as F_L,i + m_i·a_i with m_i = `lumped` (kg), the plant's link
+/// mass. A `model_mass` that is not positive (no design mass) is taken as m_i, so δ_i = d_i.
+pub fn model_residual(
+    out: &crate::plant::PlantOutputs,
+    lumped: f64,
+    model_mass: f64,
+    i: usize,
+) -> f64 {
+    let a = out.acceleration[i];
+    let force = out.load_force[i] + lumped * a;
+    let m = if model_mass > 0.0 { model_mass } else { lumped };
+    force / m - a
 }
 
 /// Runs `cfg` with the controller it describes.
@@ -293,6 +315,7 @@ pub fn run_with<C: Controller>(
     let mut startup = [WholeRun::default(); 2];
     let mut samples = 0usize;
     let mut series = (cfg.record_every > 0).then(TimeSeries::default);
+    let lumped = [cfg.plant.arm.upper_arm_mass, cfg.plant.arm.forearm_mass];
     for k in 0..n {
         let t = k as f64 * tc;
         let out = plant.outputs();
@@ -317,6 +340,9 @@ pub fn run_with<C: Controller>(
                 a.max_d = a.max_d.max(out.disturbance[i].abs());
                 let de = u.disturbance_estimate[i] - out.disturbance[i];
                 a.sum_obs2 += de * de;
+                let residual = model_residual(&out, lumped[i], u.model_mass[i], i);
+                let dm = u.model_disturbance_estimate[i] - residual;
+                a.sum_model_obs2 += dm * dm;
                 a.max_p = a.max_p.max(out.measurement.load_pressure[i].abs());
                 a.n_stop += usize::from(out.stop_force[i] != 0.0);
             }
@@ -344,6 +370,7 @@ pub fn run_with<C: Controller>(
         saturated_pct: 100.0 * a.n_sat as f64 / m,
         max_disturbance: a.max_d,
         rms_observer_error: (a.sum_obs2 / m).sqrt(),
+        rms_model_observer_error: (a.sum_model_obs2 / m).sqrt(),
         max_pressure_bar: a.max_p * 1e-5,
         stop_contact_pct: 100.0 * a.n_stop as f64 / m,
         ..ActuatorMetrics::default()

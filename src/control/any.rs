@@ -257,7 +257,9 @@ impl Controller for AnyController {
                     let d_raw = out.disturbance_estimate[i];
                     out.disturbance_estimate[i] =
                         nominal[i].lumped_disturbance(mass[i], d_raw, a_model - d_raw);
+                    out.model_disturbance_estimate[i] = d_raw;
                 }
+                out.model_mass = mass;
                 out
             }
             Law::Hinf(h) => h.step(dt, &m, &d),

@@ -74,10 +74,37 @@
 //! `d_i = F_L,i/m_i` with `m_i` the lumped mass: `F̂_L,i = A_p·p_L − K·y − b·v − m_i·â_i`, `â_i` the
 //! observer's model acceleration `x̂̇_i2` of eq. (47); equivalently `F̂_L = m'·(d̂' + c) + (m' − m_i)·â`
 //! with `c` the coupling feed-forward per model mass (zero by default).
+//!
+//! # Coupled observer model (`observer_coupling` w_o, `observer_bias` w_b)
+//!
+//! On the coupled arm the rods obey `(m_rod·I + N(y))·ẍ = F − b(y, ẏ) − D` (README reading 6),
+//! with `F_i = A_p·p_L,i − K·y_i − b·v_i` the hydraulic force, `b` the arm's bias forces (gravity,
+//! Coriolis, centrifugal: `R⁻¹·(C·θ̇ + G − M·R⁻¹·Ṙ·θ̇)`) and `D` whatever the nominal model misses.
+//! The diagonal design mass leaves the observer the residual per design mass
+//! `δ_i = F_i/m_i − ẍ_i = (N_12·ẍ_j + b_i + D_i)/m_i` (j ≠ i). The observer's model can take
+//! over the first two terms: eq. (47) with
+//!
+//! ```text
+//!   x̂̇_i2 = F_i/m_i − c_i − d̂_i,    c_i = (w_o·N_12·â_j + w_b·b_i)/m_i,
+//!   â    = M_o⁻¹·(F − w_b·b − m∘d̂),    M_o = [m_1, w_o·N_12; w_o·N_12, m_2],
+//! ```
+//!
+//! so that `d̂` estimates `D/m` alone: `c` is the off-diagonal inertia times the other actuator's
+//! *estimated* acceleration `â` (the model's acceleration under the observer's own estimate, from
+//! the measured forces; `d̂` taken from the previous sample, so no algebraic loop), plus the
+//! nominal arm's bias forces at the measured positions and the velocity in use. The error
+//! dynamics stay those of `−Kd` with `c` a known input (Theorem 1 unchanged). The law
+//! compensates `d̂ + c` in α_i2, the residual per design mass the observer and its model
+//! together estimate, which is [`ControlOutput::model_disturbance_estimate`] (m/s²). `c` is
+//! computed from the measured pressures: `observer_coupling_bandwidth` low-passes it so that the
+//! other actuator's pressure noise does not reach the pressure demand unfiltered through `N_12`.
+//! `c` takes the place of the feed-forward on the demand above (the two are exclusive).
+//! Measured (README, "The coupled observer, once more"; `eha-observer`): the off-diagonal inertia
+//! alone lowers the observer error by 5–25 %, the whole arm model by 65–95 %.
 
 use nalgebra::Matrix2;
 
-use super::equivalent_mass::{EquivalentMass, MassModel};
+use super::equivalent_mass::{DesignInertia, EquivalentMass, MassModel};
 use super::nominal::NominalActuator;
 use super::observer::CoupledDisturbanceObserver;
 use super::{saturate, ControlOutput, Controller, DerivativeMethod};
@@ -151,6 +178,34 @@ pub struct BacksteppingDiagnostics {
     pub spool_demand: Vec2,
 }
 
+/// The state of the coupled observer model (`observer_coupling` > 0): the first-order low-pass
+/// `ẏ = ω·(x − y)` on its known coupling part (ω = `observer_coupling_bandwidth`, 0: none; each
+/// new input taken as held over the period that led to it, exact discretisation, so no sample of
+/// delay is added; it starts at its first input) and the observer's estimate d̂ at the previous
+/// sample, from which the accelerations are estimated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct CouplingState {
+    /// ω (rad/s).
+    bandwidth: f64,
+    /// The filter's output (m/s²).
+    filtered: Vec2,
+    /// d̂ at the previous sample (m/s²).
+    last_estimate: Vec2,
+}
+
+impl CouplingState {
+    /// The filtered coupling part at this sample, `elapsed` (s) after the previous one.
+    #[inline]
+    fn filtered(&mut self, elapsed: f64, first: bool, x: &Vec2) -> Vec2 {
+        if self.bandwidth <= 0.0 || first {
+            self.filtered = *x;
+        } else if elapsed > 0.0 {
+            self.filtered += (x - self.filtered) * -(-self.bandwidth * elapsed).exp_m1();
+        }
+        self.filtered
+    }
+}
+
 /// Per-actuator dynamic state of the virtual-control derivatives.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct AlphaState {
@@ -173,6 +228,8 @@ pub struct Backstepping {
     pressure_observer: Option<CoupledDisturbanceObserver>,
     /// The spool-stage observer, if L_s > 0.
     spool_observer: Option<CoupledDisturbanceObserver>,
+    /// The coupled observer model's state, with `observer_coupling` > 0.
+    coupling: Option<CouplingState>,
     /// The voltage applied over the period now ending (V), the spool observer's input.
     last_voltage: Vec2,
     alpha: [AlphaState; 2],
@@ -211,6 +268,13 @@ impl Backstepping {
                     gains.spool_observer_gain,
                     gains.spool_observer_gain,
                 )
+            }),
+            coupling: (mass.observer_coupling > 0.0 || mass.observer_bias > 0.0).then(|| {
+                CouplingState {
+                    bandwidth: mass.observer_coupling_bandwidth,
+                    filtered: Vec2::zeros(),
+                    last_estimate: Vec2::zeros(),
+                }
             }),
             last_voltage: Vec2::zeros(),
             alpha: [AlphaState::default(); 2],
@@ -253,6 +317,37 @@ impl Backstepping {
         let radicand = (ps - (g.tanh_k * x4).tanh() * pl).max(MIN_RADICAND_FRACTION * ps);
         let g2 = c * hy.flow_coefficient() * hy.valve_gain * radicand.sqrt() / sp;
         (f2, g2)
+    }
+
+    /// The part of the residual `δ_i = F_i/m_i − ẍ_i` (m/s² per design mass) that the model
+    /// knows, so that the observer only estimates the rest, as (feed-forward, inertia part): the
+    /// feed-forward `w_c·N_12·ÿ_jd/m_i` on the demanded accelerations and, on the observer's 2×2
+    /// inertia `M_o`, `w_o·N_12·â_j/m_i` with `â = M_o⁻¹·(F − m∘d̂)` the estimated accelerations
+    /// (module docs, "Coupled observer model"; `F` the hydraulic forces (N) at this sample, `d̂`
+    /// the observer's estimate at the previous one); each zero when its weight is. A singular
+    /// `M_o` (not a mass matrix) falls back to the diagonal model.
+    #[inline]
+    fn known_coupling(
+        inertia: &DesignInertia,
+        force: &Vec2,
+        demand_acc: &Vec2,
+        last_estimate: &Vec2,
+    ) -> (Vec2, Vec2) {
+        let (m, nf, no) = (
+            inertia.mass,
+            inertia.feedforward_inertia,
+            inertia.observer_inertia,
+        );
+        let feedforward = Vec2::new(nf * demand_acc[1] / m[0], nf * demand_acc[0] / m[1]);
+        let bias = inertia.observer_bias;
+        let mut part = bias.component_div(&m);
+        if no != 0.0 {
+            if let Some(inv) = inertia.observer_matrix().try_inverse() {
+                let acc = inv * (force - bias - m.component_mul(last_estimate));
+                part += Vec2::new(no * acc[1] / m[0], no * acc[0] / m[1]);
+            }
+        }
+        (feedforward, part)
     }
 
     /// Derivative of a virtual control (scaled units) and the value to use in the next error:
@@ -305,22 +400,30 @@ impl Controller for Backstepping {
         } else {
             f64::INFINITY
         };
-        let (mass, n12) = self.mass.evaluate(&self.nominal, &meas.position);
-        // Inertia coupling feed-forward per model mass (m/s²): N_12·ÿ_2d on actuator 1, N_21·ÿ_1d
-        // on actuator 2 (N symmetric); zero unless coupling_feedforward > 0.
-        let coupling = Vec2::new(
-            n12 * demand.acceleration[1] / mass[0],
-            n12 * demand.acceleration[0] / mass[1],
-        );
-        // eq. (47): the observer's model acceleration (SI), from the measurements (and the
-        // coupling feed-forward, which the observer then does not have to estimate).
-        let mut model_acc = Vec2::zeros();
+        let inertia = self
+            .mass
+            .evaluate(&self.nominal, &meas.position, &meas.velocity);
+        let mass = inertia.mass;
+        let mut force = Vec2::zeros();
         for i in 0..2 {
             let hy = &self.nominal[i].hydraulics;
-            let (y, v, pl) = (meas.position[i], meas.velocity[i], meas.load_pressure[i]);
-            model_acc[i] = hy.model_acceleration(y, v, pl, mass[i]) - coupling[i];
+            force[i] = hy.net_force(meas.position[i], meas.velocity[i], meas.load_pressure[i]);
         }
+        let last_estimate = self.coupling.map_or(Vec2::zeros(), |c| c.last_estimate);
+        let (feedforward, inertia_part) =
+            Self::known_coupling(&inertia, &force, &demand.acceleration, &last_estimate);
+        let coupling = feedforward
+            + match &mut self.coupling {
+                Some(c) => c.filtered(elapsed, first, &inertia_part),
+                None => inertia_part,
+            };
+        // eq. (47): the observer's model acceleration (SI), from the measurements, less the
+        // modelled coupling, which the observer then does not have to estimate.
+        let model_acc = force.component_div(&mass) - coupling;
         let d_hat = self.observer.update(elapsed, &meas.velocity, &model_acc);
+        if let Some(c) = &mut self.coupling {
+            c.last_estimate = d_hat;
+        }
         // The pressure-stage observer on the scaled pressures x_i3 with the model rate
         // f_i2 + g_i2·x_i4 (MPa/s): δ̂_i is what the pressure equation lacks.
         let delta_hat = match &mut self.pressure_observer {
@@ -403,12 +506,14 @@ impl Controller for Backstepping {
             let a_hat = model_acc[i] - d_hat[i];
             out.disturbance_estimate[i] =
                 self.nominal[i].lumped_disturbance(m, d_hat[i] + coupling[i], a_hat);
+            out.model_disturbance_estimate[i] = d_hat[i] + coupling[i];
 
             self.diag.pressure_demand[i] = a2_used * sp;
             self.diag.spool_demand[i] = a3_used * hy.valve_gain;
         }
         self.diag.model_mass = mass;
         self.diag.raw_disturbance = d_hat;
+        out.model_mass = mass;
         self.last_period = h;
         self.started = true;
         out
@@ -421,6 +526,10 @@ impl Controller for Backstepping {
         }
         if let Some(so) = &mut self.spool_observer {
             so.reset();
+        }
+        if let Some(c) = &mut self.coupling {
+            c.filtered = Vec2::zeros();
+            c.last_estimate = Vec2::zeros();
         }
         self.last_voltage = Vec2::zeros();
         self.alpha = [AlphaState::default(); 2];
@@ -438,6 +547,10 @@ impl VisitState for Backstepping {
         }
         if let Some(so) = &mut self.spool_observer {
             so.visit_state(v);
+        }
+        if let Some(c) = &mut self.coupling {
+            c.filtered.visit_state(v);
+            c.last_estimate.visit_state(v);
         }
         self.last_voltage.visit_state(v);
         for a in &mut self.alpha {

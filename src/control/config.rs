@@ -382,7 +382,7 @@ const GEOMETRY: [ParamSpec<ControllerConfig>; 8] = [
     ),
 ];
 
-const OTHERS: [ParamSpec<ControllerConfig>; 30] = [
+const OTHERS: [ParamSpec<ControllerConfig>; 33] = [
     p!("kp", "1/s", "PIDOB proportional gain k_p, eq. (51) (paper: 30)", -1e9, 1e9, flatness.kp),
     p!("ki", "1/s2", "PIDOB integral gain k_i, eq. (51) (paper: 300)", -1e9, 1e9, flatness.ki),
     p!("k0", "1/s3", "Flatness integral tracking gain k0, eq. (53) (paper: 100)", -1e12, 1e12, flatness.k0),
@@ -413,6 +413,9 @@ const OTHERS: [ParamSpec<ControllerConfig>; 30] = [
     p!("spool_observer_gain", "1/s", "Gain L_s of the backstepping law's spool-stage observer of the model error in the servo-valve equation (0: off, as in the paper)", 0.0, 1e6, backstepping.spool_observer_gain),
     p!("velocity_estimator_min_periods", "1", "Smallest pole time constant of the velocity estimator in sampling periods n: it runs at min(velocity_estimator_bandwidth, 1/(n*h)) (0: the bandwidth at every rate; bench: 5, i.e. 200 rad/s at 1 kHz)", 0.0, 1e6, velocity_estimator.min_periods),
     p!("spool_gain_min_periods", "1", "Smallest time constant 1/k_i4 of the backstepping law's spool loop in sampling periods n: it uses min(k_i4, 1/(n*h)) (0: k_i4 at every rate; bench: 3, i.e. k_14 = 900 at 10 kHz, 333 at 1 kHz)", 0.0, 1e6, backstepping.spool_gain_min_periods),
+    p!("observer_coupling", "1", "Weight w_o of the off-diagonal reflected inertia [R^-1 M R^-1]_12 in the disturbance observer's model (eq. 47 on the 2x2 inertia [m_1, w_o*N_12; w_o*N_12, m_2]): the coupling N_12 times the other actuator's estimated acceleration is modelled instead of left to the observer (0: diagonal model; excludes coupling_feedforward)", 0.0, 1.0, mass_model.observer_coupling),
+    p!("observer_bias", "1", "Weight w_b of the nominal arm's bias forces R^-1 (C dtheta + G - M R^-1 dR dtheta) (gravity, Coriolis, centrifugal; at the measured positions and the velocity in use) in the disturbance observer's model (0: left to the observer)", 0.0, 1.0, mass_model.observer_bias),
+    p!("observer_coupling_bandwidth", "rad/s", "Bandwidth of the low-pass on the observer's known coupling term (from the measured forces, observer_coupling > 0), which keeps the other actuator's pressure noise out of the pressure demand (0: unfiltered)", 0.0, 1e7, mass_model.observer_coupling_bandwidth),
 ];
 
 // The nominal hydraulics: the catalogue shared with the plant (names, units, ranges).
@@ -431,7 +434,7 @@ const HYD2: [ParamSpec<ControllerConfig>; 12] = hydraulic_parameters!(
 const MINE_A: [ParamSpec<ControllerConfig>; 38] = concat_params(GENERAL, GEOMETRY);
 const MINE_B: [ParamSpec<ControllerConfig>; 24] = concat_params(HYD1, HYD2);
 const MINE: [ParamSpec<ControllerConfig>; 62] = concat_params(MINE_A, MINE_B);
-static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 30, 92>(MINE, OTHERS);
+static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 33, 95>(MINE, OTHERS);
 
 #[cfg(test)]
 mod tests {

@@ -41,6 +41,22 @@ pub struct EquivalentMass {
     /// backstepping law and its observer add to actuator i's model (j ≠ i, ÿ_jd the other
     /// actuator's demanded acceleration). 0 leaves the coupling to the observer.
     pub coupling_feedforward: f64,
+    /// w_o ∈ [0, 1]: weight of the off-diagonal inertia in the disturbance observer's model,
+    /// which then runs on the 2×2 inertia `M_o(y) = diag(m_model) + w_o·N_12(y)·(1 − I)` instead
+    /// of the diagonal alone (see [`super::backstepping`], "Coupled observer model"): the coupling
+    /// `N_12·ÿ_j` is then modelled with the other actuator's *estimated* acceleration instead of
+    /// being left to the observer. 0: the diagonal model (the paper's structure).
+    pub observer_coupling: f64,
+    /// w_b ∈ [0, 1]: weight of the arm's bias forces `b(y, ẏ) = R⁻¹·(C·θ̇ + G − M·R⁻¹·Ṙ·θ̇)`
+    /// (gravity, Coriolis and centrifugal loads of the nominal arm at the measured positions and
+    /// the velocity in use) in the disturbance observer's model: the observer then only estimates
+    /// what the nominal arm model does not explain. 0: left to the observer (the paper's structure).
+    pub observer_bias: f64,
+    /// Bandwidth (rad/s) of the first-order low-pass on the known coupling part of the observer's
+    /// residual (with `observer_coupling` or `observer_bias` > 0): that part is computed from the *measured* forces,
+    /// and unfiltered the other actuator's pressure noise would reach the pressure demand through
+    /// the off-diagonal inertia. 0: unfiltered.
+    pub observer_coupling_bandwidth: f64,
     /// Nominal arm parameters (Table 2).
     pub arm: ArmParams,
     /// Nominal cylinder-to-joint mount geometry.
@@ -54,6 +70,9 @@ impl EquivalentMass {
             arm_inertia_fraction: 0.0,
             rod_mass: Vec2::new(ROD_MASS, ROD_MASS),
             coupling_feedforward: 0.0,
+            observer_coupling: 0.0,
+            observer_bias: 0.0,
+            observer_coupling_bandwidth: DEFAULT_OBSERVER_COUPLING_BANDWIDTH,
             arm: ArmParams::default(),
             geometry: MountGeometry::default(),
         }
@@ -79,7 +98,21 @@ impl EquivalentMass {
         if !(0.0..=1.0).contains(&wc) {
             return Err(format!("coupling_feedforward = {wc} must lie in [0, 1]"));
         }
-        if w == 0.0 && wc == 0.0 {
+        let wo = self.observer_coupling;
+        if !(0.0..=1.0).contains(&wo) {
+            return Err(format!("observer_coupling = {wo} must lie in [0, 1]"));
+        }
+        let wb = self.observer_bias;
+        if !(0.0..=1.0).contains(&wb) {
+            return Err(format!("observer_bias = {wb} must lie in [0, 1]"));
+        }
+        if wc > 0.0 && wo > 0.0 {
+            return Err(format!(
+                "coupling_feedforward = {wc} and observer_coupling = {wo} model the same inertia \
+                 coupling twice (on the demanded and on the estimated acceleration): set one of them to 0"
+            ));
+        }
+        if w == 0.0 && wc == 0.0 && wo == 0.0 && wb == 0.0 {
             return Ok(());
         }
         self.arm
@@ -90,6 +123,35 @@ impl EquivalentMass {
                 .map_err(|e| format!("nominal mount {}: {e}", i + 1))?;
         }
         Ok(())
+    }
+}
+
+/// Default of [`EquivalentMass::observer_coupling_bandwidth`] (rad/s).
+pub const DEFAULT_OBSERVER_COUPLING_BANDWIDTH: f64 = 300.0;
+
+/// What [`MassModel::evaluate`] gives at one posture (kg).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DesignInertia {
+    /// The design masses m_model,i (kg).
+    pub mass: Vec2,
+    /// The coupling-feed-forward inertia w_c·N_12(y) (kg), on the demanded accelerations.
+    pub feedforward_inertia: f64,
+    /// The observer's off-diagonal inertia w_o·N_12(y) (kg), on the estimated accelerations.
+    pub observer_inertia: f64,
+    /// The observer's bias forces w_b·b(y, ẏ) (N).
+    pub observer_bias: Vec2,
+}
+
+impl DesignInertia {
+    /// The observer's 2×2 inertia `M_o = [m_1, w_o·N_12; w_o·N_12, m_2]` (kg).
+    #[inline]
+    pub fn observer_matrix(&self) -> Matrix2<f64> {
+        Matrix2::new(
+            self.mass[0],
+            self.observer_inertia,
+            self.observer_inertia,
+            self.mass[1],
+        )
     }
 }
 
@@ -123,22 +185,39 @@ impl MassModel {
         self.arm.reflected_inertia(y)
     }
 
-    /// The design masses m_model,i (kg) and the coupling-feed-forward inertia w_c·N_12(y) (kg) at
-    /// measured positions `y` (m), given the lumped masses in `nominal`. With w = w_c = 0 the
-    /// geometry is not evaluated at all.
+    /// The design inertia at measured positions `y` (m) and velocities `v` (m/s), given the lumped
+    /// masses in `nominal`. With w = w_c = w_o = w_b = 0 the geometry is not evaluated at all.
     #[inline]
-    pub fn evaluate(&self, nominal: &[NominalActuator; 2], y: &Vec2) -> (Vec2, f64) {
+    pub fn evaluate(&self, nominal: &[NominalActuator; 2], y: &Vec2, v: &Vec2) -> DesignInertia {
         let lumped = Vec2::new(nominal[0].mass, nominal[1].mass);
-        let (w, wc) = (
-            self.params.arm_inertia_fraction,
-            self.params.coupling_feedforward,
+        let p = &self.params;
+        let (w, wc, wo, wb) = (
+            p.arm_inertia_fraction,
+            p.coupling_feedforward,
+            p.observer_coupling,
+            p.observer_bias,
         );
-        if w == 0.0 && wc == 0.0 {
-            return (lumped, 0.0);
+        if w == 0.0 && wc == 0.0 && wo == 0.0 && wb == 0.0 {
+            return DesignInertia {
+                mass: lumped,
+                feedforward_inertia: 0.0,
+                observer_inertia: 0.0,
+                observer_bias: Vec2::zeros(),
+            };
         }
-        let n = self.reflected_inertia(y);
-        let eq = self.params.rod_mass + Vec2::new(n[(0, 0)], n[(1, 1)]);
-        (lumped * (1.0 - w) + eq * w, wc * n[(0, 1)])
+        let (n, bias) = if wb != 0.0 {
+            let t = self.arm.cylinder_terms(y, v);
+            (t.inertia, t.bias * wb)
+        } else {
+            (self.reflected_inertia(y), Vec2::zeros())
+        };
+        let eq = p.rod_mass + Vec2::new(n[(0, 0)], n[(1, 1)]);
+        DesignInertia {
+            mass: lumped * (1.0 - w) + eq * w,
+            feedforward_inertia: wc * n[(0, 1)],
+            observer_inertia: wo * n[(0, 1)],
+            observer_bias: bias,
+        }
     }
 
     /// The design masses m_model,i (kg) at measured positions `y` (m), given the lumped masses in
@@ -185,6 +264,10 @@ mod tests {
         let mut p = EquivalentMass::coupled_arm();
         p.coupling_feedforward = 0.5;
         p.arm_inertia_fraction = 0.7;
+        let mut po = p;
+        po.coupling_feedforward = 0.0;
+        po.observer_coupling = 0.25;
+        let observer = MassModel::new(po);
         let model = MassModel::new(p);
         let full = MassModel::new(EquivalentMass::coupled_arm());
         for y in [
@@ -193,7 +276,24 @@ mod tests {
             Vec2::new(0.011, -0.027),
         ] {
             let n = model.reflected_inertia(&y);
-            let (m, c) = model.evaluate(&nominal, &y);
+            let DesignInertia {
+                mass: m,
+                feedforward_inertia: c,
+                observer_inertia: o,
+                observer_bias: ob,
+            } = model.evaluate(&nominal, &y, &Vec2::zeros());
+            assert_eq!((o, ob), (0.0, Vec2::zeros()));
+            let eo = observer.evaluate(&nominal, &y, &Vec2::zeros());
+            assert_eq!(eo.mass, m);
+            assert_eq!(
+                (eo.feedforward_inertia, eo.observer_inertia),
+                (0.0, 0.25 * n[(0, 1)])
+            );
+            let mo = eo.observer_matrix();
+            assert_eq!(
+                (mo[(0, 1)], mo[(1, 0)], mo[(1, 1)]),
+                (eo.observer_inertia, eo.observer_inertia, m[1])
+            );
             let eq = full.model_mass(&nominal, &y);
             let lumped = Vec2::new(nominal[0].mass, nominal[1].mass);
             assert!(

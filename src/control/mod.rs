@@ -137,6 +137,15 @@ pub struct ControlOutput {
     pub voltage: Vec2,
     /// Disturbance estimates d̂_i = F̂_L,i/m_i (m/s²); zero for controllers without an observer.
     pub disturbance_estimate: Vec2,
+    /// The observer's own estimate δ̂_i (m/s²) of the residual per design mass,
+    /// `δ_i = F_i/m_model,i − ẍ_i` (F_i = A_p·p_L,i − K·y_i − b·v_i): what the observer of eq.
+    /// (46)/(47) estimates on the design mass, with the modelled coupling included, and what the
+    /// law compensates (in α_i2). With m_model = m_i (the paper's lumped mass) it is d̂_i itself;
+    /// zero for controllers without an observer.
+    pub model_disturbance_estimate: Vec2,
+    /// The design mass m_model,i (kg) that [`Self::model_disturbance_estimate`] is per; zero for
+    /// controllers without a model mass.
+    pub model_mass: Vec2,
     /// Whether each voltage was clipped by the saturation at this sample.
     pub saturated: [bool; 2],
 }
