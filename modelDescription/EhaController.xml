@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{d794c9ea-105a-3f60-0d99-454182aeb4db}"
+  guid="{bca27367-1de4-b6ac-0456-342b79300cf7}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1264,11 +1264,11 @@
     <ScalarVariable
       name="spool_gain_min_periods"
       valueReference="191"
-      description="Smallest time constant 1/k_i4 of the backstepping law&apos;s spool loop in sampling periods n: it uses min(k_i4, 1/(n*h)) (0: k_i4 at every rate; bench: 3, i.e. k_14 = 900 at 10 kHz, 333 at 1 kHz)"
+      description="Smallest time constant 1/k_i4 of the backstepping law&apos;s spool loop in sampling periods n: it uses min(k_i4, 1/(n*h)) (0: k_i4 at every rate; bench: 2, i.e. k_14 = 900 at 10 kHz, 500 at 1 kHz)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1" min="0" max="1e6" start="3"/>
+      <Real unit="1" min="0" max="1e6" start="2"/>
     </ScalarVariable>
     <!-- index="118" -->
     <ScalarVariable

@@ -229,7 +229,7 @@ fn graceful_at_the_valve_limit() {
 }
 
 /// The spool-gain cap (`bench::SPOOL_GAIN_MIN_PERIODS`): the shoulder's k_14 = 900 1/s serves
-/// 10 kHz, and at 1 kHz the law uses 333 1/s, so a valve twice as fast as modelled does not
+/// 10 kHz, and at 1 kHz the law uses 500 1/s, so a valve twice as fast as modelled does not
 /// limit-cycle there (measured, case 1 over 3 s: saturated 0 % with the cap, 51 % without).
 #[test]
 fn spool_gain_cap_keeps_1_khz_off_the_rail_with_a_fast_valve() {

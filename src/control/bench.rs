@@ -58,10 +58,12 @@ pub const VELOCITY_MIN_PERIODS: f64 = 5.0;
 pub const DSC_MIN_PERIODS: f64 = 1.0;
 
 /// Smallest spool-loop time constant 1/k_i4 in sampling periods (see
-/// [`BacksteppingGains::spool_gain_min_periods`]): k_14 = 900 1/s at 10 kHz, 333 1/s at 1 kHz.
+/// [`BacksteppingGains::spool_gain_min_periods`]): k_14 = 900 1/s at 10 kHz, 500 1/s at 1 kHz.
 /// Without the cap k_14 = 900 at 1 kHz (h·k_14 = 0.9) limit-cycles on a valve twice as fast as
-/// modelled: the T_sv × 0.5 corner saturated 24.5 % of the time in case 2 and 41 % in case 1.
-pub const SPOOL_GAIN_MIN_PERIODS: f64 = 3.0;
+/// modelled: the T_sv × 0.5 corner saturated 24.5 % of the time in case 2 and 41 % in case 1
+/// (0.6 % and 0.01 % with the cap). A cap of 3 periods (333 1/s) measured worse over the 1 kHz
+/// Monte Carlo (78 feasible plants saturating > 2 % of the time, against 56 with 2 periods).
+pub const SPOOL_GAIN_MIN_PERIODS: f64 = 2.0;
 
 /// Gain L_p of the pressure-stage observer (1/s), see [`super::backstepping`].
 pub const PRESSURE_OBSERVER_GAIN: f64 = 100.0;
@@ -78,7 +80,7 @@ pub const STARTUP_RAMP_TIME: f64 = 1.0;
 /// Kd12 = −Kd21; −Kd Hurwitz with eigenvalues −300 ± 30j and diagonally dominant); DSC time
 /// constant 1 ms. The shoulder's spool gain k_14 = 900 (was 300): the spool loop is what a
 /// valve slower than modelled weakens (its effective gain is k_14·T_sv,nominal/T_sv), and the
-/// stiffer loop keeps the pressure–spool pair damped on such plants; capped at 333 1/s at 1 kHz
+/// stiffer loop keeps the pressure–spool pair damped on such plants; capped at 500 1/s at 1 kHz
 /// by [`SPOOL_GAIN_MIN_PERIODS`].
 /// Measured over the 200 Monte Carlo plants (case 2, 10 kHz, realistic sensing) with the
 /// velocity estimator at 400 rad/s: plants saturating on more than 2 % of the time while
