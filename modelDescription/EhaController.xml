@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{bca27367-1de4-b6ac-0456-342b79300cf7}"
+  guid="{6bd723dc-bb0f-4eb1-57b3-666861f033d3}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1078,7 +1078,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="3.5"/>
+      <Real min="-1e9" max="1e9" start="12.173783839"/>
     </ScalarVariable>
     <!-- index="99" -->
     <ScalarVariable
@@ -1088,7 +1088,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="3145.2"/>
+      <Real min="-1e9" max="1e9" start="11867.560944"/>
     </ScalarVariable>
     <!-- index="100" -->
     <ScalarVariable
@@ -1098,7 +1098,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="112.4"/>
+      <Real min="-1e9" max="1e9" start="4903881.1384"/>
     </ScalarVariable>
     <!-- index="101" -->
     <ScalarVariable
@@ -1108,7 +1108,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="1"/>
+      <Real min="-1e9" max="1e9" start="383869673.93"/>
     </ScalarVariable>
     <!-- index="102" -->
     <ScalarVariable
@@ -1118,7 +1118,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="0.032"/>
+      <Real min="-1e9" max="1e9" start="382945.55782"/>
     </ScalarVariable>
     <!-- index="103" -->
     <ScalarVariable
@@ -1128,7 +1128,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="37.8"/>
+      <Real min="-1e9" max="1e9" start="1"/>
     </ScalarVariable>
     <!-- index="104" -->
     <ScalarVariable
@@ -1138,7 +1138,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="2427.5"/>
+      <Real min="-1e9" max="1e9" start="1243.4333313"/>
     </ScalarVariable>
     <!-- index="105" -->
     <ScalarVariable
@@ -1148,7 +1148,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="823.6"/>
+      <Real min="-1e9" max="1e9" start="698265.43773"/>
     </ScalarVariable>
     <!-- index="106" -->
     <ScalarVariable
@@ -1158,7 +1158,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="53.7"/>
+      <Real min="-1e9" max="1e9" start="171007972.6"/>
     </ScalarVariable>
     <!-- index="107" -->
     <ScalarVariable
@@ -1168,7 +1168,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="1"/>
+      <Real min="-1e9" max="1e9" start="684020.7162"/>
     </ScalarVariable>
     <!-- index="108" -->
     <ScalarVariable

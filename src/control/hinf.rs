@@ -29,6 +29,10 @@
 //! with 1.9 % saturation. The same at 1 kHz to within 1 %. The printed reading gives 14–18 mm
 //! in case 1 (a slowly growing oscillation bounded by the valve nonlinearity).
 //!
+//! The `coupled_arm` and `bench` presets use [`HinfGains::synthesised`] instead, a
+//! mixed-sensitivity design of the same structure (`build/hinf/synthesise.py`): 1.41 / 1.56 mm
+//! in case 1 and 3.79 / 3.23 mm in case 2 on the coupled arm, no saturation, no end stop.
+//!
 //! # Discretisation
 //!
 //! Bilinear (Tustin) at the caller's sampling period, re-done whenever the period changes. A
@@ -115,11 +119,35 @@ impl Default for HinfGains {
 }
 
 impl HinfGains {
-    /// The gains for the physically coupled arm. The paper's controller is kept: it has no
-    /// model of the load at all, so there is nothing to re-tune for the equivalent mass; its
-    /// phase margin on the coupled arm is lower (see the module docs and the report).
+    /// The gains of the `coupled_arm` and `bench` presets: [`Self::synthesised`].
     pub fn coupled_arm() -> Self {
-        Self::default()
+        Self::synthesised()
+    }
+
+    /// A mixed-sensitivity H∞ design of the same structure as eq. (50) (README, "Robust H∞"):
+    /// `build/hinf/synthesise.py` (python-control 0.10.2 with slycot 0.7.1; not part of CI) on
+    /// Table 1's actuator linearised at p_L = 0 with a 30 kg moving mass, weights
+    /// W1 = (s/2 + 40)/(s + 0.004) on S, W2 = 0.05 mm/V on K·S, W3 = (s + 200)/(0.5·s + 400) on T,
+    /// γ = 0.79; the sixth-order controller without its modes above 1e5 rad/s (replaced by
+    /// their static gain), fourth order, in the adopted ascending reading with the error in mm.
+    /// Crossover 65 rad/s and phase margin 75–84° for 1.5–30 kg, 44 rad/s / 36° at 300 kg and
+    /// 27 rad/s / 21° at 960 kg (the coupled arm's reflected mass); DC gain 0.56 V/mm against
+    /// the paper's 0.032 V/mm, whose slowest pole also lies at ~0.004 rad/s.
+    pub fn synthesised() -> Self {
+        Self {
+            n0: 1.2173783839e1,
+            n1: 1.1867560944e4,
+            n2: 4.9038811384e6,
+            n3: 3.8386967393e8,
+            n4: 3.8294555782e5,
+            d0: 1.0,
+            d1: 1.2434333313e3,
+            d2: 6.9826543773e5,
+            d3: 1.7100797260e8,
+            d4: 6.8402071620e5,
+            coefficient_order: HinfCoefficientOrder::Ascending,
+            error_unit: 1e-3,
+        }
     }
 
     /// The paper's coefficients read literally as printed (for comparison only: unstable).
