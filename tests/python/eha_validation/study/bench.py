@@ -39,7 +39,7 @@ from .. import cosim, native
 from ..fmu import ExtractedFmu, fmu_paths
 from . import load
 from .run import dask_defaults, local_cluster, run_study
-from .worker import PlantProbe, buildable_draw, run_config
+from .worker import PlantProbe, buildable_draw, run_config, thread_usage
 
 RUNS_TARGET = 10_000
 
@@ -118,16 +118,23 @@ def _bare_init(spec, fmu_dir) -> None:
     _BARE.update(spec=spec, fmus=fmus, draws=draws, demand=spec.demand(spec.combos[0]))
 
 
-def _bare_run(i: int) -> tuple[float, float, float]:
-    """One bare run of sample `i` in the plain process: (wall, thread CPU, process CPU) seconds."""
+def _bare_run(i: int) -> tuple:
+    """One bare run of sample `i` in the plain process: (wall, thread CPU, process CPU) seconds,
+    page faults, voluntary context switches."""
+    import resource
+
     spec = _BARE["spec"]
+    ru0 = resource.getrusage(resource.RUSAGE_THREAD)
     t0, c0, p0 = time.perf_counter(), time.thread_time(), time.process_time()
     cosim.run(run_config(spec, spec.combos[0], i, _BARE["draws"][i], _BARE["demand"]), *_BARE["fmus"])
-    return time.perf_counter() - t0, time.thread_time() - c0, time.process_time() - p0
+    wall, thread, process = time.perf_counter() - t0, time.thread_time() - c0, time.process_time() - p0
+    use = thread_usage(ru0)
+    return wall, thread, process, use["page_faults"], use["voluntary_switches"]
 
 
-def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tuple[float, float, float]]]:
-    """{measurement: [(wall s, CPU s of the run's thread, of its whole process)] per run}: `n`
+def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tuple]]:
+    """{measurement: [(wall s, CPU s of the run's thread, of its whole process, page faults and
+    voluntary context switches of the run's thread)] per run}: `n`
     runs, each one sample run in turn bare in a plain Python process (fresh instances; a process of
     its own, since this one hosts the clusters' schedulers and nannies), as a task on a 1-worker
     LocalCluster of the study, and (`with_defaults`) on one with distributed's default worker
@@ -146,7 +153,7 @@ def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tu
     if with_defaults:
         configs["worker with distributed's defaults"] = dask_defaults()
     clusters, clients, scattered = {}, {}, {}
-    out: dict[str, list[tuple[float, float, float]]] = {"bare": []}
+    out: dict[str, list[tuple]] = {"bare": []}
     plain = multiprocessing.get_context("spawn").Pool(1, initializer=_bare_init, initargs=(spec, fmu_dir))
     try:
         plain.apply(_bare_run, (0,))  # warm-up
@@ -162,7 +169,8 @@ def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tu
             for name in configs:
                 t0 = time.perf_counter()
                 _, tm = clients[name].submit(run_row, spec, 0, i, scattered[name], pure=False).result()
-                out[name].append((time.perf_counter() - t0, tm["thread_cpu_s"], tm["cpu_s"]))
+                wall = time.perf_counter() - t0
+                out[name].append((wall, tm["thread_cpu_s"], tm["cpu_s"], tm["page_faults"], tm["voluntary_switches"]))
     finally:
         plain.terminate()
         for name in clusters:
@@ -171,7 +179,7 @@ def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tu
     return out
 
 
-def alternating_table(runs: dict[str, list[tuple[float, float, float]]]) -> list[str]:
+def alternating_table(runs: dict[str, list[tuple]]) -> list[str]:
     """Minimum / median per run of each measurement of :func:`alternating`, and against bare."""
     import statistics
 
@@ -181,8 +189,8 @@ def alternating_table(runs: dict[str, list[tuple[float, float, float]]]) -> list
 
     lines = [
         "| per run, alternated | wall min / median (s) | vs bare | the run's thread CPU min / median (s) | vs bare "
-        "| its process's CPU min / median (s) | vs bare |",
-        "|---|---|---|---|---|---|---|",
+        "| its process's CPU min / median (s) | vs bare | page faults (median) | voluntary context switches (median) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for name, v in runs.items():
         cells = [f"{name} ({len(v)} runs)"]
@@ -191,6 +199,7 @@ def alternating_table(runs: dict[str, list[tuple[float, float, float]]]) -> list
             blo, bmed = stats(runs["bare"], j)
             cells.append(f"{lo:.3f} / {med:.3f}")
             cells.append("—" if name == "bare" else f"{100 * (lo / blo - 1):+.1f} % / {100 * (med / bmed - 1):+.1f} %")
+        cells += [f"{stats(v, 3)[1]:.0f}", f"{stats(v, 4)[1]:.0f}"]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 

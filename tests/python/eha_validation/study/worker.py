@@ -27,6 +27,7 @@ import hashlib
 import math
 import os
 import re
+import resource
 import socket
 import tempfile
 import time
@@ -227,6 +228,7 @@ def sample_values(spec: StudySpec, index: int, st: WorkerState) -> tuple[dict, i
 def run_row(spec: StudySpec, combo_index: int, index: int, blobs: tuple[bytes, bytes]) -> tuple[dict, dict]:
     """Run sample `index` under combination `combo_index`: (results row, timing row)."""
     t0, cpu0, thread0 = time.perf_counter(), time.process_time(), time.thread_time()
+    ru0 = resource.getrusage(resource.RUSAGE_THREAD)
     st = state(blobs)
     combo = spec.combos[combo_index]
     values, redraws = sample_values(spec, index, st)
@@ -261,7 +263,16 @@ def run_row(spec: StudySpec, combo_index: int, index: int, blobs: tuple[bytes, b
         "cpu_s": time.process_time() - cpu0,  # the whole worker process while the run ran
         "thread_cpu_s": time.thread_time() - thread0,  # the run's own thread
     }
+    timing.update(thread_usage(ru0))  # diagnostics for study-bench (not in timing.csv)
     return row, timing
+
+
+def thread_usage(before) -> dict[str, int]:
+    """The calling thread's page faults and voluntary context switches since `before` (a
+    ``getrusage(RUSAGE_THREAD)``): the second counts the times the run waited, for the GIL above
+    all, in a worker whose event-loop thread takes it (see ``run.QUIET_WORKERS``)."""
+    now = resource.getrusage(resource.RUSAGE_THREAD)
+    return {"page_faults": now.ru_minflt - before.ru_minflt, "voluntary_switches": now.ru_nvcsw - before.ru_nvcsw}
 
 
 def classify(res: cosim.Result) -> tuple[str, str]:
