@@ -116,6 +116,16 @@ def _bare_init(spec, fmu_dir) -> None:
     probe = PlantProbe(fmus[1]) if spec.redraw_unbuildable else None
     draws = [buildable_draw(spec, i, probe)[0] for i in range(spec.n)]
     _BARE.update(spec=spec, fmus=fmus, draws=draws, demand=spec.demand(spec.combos[0]))
+    _BARE["blobs"] = (c.read_bytes(), p.read_bytes())
+
+
+def _study_run_here(i: int) -> tuple:
+    """The study's run of sample `i` (:func:`worker.run_row`: reused instances, metrics, row) in
+    the plain process, no Dask: what the study does per run beyond the co-simulation."""
+    from .worker import run_row
+
+    _, tm = run_row(_BARE["spec"], 0, i, _BARE["blobs"])
+    return tm["wall_s"], tm["thread_cpu_s"], tm["cpu_s"], tm["page_faults"], tm["voluntary_switches"]
 
 
 def _bare_run(i: int) -> tuple:
@@ -153,10 +163,11 @@ def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tu
     if with_defaults:
         configs["worker with distributed's defaults"] = dask_defaults()
     clusters, clients, scattered = {}, {}, {}
-    out: dict[str, list[tuple]] = {"bare": []}
+    out: dict[str, list[tuple]] = {"bare": [], "study's run in the plain process": []}
     plain = multiprocessing.get_context("spawn").Pool(1, initializer=_bare_init, initargs=(spec, fmu_dir))
     try:
         plain.apply(_bare_run, (0,))  # warm-up
+        plain.apply(_study_run_here, (0,))
         for name, cfg in configs.items():
             clusters[name] = local_cluster(1, worker_config=cfg)
             clients[name] = Client(clusters[name])
@@ -166,6 +177,7 @@ def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tu
         for j in range(n):
             i = j % spec.n
             out["bare"].append(plain.apply(_bare_run, (i,)))
+            out["study's run in the plain process"].append(plain.apply(_study_run_here, (i,)))
             for name in configs:
                 t0 = time.perf_counter()
                 _, tm = clients[name].submit(run_row, spec, 0, i, scattered[name], pure=False).result()
