@@ -314,6 +314,8 @@ def test_the_study_writes_parquet_csv_report_and_figures(small_study):
     assert "## Conditions" in report and "| CDOB | coupled_arm | case1 | ideal: exact measurements" in report
     assert f"The whole study again: `eha-validation study {spec.source} --restart`" in report
     assert "| `plant.supply_pressure1` | Pa | 4e+06 | uniform |" in report and "| parameter | nominal | run 1 |" in report
+    worst = report.split("## Worst runs")[1].split("## Figures")[0]  # each controller's worst, not only H∞'s
+    assert "**cdob_backstepping/" in worst and "**robust_hinf/" in worst and "status fmu_error" not in worst
     for f in ("cdf_max_e.png", "tornado_max_e.png"):
         assert (folder / "figures" / f).stat().st_size > 10000
     timing = (folder / "timing.csv").read_text().splitlines()

@@ -20,6 +20,8 @@ from ..cosim import controller_label
 from .worker import STATUSES
 
 WORST = 5
+WORST_PER_COMBINATION = 3  #: with several combinations, for each of the first COMBINATIONS_SHOWN
+COMBINATIONS_SHOWN = 4
 REASONS = 10  #: distinct reasons listed for the runs that did not finish cleanly
 
 
@@ -227,9 +229,11 @@ def write_report(result) -> Path:
             lines.append(f"| {status} | {len(rs)} | {shown} | {message.replace('|', '/')} | `{reproduce_command(result, rs[0])}` |")
         if len(reasons) > REASONS:
             lines.append(f"| … | | | {len(reasons) - REASONS} more reasons in results.csv | |")
-    lines += ["", "## Worst runs", "", "The runs with the largest max|e| over both actuators (of those that ran to the end).", ""]
-    finished = [r for r in rows if math.isfinite(max_e(r))]
-    worst = sorted(finished, key=lambda r: -max_e(r))[:WORST]
+    finished = groups([r for r in rows if math.isfinite(max_e(r))])
+    per = WORST if len(finished) == 1 else WORST_PER_COMBINATION
+    lines += ["", "## Worst runs", "", f"The {per} runs with the largest max|e| over both actuators (of those that ran to "
+              "the end)" + (" of each combination" if len(finished) > 1 else "") + ".", ""]
+    worst = [r for rs in list(finished.values())[:COMBINATIONS_SHOWN] for r in sorted(rs, key=lambda r: -max_e(r))[:per]]
     if not worst:
         lines.append("No run ran to the end.")
     for k, r in enumerate(worst, start=1):
