@@ -239,6 +239,33 @@ impl MassModel {
 mod tests {
     use super::*;
 
+    /// The observer-model weights lie in [0, 1], and the coupling is modelled once: on the
+    /// demanded accelerations (feed-forward) or on the estimated ones (observer), not both.
+    #[test]
+    fn observer_model_weights_are_checked() {
+        let ok = EquivalentMass {
+            observer_coupling: 1.0,
+            observer_bias: 1.0,
+            ..EquivalentMass::coupled_arm()
+        };
+        assert_eq!(ok.validate(), Ok(()));
+        for (wo, wb, wc, needle) in [
+            (1.5, 0.0, 0.0, "observer_coupling"),
+            (0.0, -0.1, 0.0, "observer_bias"),
+            (1.0, 0.0, 0.5, "twice"),
+        ] {
+            let e = EquivalentMass {
+                observer_coupling: wo,
+                observer_bias: wb,
+                coupling_feedforward: wc,
+                ..EquivalentMass::coupled_arm()
+            }
+            .validate()
+            .unwrap_err();
+            assert!(e.contains(needle), "{e}");
+        }
+    }
+
     #[test]
     fn equivalent_mass_levels_and_lumped_limit() {
         let e = MassModel::new(EquivalentMass::coupled_arm());
