@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{6bd723dc-bb0f-4eb1-57b3-666861f033d3}"
+  guid="{c0e3416f-d114-04af-e3ed-6238b3c5ec34}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -352,6 +352,46 @@
     </ScalarVariable>
     <!-- index="26" -->
     <ScalarVariable
+      name="d1_hat_model"
+      valueReference="25"
+      description="The observer&apos;s own estimate of actuator 1&apos;s residual per design mass, F1/m1_model - a1 with F1 = A_p*pL1 - K*y1 - b*v1, modelled coupling included (what the law compensates, eq. 46-48), at the last sample (m/s2); zero for robust_hinf"
+      causality="output"
+      variability="discrete"
+      initial="calculated">
+      <Real declaredType="Acceleration" unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index="27" -->
+    <ScalarVariable
+      name="d2_hat_model"
+      valueReference="26"
+      description="The observer&apos;s own estimate of actuator 2&apos;s residual per design mass, F2/m2_model - a2, at the last sample (m/s2); zero for robust_hinf"
+      causality="output"
+      variability="discrete"
+      initial="calculated">
+      <Real declaredType="Acceleration" unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index="28" -->
+    <ScalarVariable
+      name="m1_model"
+      valueReference="27"
+      description="Design mass m1_model of actuator 1 at the last sample (kg): m1, or the equivalent mass from the measured positions (arm_inertia_fraction); zero for robust_hinf"
+      causality="output"
+      variability="discrete"
+      initial="calculated">
+      <Real unit="kg"/>
+    </ScalarVariable>
+    <!-- index="29" -->
+    <ScalarVariable
+      name="m2_model"
+      valueReference="28"
+      description="Design mass m2_model of actuator 2 at the last sample (kg); zero for robust_hinf"
+      causality="output"
+      variability="discrete"
+      initial="calculated">
+      <Real unit="kg"/>
+    </ScalarVariable>
+    <!-- index="30" -->
+    <ScalarVariable
       name="u_max"
       valueReference="100"
       description="Valve voltage saturation u_max (Table 1: 10 V)"
@@ -360,7 +400,7 @@
       initial="exact">
       <Real unit="V" min="1e-3" max="1e3" start="10"/>
     </ScalarVariable>
-    <!-- index="27" -->
+    <!-- index="31" -->
     <ScalarVariable
       name="k11"
       valueReference="101"
@@ -370,7 +410,7 @@
       initial="exact">
       <Real unit="1/s" min="1e-9" max="1e7" start="80"/>
     </ScalarVariable>
-    <!-- index="28" -->
+    <!-- index="32" -->
     <ScalarVariable
       name="k12"
       valueReference="102"
@@ -380,7 +420,7 @@
       initial="exact">
       <Real unit="1/s" min="1e-9" max="1e7" start="80"/>
     </ScalarVariable>
-    <!-- index="29" -->
+    <!-- index="33" -->
     <ScalarVariable
       name="k13"
       valueReference="103"
@@ -390,7 +430,7 @@
       initial="exact">
       <Real unit="1/s" min="1e-9" max="1e7" start="150"/>
     </ScalarVariable>
-    <!-- index="30" -->
+    <!-- index="34" -->
     <ScalarVariable
       name="k14"
       valueReference="104"
@@ -400,7 +440,7 @@
       initial="exact">
       <Real unit="1/s" min="1e-9" max="1e7" start="900"/>
     </ScalarVariable>
-    <!-- index="31" -->
+    <!-- index="35" -->
     <ScalarVariable
       name="k21"
       valueReference="105"
@@ -410,7 +450,7 @@
       initial="exact">
       <Real unit="1/s" min="1e-9" max="1e7" start="80"/>
     </ScalarVariable>
-    <!-- index="32" -->
+    <!-- index="36" -->
     <ScalarVariable
       name="k22"
       valueReference="106"
@@ -420,7 +460,7 @@
       initial="exact">
       <Real unit="1/s" min="1e-9" max="1e7" start="80"/>
     </ScalarVariable>
-    <!-- index="33" -->
+    <!-- index="37" -->
     <ScalarVariable
       name="k23"
       valueReference="107"
@@ -430,7 +470,7 @@
       initial="exact">
       <Real unit="1/s" min="1e-9" max="1e7" start="150"/>
     </ScalarVariable>
-    <!-- index="34" -->
+    <!-- index="38" -->
     <ScalarVariable
       name="k24"
       valueReference="108"
@@ -440,7 +480,7 @@
       initial="exact">
       <Real unit="1/s" min="1e-9" max="1e7" start="150"/>
     </ScalarVariable>
-    <!-- index="35" -->
+    <!-- index="39" -->
     <ScalarVariable
       name="Kd11"
       valueReference="109"
@@ -450,7 +490,7 @@
       initial="exact">
       <Real unit="1/s" min="-1e6" max="1e6" start="300"/>
     </ScalarVariable>
-    <!-- index="36" -->
+    <!-- index="40" -->
     <ScalarVariable
       name="Kd12"
       valueReference="110"
@@ -460,7 +500,7 @@
       initial="exact">
       <Real unit="1/s" min="-1e6" max="1e6" start="30"/>
     </ScalarVariable>
-    <!-- index="37" -->
+    <!-- index="41" -->
     <ScalarVariable
       name="Kd21"
       valueReference="111"
@@ -470,7 +510,7 @@
       initial="exact">
       <Real unit="1/s" min="-1e6" max="1e6" start="-30"/>
     </ScalarVariable>
-    <!-- index="38" -->
+    <!-- index="42" -->
     <ScalarVariable
       name="Kd22"
       valueReference="112"
@@ -480,7 +520,7 @@
       initial="exact">
       <Real unit="1/s" min="-1e6" max="1e6" start="300"/>
     </ScalarVariable>
-    <!-- index="39" -->
+    <!-- index="43" -->
     <ScalarVariable
       name="tanh_k"
       valueReference="113"
@@ -490,7 +530,7 @@
       initial="exact">
       <Real unit="1/V" min="1e-3" max="1e6" start="10"/>
     </ScalarVariable>
-    <!-- index="40" -->
+    <!-- index="44" -->
     <ScalarVariable
       name="dsc_time_constant"
       valueReference="114"
@@ -500,7 +540,7 @@
       initial="exact">
       <Real unit="s" min="1e-7" max="1" start="1e-3"/>
     </ScalarVariable>
-    <!-- index="41" -->
+    <!-- index="45" -->
     <ScalarVariable
       name="bs_position_scale"
       valueReference="115"
@@ -510,7 +550,7 @@
       initial="exact">
       <Real unit="m" min="1e-6" max="1e3" start="1"/>
     </ScalarVariable>
-    <!-- index="42" -->
+    <!-- index="46" -->
     <ScalarVariable
       name="bs_pressure_scale"
       valueReference="116"
@@ -520,7 +560,7 @@
       initial="exact">
       <Real unit="Pa" min="1" max="1e9" start="1e6"/>
     </ScalarVariable>
-    <!-- index="43" -->
+    <!-- index="47" -->
     <ScalarVariable
       name="m1"
       valueReference="117"
@@ -530,7 +570,7 @@
       initial="exact">
       <Real unit="kg" min="1e-3" max="1e5" start="3.347"/>
     </ScalarVariable>
-    <!-- index="44" -->
+    <!-- index="48" -->
     <ScalarVariable
       name="m2"
       valueReference="118"
@@ -540,7 +580,7 @@
       initial="exact">
       <Real unit="kg" min="1e-3" max="1e5" start="1.498"/>
     </ScalarVariable>
-    <!-- index="45" -->
+    <!-- index="49" -->
     <ScalarVariable
       name="arm_inertia_fraction"
       valueReference="119"
@@ -550,7 +590,7 @@
       initial="exact">
       <Real unit="1" min="0" max="1" start="1"/>
     </ScalarVariable>
-    <!-- index="46" -->
+    <!-- index="50" -->
     <ScalarVariable
       name="coupling_feedforward"
       valueReference="120"
@@ -560,7 +600,7 @@
       initial="exact">
       <Real unit="1" min="0" max="1" start="0"/>
     </ScalarVariable>
-    <!-- index="47" -->
+    <!-- index="51" -->
     <ScalarVariable
       name="rod_mass1"
       valueReference="121"
@@ -570,7 +610,7 @@
       initial="exact">
       <Real unit="kg" min="1e-3" max="100" start="0.4"/>
     </ScalarVariable>
-    <!-- index="48" -->
+    <!-- index="52" -->
     <ScalarVariable
       name="rod_mass2"
       valueReference="122"
@@ -580,7 +620,7 @@
       initial="exact">
       <Real unit="kg" min="1e-3" max="100" start="0.4"/>
     </ScalarVariable>
-    <!-- index="49" -->
+    <!-- index="53" -->
     <ScalarVariable
       name="forearm_mass"
       valueReference="123"
@@ -590,7 +630,7 @@
       initial="exact">
       <Real unit="kg" min="1e-3" max="1e3" start="1.498"/>
     </ScalarVariable>
-    <!-- index="50" -->
+    <!-- index="54" -->
     <ScalarVariable
       name="disc_mass"
       valueReference="124"
@@ -600,7 +640,7 @@
       initial="exact">
       <Real unit="kg" min="0" max="1e3" start="1.068"/>
     </ScalarVariable>
-    <!-- index="51" -->
+    <!-- index="55" -->
     <ScalarVariable
       name="upper_arm_inertia"
       valueReference="125"
@@ -610,7 +650,7 @@
       initial="exact">
       <Real unit="kg.m2" min="1e-6" max="1e3" start="0.134"/>
     </ScalarVariable>
-    <!-- index="52" -->
+    <!-- index="56" -->
     <ScalarVariable
       name="forearm_inertia"
       valueReference="126"
@@ -620,7 +660,7 @@
       initial="exact">
       <Real unit="kg.m2" min="1e-6" max="1e3" start="0.03"/>
     </ScalarVariable>
-    <!-- index="53" -->
+    <!-- index="57" -->
     <ScalarVariable
       name="forearm_with_load_inertia"
       valueReference="127"
@@ -630,7 +670,7 @@
       initial="exact">
       <Real unit="kg.m2" min="1e-6" max="1e3" start="0.045"/>
     </ScalarVariable>
-    <!-- index="54" -->
+    <!-- index="58" -->
     <ScalarVariable
       name="upper_arm_length"
       valueReference="128"
@@ -640,7 +680,7 @@
       initial="exact">
       <Real unit="m" min="1e-3" max="10" start="0.35"/>
     </ScalarVariable>
-    <!-- index="55" -->
+    <!-- index="59" -->
     <ScalarVariable
       name="forearm_centroid"
       valueReference="129"
@@ -650,7 +690,7 @@
       initial="exact">
       <Real unit="m" min="0" max="10" start="0.12"/>
     </ScalarVariable>
-    <!-- index="56" -->
+    <!-- index="60" -->
     <ScalarVariable
       name="rod_pin_radius1"
       valueReference="130"
@@ -660,7 +700,7 @@
       initial="exact">
       <Real unit="m" min="1e-3" max="1" start="0.04"/>
     </ScalarVariable>
-    <!-- index="57" -->
+    <!-- index="61" -->
     <ScalarVariable
       name="barrel_pin_radius1"
       valueReference="131"
@@ -670,7 +710,7 @@
       initial="exact">
       <Real unit="m" min="1e-3" max="10" start="0.25"/>
     </ScalarVariable>
-    <!-- index="58" -->
+    <!-- index="62" -->
     <ScalarVariable
       name="cylinder_mid_length1"
       valueReference="132"
@@ -680,7 +720,7 @@
       initial="exact">
       <Real unit="m" min="1e-3" max="10" start="0.25"/>
     </ScalarVariable>
-    <!-- index="59" -->
+    <!-- index="63" -->
     <ScalarVariable
       name="joint_angle_mid1"
       valueReference="133"
@@ -690,7 +730,7 @@
       initial="exact">
       <Real unit="rad" min="-6.283185307179586" max="6.283185307179586" start="0"/>
     </ScalarVariable>
-    <!-- index="60" -->
+    <!-- index="64" -->
     <ScalarVariable
       name="rod_pin_radius2"
       valueReference="134"
@@ -700,7 +740,7 @@
       initial="exact">
       <Real unit="m" min="1e-3" max="1" start="0.04"/>
     </ScalarVariable>
-    <!-- index="61" -->
+    <!-- index="65" -->
     <ScalarVariable
       name="barrel_pin_radius2"
       valueReference="135"
@@ -710,7 +750,7 @@
       initial="exact">
       <Real unit="m" min="1e-3" max="10" start="0.25"/>
     </ScalarVariable>
-    <!-- index="62" -->
+    <!-- index="66" -->
     <ScalarVariable
       name="cylinder_mid_length2"
       valueReference="136"
@@ -720,7 +760,7 @@
       initial="exact">
       <Real unit="m" min="1e-3" max="10" start="0.25"/>
     </ScalarVariable>
-    <!-- index="63" -->
+    <!-- index="67" -->
     <ScalarVariable
       name="joint_angle_mid2"
       valueReference="137"
@@ -730,7 +770,7 @@
       initial="exact">
       <Real unit="rad" min="-6.283185307179586" max="6.283185307179586" start="-1.5707963267948966"/>
     </ScalarVariable>
-    <!-- index="64" -->
+    <!-- index="68" -->
     <ScalarVariable
       name="supply_pressure1"
       valueReference="138"
@@ -740,7 +780,7 @@
       initial="exact">
       <Real unit="Pa" min="1e5" max="5e7" start="4e6"/>
     </ScalarVariable>
-    <!-- index="65" -->
+    <!-- index="69" -->
     <ScalarVariable
       name="piston_area1"
       valueReference="139"
@@ -750,7 +790,7 @@
       initial="exact">
       <Real unit="m2" min="1e-6" max="0.1" start="4.91e-4"/>
     </ScalarVariable>
-    <!-- index="66" -->
+    <!-- index="70" -->
     <ScalarVariable
       name="half_volume1"
       valueReference="140"
@@ -760,7 +800,7 @@
       initial="exact">
       <Real unit="m3" min="1e-8" max="0.1" start="8.74e-5"/>
     </ScalarVariable>
-    <!-- index="67" -->
+    <!-- index="71" -->
     <ScalarVariable
       name="bulk_modulus1"
       valueReference="141"
@@ -770,7 +810,7 @@
       initial="exact">
       <Real unit="Pa" min="1e6" max="1e10" start="7e8"/>
     </ScalarVariable>
-    <!-- index="68" -->
+    <!-- index="72" -->
     <ScalarVariable
       name="leakage_coefficient1"
       valueReference="142"
@@ -780,7 +820,7 @@
       initial="exact">
       <Real unit="m3/(s.Pa)" min="0" max="1e-9" start="2.5e-11"/>
     </ScalarVariable>
-    <!-- index="69" -->
+    <!-- index="73" -->
     <ScalarVariable
       name="viscous_damping1"
       valueReference="143"
@@ -790,7 +830,7 @@
       initial="exact">
       <Real unit="N.s/m" min="0" max="1e6" start="2200"/>
     </ScalarVariable>
-    <!-- index="70" -->
+    <!-- index="74" -->
     <ScalarVariable
       name="load_stiffness1"
       valueReference="144"
@@ -800,7 +840,7 @@
       initial="exact">
       <Real unit="N/m" min="0" max="1e9" start="0"/>
     </ScalarVariable>
-    <!-- index="71" -->
+    <!-- index="75" -->
     <ScalarVariable
       name="valve_gain1"
       valueReference="145"
@@ -810,7 +850,7 @@
       initial="exact">
       <Real unit="m/V" min="1e-7" max="0.1" start="5e-4"/>
     </ScalarVariable>
-    <!-- index="72" -->
+    <!-- index="76" -->
     <ScalarVariable
       name="valve_time_constant1"
       valueReference="146"
@@ -820,7 +860,7 @@
       initial="exact">
       <Real unit="s" min="1e-5" max="1" start="0.01"/>
     </ScalarVariable>
-    <!-- index="73" -->
+    <!-- index="77" -->
     <ScalarVariable
       name="rated_flow1"
       valueReference="147"
@@ -830,7 +870,7 @@
       initial="exact">
       <Real unit="m3/s" min="1e-7" max="0.1" start="1.7505882352941178e-4"/>
     </ScalarVariable>
-    <!-- index="74" -->
+    <!-- index="78" -->
     <ScalarVariable
       name="rated_pressure_drop1"
       valueReference="148"
@@ -840,7 +880,7 @@
       initial="exact">
       <Real unit="Pa" min="1e4" max="5e7" start="4e6"/>
     </ScalarVariable>
-    <!-- index="75" -->
+    <!-- index="79" -->
     <ScalarVariable
       name="rated_voltage1"
       valueReference="149"
@@ -850,7 +890,7 @@
       initial="exact">
       <Real unit="V" min="0.1" max="100" start="10"/>
     </ScalarVariable>
-    <!-- index="76" -->
+    <!-- index="80" -->
     <ScalarVariable
       name="supply_pressure2"
       valueReference="150"
@@ -860,7 +900,7 @@
       initial="exact">
       <Real unit="Pa" min="1e5" max="5e7" start="4e6"/>
     </ScalarVariable>
-    <!-- index="77" -->
+    <!-- index="81" -->
     <ScalarVariable
       name="piston_area2"
       valueReference="151"
@@ -870,7 +910,7 @@
       initial="exact">
       <Real unit="m2" min="1e-6" max="0.1" start="4.91e-4"/>
     </ScalarVariable>
-    <!-- index="78" -->
+    <!-- index="82" -->
     <ScalarVariable
       name="half_volume2"
       valueReference="152"
@@ -880,7 +920,7 @@
       initial="exact">
       <Real unit="m3" min="1e-8" max="0.1" start="8.74e-5"/>
     </ScalarVariable>
-    <!-- index="79" -->
+    <!-- index="83" -->
     <ScalarVariable
       name="bulk_modulus2"
       valueReference="153"
@@ -890,7 +930,7 @@
       initial="exact">
       <Real unit="Pa" min="1e6" max="1e10" start="7e8"/>
     </ScalarVariable>
-    <!-- index="80" -->
+    <!-- index="84" -->
     <ScalarVariable
       name="leakage_coefficient2"
       valueReference="154"
@@ -900,7 +940,7 @@
       initial="exact">
       <Real unit="m3/(s.Pa)" min="0" max="1e-9" start="2.5e-11"/>
     </ScalarVariable>
-    <!-- index="81" -->
+    <!-- index="85" -->
     <ScalarVariable
       name="viscous_damping2"
       valueReference="155"
@@ -910,7 +950,7 @@
       initial="exact">
       <Real unit="N.s/m" min="0" max="1e6" start="2200"/>
     </ScalarVariable>
-    <!-- index="82" -->
+    <!-- index="86" -->
     <ScalarVariable
       name="load_stiffness2"
       valueReference="156"
@@ -920,7 +960,7 @@
       initial="exact">
       <Real unit="N/m" min="0" max="1e9" start="0"/>
     </ScalarVariable>
-    <!-- index="83" -->
+    <!-- index="87" -->
     <ScalarVariable
       name="valve_gain2"
       valueReference="157"
@@ -930,7 +970,7 @@
       initial="exact">
       <Real unit="m/V" min="1e-7" max="0.1" start="5e-4"/>
     </ScalarVariable>
-    <!-- index="84" -->
+    <!-- index="88" -->
     <ScalarVariable
       name="valve_time_constant2"
       valueReference="158"
@@ -940,7 +980,7 @@
       initial="exact">
       <Real unit="s" min="1e-5" max="1" start="0.01"/>
     </ScalarVariable>
-    <!-- index="85" -->
+    <!-- index="89" -->
     <ScalarVariable
       name="rated_flow2"
       valueReference="159"
@@ -950,7 +990,7 @@
       initial="exact">
       <Real unit="m3/s" min="1e-7" max="0.1" start="1.7505882352941178e-4"/>
     </ScalarVariable>
-    <!-- index="86" -->
+    <!-- index="90" -->
     <ScalarVariable
       name="rated_pressure_drop2"
       valueReference="160"
@@ -960,7 +1000,7 @@
       initial="exact">
       <Real unit="Pa" min="1e4" max="5e7" start="4e6"/>
     </ScalarVariable>
-    <!-- index="87" -->
+    <!-- index="91" -->
     <ScalarVariable
       name="rated_voltage2"
       valueReference="161"
@@ -970,7 +1010,7 @@
       initial="exact">
       <Real unit="V" min="0.1" max="100" start="10"/>
     </ScalarVariable>
-    <!-- index="88" -->
+    <!-- index="92" -->
     <ScalarVariable
       name="kp"
       valueReference="162"
@@ -980,7 +1020,7 @@
       initial="exact">
       <Real unit="1/s" min="-1e9" max="1e9" start="30"/>
     </ScalarVariable>
-    <!-- index="89" -->
+    <!-- index="93" -->
     <ScalarVariable
       name="ki"
       valueReference="163"
@@ -990,7 +1030,7 @@
       initial="exact">
       <Real unit="1/s2" min="-1e9" max="1e9" start="300"/>
     </ScalarVariable>
-    <!-- index="90" -->
+    <!-- index="94" -->
     <ScalarVariable
       name="k0"
       valueReference="164"
@@ -1000,7 +1040,7 @@
       initial="exact">
       <Real unit="1/s3" min="-1e12" max="1e12" start="512000"/>
     </ScalarVariable>
-    <!-- index="91" -->
+    <!-- index="95" -->
     <ScalarVariable
       name="k1"
       valueReference="165"
@@ -1010,7 +1050,7 @@
       initial="exact">
       <Real unit="1/s2" min="-1e12" max="1e12" start="6400"/>
     </ScalarVariable>
-    <!-- index="92" -->
+    <!-- index="96" -->
     <ScalarVariable
       name="k2"
       valueReference="166"
@@ -1020,7 +1060,7 @@
       initial="exact">
       <Real unit="1/s" min="-1e9" max="1e9" start="160"/>
     </ScalarVariable>
-    <!-- index="93" -->
+    <!-- index="97" -->
     <ScalarVariable
       name="k3"
       valueReference="167"
@@ -1030,7 +1070,7 @@
       initial="exact">
       <Real unit="1/s" min="-1e9" max="1e9" start="300"/>
     </ScalarVariable>
-    <!-- index="94" -->
+    <!-- index="98" -->
     <ScalarVariable
       name="k1v"
       valueReference="168"
@@ -1040,7 +1080,7 @@
       initial="exact">
       <Real unit="1/s" min="-1e9" max="1e9" start="80"/>
     </ScalarVariable>
-    <!-- index="95" -->
+    <!-- index="99" -->
     <ScalarVariable
       name="flatness_dsc_time_constant"
       valueReference="169"
@@ -1050,7 +1090,7 @@
       initial="exact">
       <Real unit="s" min="1e-7" max="1" start="1e-3"/>
     </ScalarVariable>
-    <!-- index="96" -->
+    <!-- index="100" -->
     <ScalarVariable
       name="flatness_sign_spool_scale"
       valueReference="170"
@@ -1060,7 +1100,7 @@
       initial="exact">
       <Real unit="m" min="1e-9" max="0.1" start="1e-5"/>
     </ScalarVariable>
-    <!-- index="97" -->
+    <!-- index="101" -->
     <ScalarVariable
       name="flatness_min_pressure_drop_fraction"
       valueReference="171"
@@ -1070,7 +1110,7 @@
       initial="exact">
       <Real unit="1" min="1e-6" max="1" start="0.05"/>
     </ScalarVariable>
-    <!-- index="98" -->
+    <!-- index="102" -->
     <ScalarVariable
       name="hinf_n0"
       valueReference="172"
@@ -1080,7 +1120,7 @@
       initial="exact">
       <Real min="-1e9" max="1e9" start="12.173783839"/>
     </ScalarVariable>
-    <!-- index="99" -->
+    <!-- index="103" -->
     <ScalarVariable
       name="hinf_n1"
       valueReference="173"
@@ -1090,7 +1130,7 @@
       initial="exact">
       <Real min="-1e9" max="1e9" start="11867.560944"/>
     </ScalarVariable>
-    <!-- index="100" -->
+    <!-- index="104" -->
     <ScalarVariable
       name="hinf_n2"
       valueReference="174"
@@ -1100,7 +1140,7 @@
       initial="exact">
       <Real min="-1e9" max="1e9" start="4903881.1384"/>
     </ScalarVariable>
-    <!-- index="101" -->
+    <!-- index="105" -->
     <ScalarVariable
       name="hinf_n3"
       valueReference="175"
@@ -1110,7 +1150,7 @@
       initial="exact">
       <Real min="-1e9" max="1e9" start="383869673.93"/>
     </ScalarVariable>
-    <!-- index="102" -->
+    <!-- index="106" -->
     <ScalarVariable
       name="hinf_n4"
       valueReference="176"
@@ -1120,7 +1160,7 @@
       initial="exact">
       <Real min="-1e9" max="1e9" start="382945.55782"/>
     </ScalarVariable>
-    <!-- index="103" -->
+    <!-- index="107" -->
     <ScalarVariable
       name="hinf_d0"
       valueReference="177"
@@ -1130,7 +1170,7 @@
       initial="exact">
       <Real min="-1e9" max="1e9" start="1"/>
     </ScalarVariable>
-    <!-- index="104" -->
+    <!-- index="108" -->
     <ScalarVariable
       name="hinf_d1"
       valueReference="178"
@@ -1140,7 +1180,7 @@
       initial="exact">
       <Real min="-1e9" max="1e9" start="1243.4333313"/>
     </ScalarVariable>
-    <!-- index="105" -->
+    <!-- index="109" -->
     <ScalarVariable
       name="hinf_d2"
       valueReference="179"
@@ -1150,7 +1190,7 @@
       initial="exact">
       <Real min="-1e9" max="1e9" start="698265.43773"/>
     </ScalarVariable>
-    <!-- index="106" -->
+    <!-- index="110" -->
     <ScalarVariable
       name="hinf_d3"
       valueReference="180"
@@ -1160,7 +1200,7 @@
       initial="exact">
       <Real min="-1e9" max="1e9" start="171007972.6"/>
     </ScalarVariable>
-    <!-- index="107" -->
+    <!-- index="111" -->
     <ScalarVariable
       name="hinf_d4"
       valueReference="181"
@@ -1170,7 +1210,7 @@
       initial="exact">
       <Real min="-1e9" max="1e9" start="684020.7162"/>
     </ScalarVariable>
-    <!-- index="108" -->
+    <!-- index="112" -->
     <ScalarVariable
       name="hinf_error_unit"
       valueReference="182"
@@ -1180,7 +1220,7 @@
       initial="exact">
       <Real unit="m" min="1e-9" max="1e3" start="1e-3"/>
     </ScalarVariable>
-    <!-- index="109" -->
+    <!-- index="113" -->
     <ScalarVariable
       name="command_filter_bandwidth"
       valueReference="183"
@@ -1190,7 +1230,7 @@
       initial="exact">
       <Real unit="rad/s" min="1e-3" max="1e7" start="200"/>
     </ScalarVariable>
-    <!-- index="110" -->
+    <!-- index="114" -->
     <ScalarVariable
       name="velocity_estimator_bandwidth"
       valueReference="184"
@@ -1200,7 +1240,7 @@
       initial="exact">
       <Real unit="rad/s" min="1e-3" max="1e7" start="400"/>
     </ScalarVariable>
-    <!-- index="111" -->
+    <!-- index="115" -->
     <ScalarVariable
       name="velocity_estimator_model_weight"
       valueReference="185"
@@ -1210,7 +1250,7 @@
       initial="exact">
       <Real unit="1" min="0" max="1" start="1"/>
     </ScalarVariable>
-    <!-- index="112" -->
+    <!-- index="116" -->
     <ScalarVariable
       name="startup_ramp_time"
       valueReference="186"
@@ -1220,7 +1260,7 @@
       initial="exact">
       <Real unit="s" min="0" max="1e3" start="1"/>
     </ScalarVariable>
-    <!-- index="113" -->
+    <!-- index="117" -->
     <ScalarVariable
       name="dsc_min_periods"
       valueReference="187"
@@ -1230,7 +1270,7 @@
       initial="exact">
       <Real unit="1" min="0" max="1e6" start="1"/>
     </ScalarVariable>
-    <!-- index="114" -->
+    <!-- index="118" -->
     <ScalarVariable
       name="pressure_observer_gain"
       valueReference="188"
@@ -1240,7 +1280,7 @@
       initial="exact">
       <Real unit="1/s" min="0" max="1e6" start="100"/>
     </ScalarVariable>
-    <!-- index="115" -->
+    <!-- index="119" -->
     <ScalarVariable
       name="spool_observer_gain"
       valueReference="189"
@@ -1250,7 +1290,7 @@
       initial="exact">
       <Real unit="1/s" min="0" max="1e6" start="300"/>
     </ScalarVariable>
-    <!-- index="116" -->
+    <!-- index="120" -->
     <ScalarVariable
       name="velocity_estimator_min_periods"
       valueReference="190"
@@ -1260,7 +1300,7 @@
       initial="exact">
       <Real unit="1" min="0" max="1e6" start="5"/>
     </ScalarVariable>
-    <!-- index="117" -->
+    <!-- index="121" -->
     <ScalarVariable
       name="spool_gain_min_periods"
       valueReference="191"
@@ -1270,7 +1310,7 @@
       initial="exact">
       <Real unit="1" min="0" max="1e6" start="2"/>
     </ScalarVariable>
-    <!-- index="118" -->
+    <!-- index="122" -->
     <ScalarVariable
       name="observer_coupling"
       valueReference="192"
@@ -1280,7 +1320,7 @@
       initial="exact">
       <Real unit="1" min="0" max="1" start="0"/>
     </ScalarVariable>
-    <!-- index="119" -->
+    <!-- index="123" -->
     <ScalarVariable
       name="observer_bias"
       valueReference="193"
@@ -1290,7 +1330,7 @@
       initial="exact">
       <Real unit="1" min="0" max="1" start="0"/>
     </ScalarVariable>
-    <!-- index="120" -->
+    <!-- index="124" -->
     <ScalarVariable
       name="observer_coupling_bandwidth"
       valueReference="194"
@@ -1309,6 +1349,10 @@
       <Unknown index="18"/>
       <Unknown index="19" dependencies="1 9"/>
       <Unknown index="20" dependencies="2 10"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="15"/>
@@ -1317,6 +1361,10 @@
       <Unknown index="18"/>
       <Unknown index="19"/>
       <Unknown index="20"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -2,7 +2,8 @@
 //!
 //! Sampling convention: `fmi2DoStep(t, h)` samples the inputs set for time t, computes the
 //! control with sampling period h, and from then on `u1 u2` hold the voltage to apply over
-//! [t, t+h] (zero-order hold); `d1_hat d2_hat` and `e1 e2` are the values of that sample. A master
+//! [t, t+h] (zero-order hold); `d1_hat d2_hat`, `d1_hat_model d2_hat_model`, `m1_model m2_model` and
+//! `e1 e2` are the values of that sample. A master
 //! that steps the controller first and the plant second in each communication step
 //! (Gauss-Seidel) therefore adds no delay. Before the first step no sample exists: u = 0 V,
 //! d_hat = 0, and e = y − y_ref of the current inputs.
@@ -84,7 +85,7 @@ const ALL: Dependencies = Dependencies::AllInputs;
 /// The controller's own variables, each with its explicit value reference (below
 /// [`super::table::PARAMETER_VR_BASE`]; a new variable takes the next free one).
 #[rustfmt::skip]
-const OWN: [Variable<EhaController>; 25] = [
+const OWN: [Variable<EhaController>; 29] = [
     input(0, "y1", "m", "Measured position of cylinder 1 from mid-stroke (m)", |m| m.meas.position[0], |m, x| m.meas.position[0] = x),
     input(1, "y2", "m", "Measured position of cylinder 2 from mid-stroke (m)", |m| m.meas.position[1], |m, x| m.meas.position[1] = x),
     input(2, "v1", "m/s", "Measured velocity of cylinder 1 (m/s); ignored with velocity_source = estimated", |m| m.meas.velocity[0], |m, x| m.meas.velocity[0] = x),
@@ -115,6 +116,10 @@ const OWN: [Variable<EhaController>; 25] = [
         |m| m.cfg.derivative_method as i32, |m, x| m.set_explicit_enumeration(0, DerivativeMethod::from_i32(x), |c, d| c.derivative_method = d)),
     enumeration(24, "velocity_source", "VelocitySource", "Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions and load pressures (default: the preset's, estimated for bench)",
         |m| m.cfg.velocity_source as i32, |m, x| m.set_explicit_enumeration(1, VelocitySource::from_i32(x), |c, v| c.velocity_source = v)),
+    output(25, "d1_hat_model", "m/s2", D, "The observer's own estimate of actuator 1's residual per design mass, F1/m1_model - a1 with F1 = A_p*pL1 - K*y1 - b*v1, modelled coupling included (what the law compensates, eq. 46-48), at the last sample (m/s2); zero for robust_hinf", ALL, |m| m.out.model_disturbance_estimate[0]),
+    output(26, "d2_hat_model", "m/s2", D, "The observer's own estimate of actuator 2's residual per design mass, F2/m2_model - a2, at the last sample (m/s2); zero for robust_hinf", ALL, |m| m.out.model_disturbance_estimate[1]),
+    output(27, "m1_model", "kg", D, "Design mass m1_model of actuator 1 at the last sample (kg): m1, or the equivalent mass from the measured positions (arm_inertia_fraction); zero for robust_hinf", ALL, |m| m.out.model_mass[0]),
+    output(28, "m2_model", "kg", D, "Design mass m2_model of actuator 2 at the last sample (kg); zero for robust_hinf", ALL, |m| m.out.model_mass[1]),
 ];
 
 /// Number of Real parameters (the `ControllerConfig::parameters()` catalogue).
@@ -276,6 +281,8 @@ impl Model for EhaController {
         }
         self.out.voltage.visit_state(v);
         self.out.disturbance_estimate.visit_state(v);
+        self.out.model_disturbance_estimate.visit_state(v);
+        self.out.model_mass.visit_state(v);
         for s in self.out.saturated.iter_mut() {
             let mut x = if *s { 1.0 } else { 0.0 };
             v.real(&mut x);
@@ -295,6 +302,60 @@ mod tests {
     #[test]
     fn the_table_is_valid() {
         crate::fmi2::xml::validate_table::<EhaController>().unwrap();
+    }
+
+    /// `d1_hat_model` … `m2_model` are the law's own estimate per design mass and its design
+    /// mass: the same as a native controller's, and consistent with `d1_hat` through
+    /// d̂_i = δ̂_i + (1/m_i − 1/m_model,i)·F_i (README, "The coupled observer, once more").
+    #[test]
+    fn the_observer_outputs_are_the_laws_own_estimate() {
+        let vars = EhaController::variables();
+        let mut m = EhaController::new();
+        vars.by_name("observer_coupling")
+            .unwrap()
+            .set_real(&mut m, 1.0)
+            .unwrap();
+        vars.by_name("observer_bias")
+            .unwrap()
+            .set_real(&mut m, 1.0)
+            .unwrap();
+        vars.by_name("velocity_source")
+            .unwrap()
+            .set_integer(&mut m, VelocitySource::Measured as i32)
+            .unwrap();
+        m.exit_initialization(0.0).unwrap();
+        let mut native = AnyController::new(&m.cfg).unwrap();
+        m.meas = Measurement {
+            position: Vec2::new(0.004, -0.01),
+            velocity: Vec2::new(0.02, -0.01),
+            load_pressure: Vec2::new(8e5, -3e5),
+            spool_position: Vec2::new(1e-4, -5e-5),
+        };
+        m.demand.position = Vec2::new(0.0041, -0.0099);
+        let mut expected = ControlOutput::default();
+        for _ in 0..20 {
+            m.do_step(0.0, 1e-4).unwrap();
+            expected = native.step(1e-4, &m.meas, &m.demand);
+        }
+        let get = |name: &str| vars.by_name(name).unwrap().get_real(&m);
+        assert_eq!(get("d1_hat_model"), expected.model_disturbance_estimate[0]);
+        assert_eq!(get("d2_hat_model"), expected.model_disturbance_estimate[1]);
+        assert_eq!(get("m1_model"), expected.model_mass[0]);
+        assert_eq!(get("m2_model"), expected.model_mass[1]);
+        assert!(get("m1_model") > 100.0 && get("m2_model") > 10.0);
+        let h = &m.cfg.nominal[0].hydraulics;
+        let force = h.net_force(
+            m.meas.position[0],
+            m.meas.velocity[0],
+            m.meas.load_pressure[0],
+        );
+        let lumped = m.cfg.nominal[0].mass;
+        let implied = get("d1_hat_model") + (1.0 / lumped - 1.0 / get("m1_model")) * force;
+        assert!(
+            (implied - get("d1_hat")).abs() < 1e-9 * get("d1_hat").abs().max(1.0),
+            "{implied} vs {}",
+            get("d1_hat")
+        );
     }
 
     #[test]
