@@ -4,7 +4,8 @@
 # against the plant FMU for every controller, demand case and load model, prints the results
 # table and writes it with the plots to target/validation/, then runs the native robustness
 # envelope and Monte Carlo (`eha-robustness`: target/robustness/report.md, corners.csv,
-# montecarlo.csv, montecarlo_max_error.png) and the small default robustness study
+# montecarlo.csv, montecarlo_max_error.png), the observer structures under realistic sensing
+# (`eha-observer`: target/observer/observer.md, observer.csv) and the small default robustness study
 # (tests/python/studies/default.toml, run afresh each time with the FMUs just built: results in
 # target/study/default/). Extra arguments go
 # to the validation program, `eha-validation` (see `build/main.sh --help`), and then the study is
@@ -37,6 +38,8 @@ else
         "$root/target/venv/bin/python" -m eha_validation.robustness_plot \
             --csv "$root/target/robustness/montecarlo.csv" \
             --out "$root/target/robustness/montecarlo_max_error.png"
+        step "observer structures under realistic sensing, native: eha-observer (target/observer)"
+        cargo run --quiet --release --locked --bin eha-observer -- --out "$root/target/observer" >/dev/null
         step "robustness study tests/python/studies/default.toml (target/study/default)"
         "$root/target/venv/bin/eha-validation" study tests/python/studies/default.toml --restart
         step "second engine: the SSP (target/ssp/EhaArmClosedLoop.ssp) in libcosim beside fmpy"
