@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{c0e3416f-d114-04af-e3ed-6238b3c5ec34}"
+  guid="{8ff939c0-0431-8862-e652-ab5b89814b4c}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1318,7 +1318,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1" min="0" max="1" start="0"/>
+      <Real unit="1" min="0" max="1" start="1"/>
     </ScalarVariable>
     <!-- index="123" -->
     <ScalarVariable
@@ -1328,7 +1328,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1" min="0" max="1" start="0"/>
+      <Real unit="1" min="0" max="1" start="1"/>
     </ScalarVariable>
     <!-- index="124" -->
     <ScalarVariable

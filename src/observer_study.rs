@@ -114,9 +114,11 @@ impl ObserverVariant {
         let mut c = ControllerConfig::new(self.kind(), crate::control::Preset::Bench);
         c.backstepping.kd = Matrix2::new(kd, 0.1 * kd, -0.1 * kd, kd);
         c.mass_model.observer_coupling = if self.full_inertia() { 1.0 } else { 0.0 };
-        if matches!(self, Self::HdobArm | Self::CdobArm) {
-            c.mass_model.observer_bias = 1.0;
-        }
+        c.mass_model.observer_bias = if matches!(self, Self::HdobArm | Self::CdobArm) {
+            1.0
+        } else {
+            0.0
+        };
         if self == Self::HdobFeedforward {
             c.mass_model.coupling_feedforward = 1.0;
         }

@@ -32,6 +32,7 @@
 use nalgebra::Matrix2;
 
 use super::backstepping::BacksteppingGains;
+use super::equivalent_mass::EquivalentMass;
 use super::flatness::FlatnessGains;
 
 /// Bandwidth of the model-aided velocity estimator (rad/s) at 10 kHz (capped at 1 kHz, see
@@ -104,4 +105,20 @@ pub fn backstepping_gains() -> BacksteppingGains {
 /// the error dynamics at 80 rad/s, k3 = 300 1/s, DSC 1 ms).
 pub fn flatness_gains() -> FlatnessGains {
     FlatnessGains::coupled_arm()
+}
+
+/// The design-mass and observer model of the `bench` preset: the equivalent mass of
+/// `coupled_arm`, and the disturbance observer on the nominal arm model (`observer_coupling =
+/// observer_bias = 1`: the 2×2 reflected inertia and the arm's gravity, Coriolis and
+/// centrifugal forces, see [`super::backstepping`]), which leaves the observer only the model
+/// error. Measured against the diagonal observer (case 2, realistic sensing; `eha-robustness`):
+/// nominal plant 0.016 / 0.039 → 0.013 / 0.032 mm at 10 kHz, 0.021 / 0.074 → 0.017 / 0.061 mm at
+/// 1 kHz; over the 164 feasible Monte Carlo plants at 10 kHz p95 0.127 → 0.118 mm, plants on the
+/// rail more than 2 % of the time 21 → 15, but the worst 0.184 → 0.240 mm.
+pub fn mass_model() -> EquivalentMass {
+    EquivalentMass {
+        observer_coupling: 1.0,
+        observer_bias: 1.0,
+        ..EquivalentMass::coupled_arm()
+    }
 }

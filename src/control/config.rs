@@ -104,7 +104,7 @@ impl ControllerConfig {
                 bench::backstepping_gains(),
                 bench::flatness_gains(),
                 HinfGains::coupled_arm(),
-                EquivalentMass::coupled_arm(),
+                bench::mass_model(),
             ),
         };
         let (derivative_method, velocity_source) = match preset {
