@@ -250,8 +250,9 @@ def test_unbuildable_plants_are_redrawn_and_other_refusals_stay_rows(mds):
 
 @pytest.fixture(scope="module")
 def cluster():
-    """A 2-worker LocalCluster as the study makes it, shared by the tests that bring their own
-    scheduler (the killed-worker test runs last: its killed worker is restarted by its nanny)."""
+    """A 2-worker LocalCluster as the study makes it (``run.local_cluster``, what ``run_study``
+    starts without a scheduler), shared by the cluster tests (the killed-worker test runs last: its
+    killed worker is restarted by its nanny)."""
     from eha_validation.study.run import local_cluster
 
     with local_cluster(2) as cl:
@@ -259,12 +260,12 @@ def cluster():
 
 
 @pytest.fixture(scope="module")
-def small_study(tmp_path_factory):
+def small_study(tmp_path_factory, cluster):
     root = tmp_path_factory.mktemp("study")
     path = root / "small.toml"
     path.write_text(SMALL)
     spec = study.load(path, packaged_fmu_dir())
-    result = study.run_study(spec, root / "out", packaged_fmu_dir(), workers=2, progress=False)
+    result = study.run_study(spec, root / "out", packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
     return spec, result, root
 
 
