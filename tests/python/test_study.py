@@ -189,6 +189,8 @@ def test_a_worker_reuses_its_instances_and_a_reset_run_equals_a_fresh_one(mds):
     blobs = (packaged_fmu("EhaController").read_bytes(), packaged_fmu("EhaArmPlant").read_bytes())
     st = worker.state(blobs)
     assert st.reuse, st.reset_check
+    # The broadcast archives are not kept once extracted; the extraction goes with the state.
+    assert all(not f.path.exists() and f.unzipdir.is_dir() for f in st.fmus)
     import tomllib
 
     spec = study.parse(tomllib.loads(SMALL), *mds)

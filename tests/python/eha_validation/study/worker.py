@@ -23,11 +23,13 @@ a message.
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import math
 import os
 import re
 import resource
+import shutil
 import socket
 import tempfile
 import time
@@ -164,15 +166,28 @@ def state(blobs: tuple[bytes, bytes]) -> WorkerState:
         return _STATE
     if _STATE is not None:
         _STATE.close()
+    else:
+        # The extracted FMUs go when the worker process ends (a killed process leaves them).
+        atexit.register(_close_state)
     folder = Path(tempfile.mkdtemp(prefix="eha-study-"))
-    paths = []
-    for name, blob in zip(("EhaController.fmu", "EhaArmPlant.fmu"), blobs, strict=True):
-        (folder / name).write_bytes(blob)
-        paths.append(folder / name)
-    fmus = (ExtractedFmu.open(paths[0]), ExtractedFmu.open(paths[1]))
+    try:
+        paths = []
+        for name, blob in zip(("EhaController.fmu", "EhaArmPlant.fmu"), blobs, strict=True):
+            (folder / name).write_bytes(blob)
+            paths.append(folder / name)
+        fmus = (ExtractedFmu.open(paths[0]), ExtractedFmu.open(paths[1]))
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)  # the archives are extracted: not needed any more
     ok, text = reset_check(fmus)
     _STATE = WorkerState(digest=digest, fmus=fmus, reuse=ok, reset_check=text, demands={})
     return _STATE
+
+
+def _close_state() -> None:
+    global _STATE
+    if _STATE is not None:
+        _STATE.close()
+        _STATE = None
 
 
 def reset_check(fmus: tuple[ExtractedFmu, ExtractedFmu]) -> tuple[bool, str]:
