@@ -119,6 +119,15 @@ def _bare_init(spec, fmu_dir) -> None:
     _BARE["blobs"] = (c.read_bytes(), p.read_bytes())
 
 
+def _bare_close() -> None:
+    """In the plain process: remove its extracted FMUs (the pool is terminated, not exited)."""
+    for f in _BARE.pop("fmus", ()):
+        f.close()
+    from . import worker
+
+    worker._close_state()
+
+
 def _study_run_here(i: int) -> tuple:
     """The study's run of sample `i` (:func:`worker.run_row`: reused instances, metrics, row) in
     the plain process, no Dask: what the study does per run beyond the co-simulation."""
@@ -184,7 +193,10 @@ def alternating(spec, n: int, fmu_dir, with_defaults: bool) -> dict[str, list[tu
                 wall = time.perf_counter() - t0
                 out[name].append((wall, tm["thread_cpu_s"], tm["cpu_s"], tm["page_faults"], tm["voluntary_switches"]))
     finally:
-        plain.terminate()
+        try:
+            plain.apply(_bare_close)
+        finally:
+            plain.terminate()
         for name in clusters:
             clients[name].close()
             clusters[name].close()
