@@ -13,6 +13,8 @@
 //! with sensor noise the one-sample difference amplifies the position noise by 1/T_c, and
 //! dynamic surface control (`dsc`) is the usable choice.
 
+mod args;
+
 use eha::control::{ControllerConfig, ControllerKind, DerivativeMethod, Preset, VelocitySource};
 use eha::plant::LoadModel;
 use eha::sim::{self, ClosedLoopConfig, RunLabel, SensorNoise, TableEntry};
@@ -60,24 +62,8 @@ fn parse() -> Result<Args, String> {
                     return Err("--rate must be positive".into());
                 }
             }
-            "--duration" => {
-                a.duration = value("--duration")?
-                    .parse()
-                    .map_err(|e| format!("--duration: {e}"))?;
-                if !(a.duration.is_finite() && a.duration > 1.0) {
-                    return Err("--duration must exceed the 1 s metrics start".into());
-                }
-            }
-            "--cases" => {
-                a.cases = value("--cases")?
-                    .split(',')
-                    .map(|c| match c.trim() {
-                        "1" => Ok(DemandCase::Case1),
-                        "2" => Ok(DemandCase::Case2),
-                        other => Err(format!("unknown case {other:?} (1 or 2)")),
-                    })
-                    .collect::<Result<_, _>>()?;
-            }
+            "--duration" => a.duration = args::duration(&value("--duration")?)?,
+            "--cases" => a.cases = args::cases(&value("--cases")?)?,
             "--noise" => a.noise = true,
             "--velocity" => {
                 a.velocity = match value("--velocity")?.as_str() {
@@ -95,12 +81,7 @@ fn parse() -> Result<Args, String> {
             }
             "--out" => a.out = Some(PathBuf::from(value("--out")?)),
             "--series" => a.series = true,
-            "--threads" => {
-                a.threads = value("--threads")?
-                    .parse()
-                    .map_err(|e| format!("--threads: {e}"))?;
-                a.threads = a.threads.max(1);
-            }
+            "--threads" => a.threads = args::threads(&value("--threads")?)?,
             "-h" | "--help" => {
                 println!("{USAGE}");
                 std::process::exit(0);

@@ -14,6 +14,8 @@
 //! same gain. Metrics on t ∈ [1, duration] s (default 10 s). Exit code 2 on bad arguments, 1 if a
 //! run fails or the output cannot be written.
 
+mod args;
+
 use eha::observer_study::{self as study, ObserverVariant, Sensing};
 use eha::robustness::{self as rb, Perturbation};
 use eha::sim::{self, RunResult};
@@ -41,17 +43,6 @@ const USAGE: &str = "usage: eha-observer [--kd 30,60,100,200,300] [--cases 1,2] 
 [--rates 10000,1000] [--duration S] [--sensing realistic|ideal] [--variants hdob,cdob,...] \
 [--corners | --monte-carlo N] [--threads N] [--out DIR]";
 
-fn list(name: &str, s: &str) -> Result<Vec<f64>, String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|x| x.trim().parse::<f64>().map_err(|e| format!("{name}: {e}")))
-        .collect::<Result<_, _>>()?;
-    if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-        return Err(format!("{name} must be positive"));
-    }
-    Ok(v)
-}
-
 fn parse() -> Result<Args, String> {
     let mut a = Args {
         kd: vec![30.0, 60.0, 100.0, 200.0, 300.0],
@@ -69,32 +60,11 @@ fn parse() -> Result<Args, String> {
     while let Some(arg) = it.next() {
         let mut value = |name: &str| it.next().ok_or_else(|| format!("{name} needs a value"));
         match arg.as_str() {
-            "--kd" => a.kd = list("--kd", &value("--kd")?)?,
-            "--rates" => a.rates = list("--rates", &value("--rates")?)?,
-            "--cases" => {
-                a.cases = value("--cases")?
-                    .split(',')
-                    .map(|c| match c.trim() {
-                        "1" => Ok(DemandCase::Case1),
-                        "2" => Ok(DemandCase::Case2),
-                        other => Err(format!("unknown case {other:?} (1 or 2)")),
-                    })
-                    .collect::<Result<_, _>>()?
-            }
-            "--duration" => {
-                a.duration = value("--duration")?
-                    .parse()
-                    .map_err(|e| format!("--duration: {e}"))?;
-                if !(a.duration.is_finite() && a.duration > 1.0) {
-                    return Err("--duration must exceed the 1 s metrics start".into());
-                }
-            }
-            "--threads" => {
-                a.threads = value("--threads")?
-                    .parse::<usize>()
-                    .map_err(|e| format!("--threads: {e}"))?
-                    .max(1)
-            }
+            "--kd" => a.kd = args::positive_list("--kd", &value("--kd")?)?,
+            "--rates" => a.rates = args::positive_list("--rates", &value("--rates")?)?,
+            "--cases" => a.cases = args::cases(&value("--cases")?)?,
+            "--duration" => a.duration = args::duration(&value("--duration")?)?,
+            "--threads" => a.threads = args::threads(&value("--threads")?)?,
             "--out" => a.out = PathBuf::from(value("--out")?),
             "--corners" => a.corners = true,
             "--monte-carlo" => {

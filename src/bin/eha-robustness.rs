@@ -21,6 +21,8 @@
 //! wall time. Exit code 0 whatever the targets say (the report says it); 2 on bad arguments,
 //! 1 if the output cannot be written.
 
+mod args;
+
 use eha::control::ControllerKind;
 use eha::robustness::{self as rb, targets, Job, Run};
 use eha::sim;
@@ -46,16 +48,6 @@ struct Args {
 const USAGE: &str = "usage: eha-robustness [--samples N] [--seed S] [--rates 10000,1000] \
 [--threads N] [--out DIR] [--duration S] [--mc-cases 2] [--cases 1,2] \
 [--controllers cdob,hdob,flatness] [--only LABEL,...] [--trace DIR]";
-
-fn cases(s: &str) -> Result<Vec<DemandCase>, String> {
-    s.split(',')
-        .map(|c| match c.trim() {
-            "1" => Ok(DemandCase::Case1),
-            "2" => Ok(DemandCase::Case2),
-            other => Err(format!("unknown case {other:?} (1 or 2)")),
-        })
-        .collect()
-}
 
 fn parse() -> Result<Args, String> {
     let mut a = Args {
@@ -85,32 +77,12 @@ fn parse() -> Result<Args, String> {
                     .parse()
                     .map_err(|e| format!("--seed: {e}"))?
             }
-            "--rates" => {
-                a.rates = value("--rates")?
-                    .split(',')
-                    .map(|r| r.trim().parse::<f64>().map_err(|e| format!("--rates: {e}")))
-                    .collect::<Result<_, _>>()?;
-                if a.rates.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
-                    return Err("--rates must be positive".into());
-                }
-            }
-            "--threads" => {
-                a.threads = value("--threads")?
-                    .parse::<usize>()
-                    .map_err(|e| format!("--threads: {e}"))?
-                    .max(1)
-            }
+            "--rates" => a.rates = args::positive_list("--rates", &value("--rates")?)?,
+            "--threads" => a.threads = args::threads(&value("--threads")?)?,
             "--out" => a.out = PathBuf::from(value("--out")?),
-            "--duration" => {
-                a.duration = value("--duration")?
-                    .parse()
-                    .map_err(|e| format!("--duration: {e}"))?;
-                if !(a.duration.is_finite() && a.duration > 1.0) {
-                    return Err("--duration must exceed the 1 s metrics start".into());
-                }
-            }
-            "--mc-cases" => a.mc_cases = cases(&value("--mc-cases")?)?,
-            "--cases" => a.corner_cases = cases(&value("--cases")?)?,
+            "--duration" => a.duration = args::duration(&value("--duration")?)?,
+            "--mc-cases" => a.mc_cases = args::cases(&value("--mc-cases")?)?,
+            "--cases" => a.corner_cases = args::cases(&value("--cases")?)?,
             "--controllers" => {
                 a.kinds = value("--controllers")?
                     .split(',')
