@@ -9,12 +9,22 @@
 # (tests/python/studies/default.toml, run afresh each time with the FMUs just built: results in
 # target/study/default/). Extra arguments go
 # to the validation program, `eha-validation` (see `build/main.sh --help`), and then the study is
-# not run; `build/main.sh study STUDY.toml [options]` runs only that study.
+# not run; `build/main.sh study STUDY.toml [options]` runs only that study, and `build/main.sh hinf`
+# only the H-infinity synthesis script (build/hinf/synthesise.py in its own pinned venv).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 root=$(pwd)
 # shellcheck source=build/env.sh
 source build/env.sh
+
+if [ "${1:-}" = "hinf" ]; then
+    # Re-derives the synthesised H-infinity coefficients (HinfGains::synthesised); needs no FMU.
+    step "H-infinity synthesis: build/hinf/synthesise.py (target/hinf-venv)"
+    ensure_pinned_venv "$root/target/hinf-venv" "$root/build/hinf/requirements.txt"
+    "$root/target/hinf-venv/bin/python" build/hinf/synthesise.py "${@:2}"
+    step "done in $((SECONDS - EHA_T0)) s"
+    exit 0
+fi
 
 step "toolchain"
 require_cargo

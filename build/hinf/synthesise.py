@@ -2,12 +2,13 @@
 
 The paper's eq. (49) is an SDP on an augmented plant whose matrices and weights it does not print,
 so this is a new H-infinity design on the same structure: one linear output-feedback controller per
-actuator, u = K(s)*(y_d - y) with the error in millimetres, reduced to fourth order (eq. 50). Not
-part of CI: run with a Python that has python-control and slycot,
+actuator, u = K(s)*(y_d - y) with the error in millimetres, reduced to fourth order (eq. 50). Run
 
-    python build/hinf/synthesise.py [--mass M] [--bandwidth W]
+    bash build/main.sh hinf [--mass M] [--bandwidth W]
 
-and paste the printed coefficients into HinfGains::synthesised() (src/control/hinf.rs).
+(which creates target/hinf-venv from build/hinf/requirements.txt: python-control and slycot) and paste
+the printed coefficients into HinfGains::synthesised() (src/control/hinf.rs);
+tests/python/test_hinf_synthesis.py checks that the committed coefficients are the script's.
 
 Plant (Table 1, linearised at p_L = 0, one actuator): valve lag K_sv/(T_sv s + 1), orifice gain
 K_q = k_q sqrt(p_s), compliance 4 beta/V_t, leakage C_tl, piston A_p, damping b, moving mass m:
