@@ -440,6 +440,36 @@ fn corner_section(rep: &mut Report, corners: &[&Run], rates: &[f64]) {
     );
 }
 
+/// What the Monte Carlo tables say of a set of runs: how many, how many stable and with an end
+/// stop, and the distribution of max|e| (mm) with the label of the worst run.
+struct Summary {
+    n: usize,
+    stable: usize,
+    stops: usize,
+    errors: Vec<f64>,
+    p95: f64,
+    worst: f64,
+    worst_label: String,
+}
+
+impl Summary {
+    fn of(sel: &[&&Run]) -> Self {
+        let errors: Vec<f64> = sel.iter().map(|r| r.max_error_mm()).collect();
+        Self {
+            n: sel.len(),
+            stable: sel.iter().filter(|r| r.stable()).count(),
+            stops: sel.iter().filter(|r| r.end_stop()).count(),
+            p95: rb::quantile(&errors, 0.95),
+            worst: rb::quantile(&errors, 1.0),
+            worst_label: sel
+                .iter()
+                .max_by(|a, b| a.max_error_mm().total_cmp(&b.max_error_mm()))
+                .map_or(String::new(), |r| r.label.clone()),
+            errors,
+        }
+    }
+}
+
 fn mc_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &[DemandCase]) {
     let mut rows = Vec::new();
     for &kind in &KINDS {
@@ -452,20 +482,17 @@ fn mc_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &[DemandCase]
                 if sel.is_empty() {
                     continue;
                 }
-                let n = sel.len();
-                let stable = sel.iter().filter(|r| r.stable()).count();
-                let stops = sel.iter().filter(|r| r.end_stop()).count();
-                let e: Vec<f64> = sel.iter().map(|r| r.max_error_mm()).collect();
+                let Summary {
+                    n,
+                    stable,
+                    stops,
+                    errors: e,
+                    p95,
+                    worst,
+                    worst_label,
+                } = Summary::of(&sel);
                 let sat: Vec<f64> = sel.iter().map(|r| r.saturated_pct()).collect();
-                let (p50, p95, worst) = (
-                    rb::quantile(&e, 0.5),
-                    rb::quantile(&e, 0.95),
-                    rb::quantile(&e, 1.0),
-                );
-                let worst_label = sel
-                    .iter()
-                    .max_by(|a, b| a.max_error_mm().total_cmp(&b.max_error_mm()))
-                    .map_or(String::new(), |r| r.label.clone());
+                let p50 = rb::quantile(&e, 0.5);
                 if kind == ControllerKind::CdobBackstepping
                     && case == DemandCase::Case2
                     && rate == 10_000.0
@@ -565,14 +592,15 @@ fn mc_feasibility_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &
                         ]);
                         continue;
                     }
-                    let stable = sel.iter().filter(|r| r.stable()).count();
-                    let stops = sel.iter().filter(|r| r.end_stop()).count();
-                    let e: Vec<f64> = sel.iter().map(|r| r.max_error_mm()).collect();
-                    let (p95, worst) = (rb::quantile(&e, 0.95), rb::quantile(&e, 1.0));
-                    let worst_label = sel
-                        .iter()
-                        .max_by(|a, b| a.max_error_mm().total_cmp(&b.max_error_mm()))
-                        .map_or(String::new(), |r| r.label.clone());
+                    let Summary {
+                        stable,
+                        stops,
+                        errors: e,
+                        p95,
+                        worst,
+                        worst_label,
+                        ..
+                    } = Summary::of(&sel);
                     if kind == ControllerKind::CdobBackstepping
                         && case == DemandCase::Case2
                         && rate == 10_000.0
