@@ -17,6 +17,7 @@ Run as the main job's step: ``python tests/python/ssp_engines.py [STOP_TIME] [ST
 
 from __future__ import annotations
 
+import shutil
 import sys
 import zipfile
 from pathlib import Path
@@ -106,6 +107,7 @@ def fmpy_loop(fmu_dir: Path, stop_time: float, step: float, jacobi: bool) -> np.
     for f, _ in fmus.values():
         f.terminate()
         f.freeInstance()
+        shutil.rmtree(f.unzipDirectory, ignore_errors=True)  # fmpy.extract's temporary folder
     return rows
 
 

@@ -261,15 +261,31 @@ def test_documented_fmpy_example_runs_and_tracks(tmp_path):
         page = z.read("documentation/index.html").decode()
     m = re.search(r'<h2 id="fmpy">.*?<pre>(.*?)</pre>', page, re.S)
     assert m, "no fmpy example in the documentation"
-    (tmp_path / "example.py").write_text(html.unescape(m.group(1)))
+    example = html.unescape(m.group(1))
+    (tmp_path / "example.py").write_text(example)
     for mid in MODEL_IDENTIFIERS:
         shutil.copy(packaged_fmu(mid), tmp_path)
+    scratch = tmp_path / "scratch"  # the example's temporary folders, to see that it removes them
+    scratch.mkdir()
     r = subprocess.run(
-        [sys.executable, "example.py"], cwd=tmp_path, capture_output=True, text=True, timeout=300
+        [sys.executable, "example.py"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "TMPDIR": str(scratch)},
     )
     assert r.returncode == 0, r.stderr
     e = [float(x) for x in re.findall(r"[-+0-9.e]+", r.stdout.split("=", 1)[1])]
     assert len(e) == 2 and all(abs(x) < 1e-4 for x in e), r.stdout
+    assert not list(scratch.iterdir()), "the example leaves fmpy.extract's folders behind"
+    # The README's copy is this example, run from the repository's root.
+    readme = (REPO_ROOT / "README.md").read_text()
+    block = re.search(r"## Using the FMUs from fmpy\n.*?```python\n(.*?)```", readme, re.S)
+    assert block, "no fmpy example in the README"
+    for mid in MODEL_IDENTIFIERS:
+        example = example.replace(f'"{mid}.fmu"', f'"target/fmu/{mid}.fmu"')
+    assert block.group(1).strip() == example.strip(), "README's fmpy example differs from the FMU's documentation"
 
 
 def test_documentation_states_the_glibc_the_library_needs(shared_libraries):

@@ -9,6 +9,7 @@ import math
 import shutil
 import subprocess
 import textwrap
+from pathlib import Path
 
 import fmpy
 import numpy as np
@@ -298,6 +299,25 @@ def test_a_small_study_on_a_local_cluster_records_every_run(small_study):
     assert any("reset instance equals a fresh one" in n for n in result.worker_notes)
     # The study's workers neither profile nor get MALLOC_TRIM_THRESHOLD_ (README, throughput).
     assert not any("profiler is on" in n or "MALLOC_TRIM_THRESHOLD_" in n for n in result.worker_notes)
+
+
+def test_workers_unpack_the_fmus_inside_their_own_dask_directory(small_study, cluster):
+    # Not in /tmp: a worker that its nanny ends without atexit left its extracted pair there,
+    # once per worker per cluster. Distributed removes a worker's local directory itself.
+    from distributed import Client
+
+    def where(dask_worker):
+        from eha_validation.study import worker as study_worker
+
+        state = study_worker._STATE
+        return dask_worker.local_directory, [str(f.unzipdir) for f in state.fmus] if state else []
+
+    with Client(cluster.scheduler_address) as client:
+        answers = client.run(where)
+    assert len(answers) == 2
+    for local, folders in answers.values():
+        assert len(folders) == 2, "each worker ran study tasks and holds its two FMUs"
+        assert all(Path(f).is_dir() and Path(f).is_relative_to(local) for f in folders), (local, folders)
 
 
 def test_the_study_writes_parquet_csv_report_and_figures(small_study):

@@ -171,7 +171,8 @@ vertical-align:top;text-align:left}th{background:#eee}code,pre{background:#f5f5f
 pre{padding:0.6em;overflow-x:auto}.eq{font-family:serif;font-size:1.05em;margin:0.3em 0 0.3em 2em}";
 
 /// The fmpy example shared by both FMUs: the two in closed loop, controller first.
-const FMPY_EXAMPLE: &str = r#"import fmpy
+const FMPY_EXAMPLE: &str = r#"import shutil
+import fmpy
 from fmpy.fmi2 import FMU2Slave
 from math import sin, cos, pi
 
@@ -200,7 +201,9 @@ for k in range(10000):                   # 1 s
     plant.setReal([pv["u1"], pv["u2"]] + [pv[n] for n in ref], u + list(ref.values()))
     plant.doStep(t, h)
 print("e1, e2 =", ctl.getReal([cv["e1"], cv["e2"]]))
-for f in (ctl, plant): f.terminate(); f.freeInstance()"#;
+for f in (ctl, plant):
+    f.terminate(); f.freeInstance()
+    shutil.rmtree(f.unzipDirectory, ignore_errors=True)  # fmpy.extract's temporary folder"#;
 
 /// Linux distributions and the glibc (major, minor) they ship, oldest first: where a glibc
 /// requirement stops loading.

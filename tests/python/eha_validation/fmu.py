@@ -110,9 +110,11 @@ class ExtractedFmu:
     md: ModelDescription
 
     @classmethod
-    def open(cls, path: Path) -> ExtractedFmu:
+    def open(cls, path: Path, parent: Path | None = None) -> ExtractedFmu:
+        """Unpack `path` into a fresh folder under `parent` (default: the system's temp folder);
+        :meth:`close` removes it."""
         path = Path(path)
-        unzipdir = Path(tempfile.mkdtemp(prefix=path.stem + "-"))
+        unzipdir = Path(tempfile.mkdtemp(prefix=path.stem + "-", dir=parent))
         fmpy.extract(str(path), unzipdir=str(unzipdir))
         md = fmpy.read_model_description(str(unzipdir / "modelDescription.xml"))
         if md.coSimulation is None:

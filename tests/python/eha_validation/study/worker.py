@@ -167,20 +167,37 @@ def state(blobs: tuple[bytes, bytes]) -> WorkerState:
     if _STATE is not None:
         _STATE.close()
     else:
-        # The extracted FMUs go when the worker process ends (a killed process leaves them).
         atexit.register(_close_state)
-    folder = Path(tempfile.mkdtemp(prefix="eha-study-"))
+    parent = _scratch_folder()
+    folder = Path(tempfile.mkdtemp(prefix="eha-study-", dir=parent))
     try:
         paths = []
         for name, blob in zip(("EhaController.fmu", "EhaArmPlant.fmu"), blobs, strict=True):
             (folder / name).write_bytes(blob)
             paths.append(folder / name)
-        fmus = (ExtractedFmu.open(paths[0]), ExtractedFmu.open(paths[1]))
+        fmus = (ExtractedFmu.open(paths[0], parent), ExtractedFmu.open(paths[1], parent))
     finally:
         shutil.rmtree(folder, ignore_errors=True)  # the archives are extracted: not needed any more
     ok, text = reset_check(fmus)
     _STATE = WorkerState(digest=digest, fmus=fmus, reuse=ok, reset_check=text, demands={})
     return _STATE
+
+
+def _scratch_folder() -> Path | None:
+    """Where this process unpacks the FMUs: inside a Dask worker, the worker's own local directory.
+
+    atexit alone is not enough there: a nanny that closes its worker at the end of a study may end
+    the process without running atexit handlers, which left one extracted pair per worker in /tmp
+    for every cluster (found in this machine's /tmp: 1 610 of them). Distributed removes a worker's
+    local directory when the worker closes, and purges those of killed workers when the next one
+    starts. Outside a worker (a plain process, the tests): the system's temp folder, with atexit.
+    """
+    try:
+        from distributed import get_worker
+
+        return Path(get_worker().local_directory)
+    except (ImportError, ValueError):  # ValueError: not running in a worker
+        return None
 
 
 def _close_state() -> None:
