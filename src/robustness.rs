@@ -40,8 +40,8 @@
 //! fault, not the valve's). *End stop*: any sample in end-stop contact over the whole run,
 //! start-up included.
 
-use crate::control::{ControllerConfig, ControllerKind, Preset};
-use crate::plant::inverse::{Feasibility, InversePlant};
+use crate::control::{ControllerConfig, ControllerKind, Preset, VelocitySource};
+use crate::plant::inverse::{CapacityBound, Feasibility, InversePlant};
 use crate::plant::{LoadModel, PlantConfig};
 use crate::rng::NormalRng;
 use crate::sim::{self, ClosedLoopConfig, RunResult, SensorNoise, SimError};
@@ -261,13 +261,7 @@ pub fn feasibility(
     metrics_start: f64,
     end: f64,
 ) -> Result<Feasibility, String> {
-    let plant = perturbed(
-        &PlantConfig {
-            load_model: LoadModel::Coupled,
-            ..PlantConfig::default()
-        },
-        p,
-    )?;
+    let plant = study_plant(p)?;
     let demand = sim::DemandSource::Case(case);
     Ok(InversePlant::new(&plant)?.feasibility(
         |t| demand.at(t),
@@ -275,6 +269,49 @@ pub fn feasibility(
         end,
         FEASIBILITY_STEP,
     ))
+}
+
+/// How long before each stretch of infeasibility the capacity bound's full-effort plant starts
+/// from the demand (s): the bound holds for every controller that is on the demand at some
+/// instant of the last 20 ms before the stretch ([`InversePlant::capacity_bound`]). With 0 (on
+/// the demand exactly at the onset) CDOB with exact sensing beat the bound on 2 of the 36
+/// infeasible Monte Carlo plants (mc107 by 0.185 mm, mc186 by 0.003 mm): a loop with a small
+/// lag saturates ~10 ms before the plant formally needs the rail and reaches the onset with its
+/// spool and pressure ahead of the demand's; from 20 ms none of the 200 plants' CDOB runs, exact
+/// or realistic sensing, is below it (10 ms: one, mc107 by 0.099 mm).
+pub const BOUND_HEAD_START: f64 = 0.02;
+
+/// The least max|e| that the valve's voltage limit forces on the plant perturbed by `p` in
+/// `case` over [`metrics_start`, `end`] (s), whatever the controller (without preview, on the
+/// demand within [`BOUND_HEAD_START`] before each stretch of infeasibility begins):
+/// [`InversePlant::capacity_bound`] on the coupled plant the study runs. 0 on a plant that can
+/// follow the demand. Err if the perturbed plant is not a valid one.
+pub fn capacity_bound(
+    case: DemandCase,
+    p: &Perturbation,
+    metrics_start: f64,
+    end: f64,
+) -> Result<CapacityBound, String> {
+    let plant = study_plant(p)?;
+    let demand = sim::DemandSource::Case(case);
+    InversePlant::new(&plant)?.capacity_bound(
+        |t| demand.at(t),
+        metrics_start,
+        end,
+        FEASIBILITY_STEP,
+        BOUND_HEAD_START,
+    )
+}
+
+/// The coupled plant of the study perturbed by `p`.
+fn study_plant(p: &Perturbation) -> Result<PlantConfig, String> {
+    perturbed(
+        &PlantConfig {
+            load_model: LoadModel::Coupled,
+            ..PlantConfig::default()
+        },
+        p,
+    )
 }
 
 /// A perturbed plant: one value (factor or offset) per [`ENVELOPE`] entry.
@@ -390,6 +427,9 @@ pub struct Run {
     pub result: Result<RunResult, SimError>,
     /// What the true plant needs to follow the demand ([`feasibility`]), if the plant is valid.
     pub feasibility: Option<Feasibility>,
+    /// The least max|e| the valve's limit forces on this plant and demand ([`capacity_bound`]),
+    /// if the plant is valid.
+    pub bound: Option<CapacityBound>,
     /// The run where the valve can follow the demand ([`Recovery`]), if it completed.
     pub recovery: Option<Recovery>,
     /// Wall time of the run (s).
@@ -452,6 +492,24 @@ impl Run {
         self.required_voltage() <= limit
     }
 
+    /// The least max|e| (mm) the valve's limit permits, both actuators ([`capacity_bound`]);
+    /// NaN if unknown.
+    pub fn bound_mm(&self) -> f64 {
+        self.bound.map_or(f64::NAN, |b| b.max_error.amax() * 1e3)
+    }
+
+    /// The run's max|e| above what the valve's limit forces (mm), per actuator: max|e_i| −
+    /// bound_i; NaN if either is unknown, infinity for a failed run.
+    pub fn excess_mm(&self) -> [f64; 2] {
+        let bound = self.bound.map_or([f64::NAN; 2], |b| {
+            [b.max_error[0] * 1e3, b.max_error[1] * 1e3]
+        });
+        match &self.result {
+            Ok(r) => [0, 1].map(|i| r.metrics[i].max_error_mm - bound[i]),
+            Err(_) => [f64::INFINITY; 2],
+        }
+    }
+
     /// Any end-stop contact over the whole run (a failed run counts).
     pub fn end_stop(&self) -> bool {
         self.result.as_ref().map_or(true, |r| {
@@ -500,6 +558,10 @@ pub struct Job {
     pub perturbation: Perturbation,
     /// Noise seed.
     pub seed: u64,
+    /// Exact sensing with the measured velocity instead of the realistic sensing (no noise, no
+    /// quantisation, `velocity_source = measured`): the best the law does, against which the
+    /// capacity bound is checked.
+    pub exact_sensing: bool,
 }
 
 /// Runs `jobs` of `duration` (s) each over `threads` worker threads; results in job order.
@@ -520,6 +582,10 @@ pub fn run_jobs_recorded(
         .map(|j| {
             config(j.kind, j.case, j.rate_hz, &j.perturbation, j.seed, duration).map(|mut c| {
                 c.record_every = record_every;
+                if j.exact_sensing {
+                    c.noise = None;
+                    c.controller.velocity_source = VelocitySource::Measured;
+                }
                 c
             })
         })
@@ -541,12 +607,17 @@ pub fn run_jobs_recorded(
         ControllerConfig::default(),
     )
     .metrics_start;
-    let feasible: Vec<Option<Feasibility>> = sim::run_parallel(plants.len(), threads, |k| {
-        feasibility(plants[k].0, &plants[k].1, metrics_start, duration).ok()
-    })
-    .into_iter()
-    .map(|(f, _)| f)
-    .collect();
+    let limits: Vec<(Option<Feasibility>, Option<CapacityBound>)> =
+        sim::run_parallel(plants.len(), threads, |k| {
+            let (case, p) = &plants[k];
+            (
+                feasibility(*case, p, metrics_start, duration).ok(),
+                capacity_bound(*case, p, metrics_start, duration).ok(),
+            )
+        })
+        .into_iter()
+        .map(|(f, _)| f)
+        .collect();
     // Every run records every sample for its Recovery, then keeps every `record_every`-th.
     let run_one = |c: &ClosedLoopConfig| -> (Result<RunResult, SimError>, Option<Recovery>) {
         let mut full = *c;
@@ -600,7 +671,8 @@ pub fn run_jobs_recorded(
         label: j.label.clone(),
         perturbation: j.perturbation,
         result,
-        feasibility: feasible[plant],
+        feasibility: limits[plant].0,
+        bound: limits[plant].1,
         recovery,
         seconds,
     })
@@ -630,7 +702,8 @@ const METRIC_COLUMNS: &str =
     "max_e1_mm,max_e2_mm,rms_e1_mm,rms_e2_mm,max_u1_V,max_u2_V,sat1_pct,sat2_pct,\
 max_abs_y1_mm,max_abs_y2_mm,stop_samples,rms_obs1_m_s2,rms_obs2_m_s2,stable,end_stop,status,\
 u_req1_V,u_req2_V,u_req_over1_pct,u_req_over2_pct,feasible,feasible_with_margin,\
-settled_pct,settled_max_e_mm,settled_sat_pct,chatters";
+settled_pct,settled_max_e_mm,settled_sat_pct,chatters,\
+bound_max_e1_mm,bound_max_e2_mm,excess_max_e1_mm,excess_max_e2_mm";
 
 /// The feasibility columns of a run: required peak voltages, shares above the limit, verdicts.
 fn feasibility_cells(r: &Run) -> String {
@@ -645,6 +718,29 @@ fn feasibility_cells(r: &Run) -> String {
             r.feasible(FEASIBLE_MARGIN_V)
         ),
         None => ",,,,false,false".into(),
+    }
+}
+
+/// The capacity-bound columns of a run: the bound per actuator and the run's excess over it
+/// (mm; empty where unknown).
+fn bound_cells(r: &Run) -> String {
+    let cell = |x: f64| {
+        if x.is_nan() {
+            String::new()
+        } else {
+            format!("{x:.5}")
+        }
+    };
+    let e = r.excess_mm();
+    match &r.bound {
+        Some(b) => format!(
+            "{},{},{},{}",
+            cell(b.max_error[0] * 1e3),
+            cell(b.max_error[1] * 1e3),
+            cell(e[0]),
+            cell(e[1])
+        ),
+        None => ",,,".into(),
     }
 }
 
@@ -725,6 +821,8 @@ pub fn to_csv(runs: &[Run]) -> String {
         s.push_str(&feasibility_cells(r));
         s.push(',');
         s.push_str(&recovery_cells(r));
+        s.push(',');
+        s.push_str(&bound_cells(r));
         s.push('\n');
     }
     s

@@ -23,6 +23,7 @@ fn run(kind: ControllerKind, case: DemandCase, rate: f64, p: &rb::Perturbation) 
         label: "test".into(),
         perturbation: *p,
         seed: 0x8_2017,
+        exact_sensing: false,
     }];
     rb::run_jobs(&jobs, SHORT, 1).pop().unwrap()
 }
@@ -213,6 +214,7 @@ fn graceful_at_the_valve_limit() {
             label: "rated_flow low".into(),
             perturbation: rb::corner("rated_flow", false),
             seed: 0x8_2017,
+            exact_sensing: false,
         }],
         LIMIT_RUN,
         1,
@@ -226,6 +228,13 @@ fn graceful_at_the_valve_limit() {
     assert!(r.saturated_pct() > 0.0, "{}", describe(&r));
     assert!(!r.end_stop() && r.stable() && !r.chatters(), "{rec:?}");
     assert!(rec.max_error_mm <= targets::CORNER_CASE2_MM, "{rec:?}");
+    // No run beats what the valve's limit forces.
+    let [e1, e2] = r.excess_mm();
+    assert!(
+        e1 >= 0.0 && e2 >= 0.0,
+        "excess {e1} / {e2} mm: {:?}",
+        r.bound
+    );
 }
 
 /// The spool-gain cap (`bench::SPOOL_GAIN_MIN_PERIODS`): the shoulder's k_14 = 900 1/s serves
@@ -260,4 +269,77 @@ fn spool_gain_cap_keeps_1_khz_off_the_rail_with_a_fast_valve() {
     let sat = uncapped.metrics[0].saturated_pct;
     eprintln!("without the cap: saturated {sat:.2} %");
     assert!(sat > 10.0 * targets::NOMINAL_SAT_PCT, "{sat}");
+}
+
+/// The capacity bound (`eha::plant::inverse::InversePlant::capacity_bound`): 0 on the nominal
+/// plant (feasible in both cases), > 0 on the corner with 20 % less rated flow in case 2, and
+/// continuous at the edge of feasibility: a plant whose rated flow makes the peak required
+/// voltage exceed the limit by 0.1 % (the required voltage scales as 1/rated_flow exactly, the
+/// spool opening as 1/k_q) is forced to a lag under 1 % of the low-flow corner's.
+#[test]
+fn capacity_bound_is_zero_when_feasible_and_grows_with_the_shortfall() {
+    const FULL: f64 = 10.0;
+    let limit = eha::params::table1::U_MAX;
+    for case in [DemandCase::Case1, DemandCase::Case2] {
+        let b = rb::capacity_bound(case, &rb::nominal(), 1.0, FULL).unwrap();
+        eprintln!("nominal {}: {b:?}", case.name());
+        assert_eq!(b.max_error, eha::types::Vec2::zeros(), "{b:?}");
+        assert_eq!(b.stretches, [0, 0]);
+    }
+    let low_flow = rb::corner("rated_flow", false);
+    let low = rb::capacity_bound(DemandCase::Case2, &low_flow, 1.0, FULL).unwrap();
+    eprintln!("rated_flow x0.8, case2: {low:?}");
+    assert!(low.max_error[0] > 0.0 && low.stretches[0] > 0, "{low:?}");
+    let nominal_peak = rb::feasibility(DemandCase::Case2, &rb::nominal(), 1.0, FULL)
+        .unwrap()
+        .peak();
+    let flow = rb::ENVELOPE
+        .iter()
+        .position(|e| e.group == "rated_flow")
+        .unwrap();
+    let mut hair = rb::nominal();
+    for x in &mut hair[flow..flow + 2] {
+        *x = nominal_peak / (limit * 1.001);
+    }
+    let f = rb::feasibility(DemandCase::Case2, &hair, 1.0, FULL).unwrap();
+    let b = rb::capacity_bound(DemandCase::Case2, &hair, 1.0, FULL).unwrap();
+    eprintln!(
+        "rated_flow x{:.4}: peak {:.4} V, {b:?}",
+        hair[flow],
+        f.peak()
+    );
+    assert!(f.peak() > limit && f.peak() < limit * 1.002, "{f:?}");
+    assert!(b.stretches[0] > 0, "{b:?}");
+    assert!(b.max_error[0] < 0.01 * low.max_error[0], "{b:?} vs {low:?}");
+}
+
+/// The bound is a lower bound: on the low-flow corner in case 2, CDOB with exact sensing and the
+/// measured velocity (the best the law does) is, on each actuator, at or above it over the same
+/// window; and so is the bench run with realistic sensing.
+#[test]
+fn capacity_bound_never_exceeds_what_cdob_achieves() {
+    let low_flow = rb::corner("rated_flow", false);
+    let b = rb::capacity_bound(DemandCase::Case2, &low_flow, 1.0, LIMIT_RUN).unwrap();
+    let mut cfg = rb::config(
+        ControllerKind::CdobBackstepping,
+        DemandCase::Case2,
+        10_000.0,
+        &low_flow,
+        1,
+        LIMIT_RUN,
+    )
+    .unwrap();
+    cfg.noise = None;
+    cfg.controller.velocity_source = VelocitySource::Measured;
+    let exact = sim::run(&cfg).unwrap();
+    for i in 0..2 {
+        let e = exact.metrics[i].max_error_mm;
+        let bound = b.max_error[i] * 1e3;
+        eprintln!(
+            "actuator {}: bound {bound:.4} mm, CDOB exact sensing {e:.4} mm",
+            i + 1
+        );
+        assert!(bound <= e, "actuator {}: bound {bound} > {e} mm", i + 1);
+    }
+    assert!(b.max_error[0] > 0.0);
 }

@@ -6,13 +6,15 @@
 //! ```text
 //! eha-robustness [--samples N] [--seed S] [--rates 10000,1000] [--threads N] [--out DIR]
 //!                [--duration S] [--mc-cases 2] [--cases 1,2] [--controllers cdob,hdob,flatness]
-//!                [--only LABEL,...] [--trace DIR]
+//!                [--only LABEL,...] [--trace DIR] [--sensing realistic|exact]
 //! ```
 //!
 //! For iterating on a subset: `--controllers` (cdob, hdob, flatness), `--cases` (the nominal
 //! and corner runs' cases), `--only` (run labels: `nominal`, a corner such as `rated_flow_low`,
 //! `mcK`), `--samples 0` (no Monte Carlo). `--trace DIR` also writes every run's time series
-//! (1 ms resolution) to `DIR/<controller>_<case>_<rate>_<label>.csv`.
+//! (1 ms resolution) to `DIR/<controller>_<case>_<rate>_<label>.csv`. `--sensing exact` runs
+//! every loop with exact sensing and the measured velocity instead (the best the laws do, against
+//! which the capacity bound is checked; the targets are for realistic sensing).
 //!
 //! Runs the nominal plant and every single-group corner (cases 1 and 2, every rate), then `N`
 //! (default 200) plants drawn uniformly over the whole envelope (`--mc-cases`, default case 2,
@@ -43,11 +45,12 @@ struct Args {
     kinds: Vec<ControllerKind>,
     only: Option<Vec<String>>,
     trace: Option<PathBuf>,
+    exact: bool,
 }
 
 const USAGE: &str = "usage: eha-robustness [--samples N] [--seed S] [--rates 10000,1000] \
 [--threads N] [--out DIR] [--duration S] [--mc-cases 2] [--cases 1,2] \
-[--controllers cdob,hdob,flatness] [--only LABEL,...] [--trace DIR]";
+[--controllers cdob,hdob,flatness] [--only LABEL,...] [--trace DIR] [--sensing realistic|exact]";
 
 fn parse() -> Result<Args, String> {
     let mut a = Args {
@@ -62,6 +65,7 @@ fn parse() -> Result<Args, String> {
         kinds: KINDS.to_vec(),
         only: None,
         trace: None,
+        exact: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -105,6 +109,13 @@ fn parse() -> Result<Args, String> {
                 )
             }
             "--trace" => a.trace = Some(PathBuf::from(value("--trace")?)),
+            "--sensing" => {
+                a.exact = match value("--sensing")?.as_str() {
+                    "realistic" => false,
+                    "exact" => true,
+                    other => return Err(format!("--sensing: {other:?} (realistic, exact)")),
+                }
+            }
             "-h" | "--help" => {
                 println!("{USAGE}");
                 std::process::exit(0);
@@ -559,6 +570,255 @@ fn mc_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &[DemandCase]
     mc_feasibility_section(rep, mc, rates, cases);
 }
 
+/// A run's excess over the capacity bound (mm): the larger of the two actuators' max|e_i| −
+/// bound_i ([`Run::excess_mm`]).
+fn excess(r: &Run) -> f64 {
+    let [a, b] = r.excess_mm();
+    a.max(b)
+}
+
+/// The largest entry of `runs` by `key` (NaN last), if any.
+fn worst_by<'a>(runs: &[&'a Run], key: impl Fn(&Run) -> f64) -> Option<&'a Run> {
+    runs.iter()
+        .copied()
+        .filter(|r| !key(r).is_nan())
+        .max_by(|a, b| key(a).total_cmp(&key(b)))
+}
+
+/// What the valve's voltage limit forces ([`rb::capacity_bound`]): its distribution over the
+/// Monte Carlo plants against the targets, and each controller's excess over it.
+fn bound_section(
+    rep: &mut Report,
+    corners: &[&Run],
+    mc: &[&Run],
+    rates: &[f64],
+    cases: &[DemandCase],
+) {
+    let _ = write!(
+        rep.text,
+        "## What the valve's limit forces: the capacity bound\n\n\
+         Per plant and actuator, the least max|e| that the valve's {U_LIMIT} V permit by the \
+         plant's physics, whatever the controller: {} ms before each stretch where the true \
+         plant needs more than {U_LIMIT} V (its inverse dynamics), the true plant is started \
+         exactly on the demand's state (positions, velocities, the inverse's pressures and \
+         spools), the actuator that needs it is driven on the rail in the needed direction and \
+         the other by its own required voltage, clipped; the bound is the largest lag until the \
+         full-effort plant is back on the demand. It bounds every controller without preview of \
+         the demand that is on the demand at some instant of those {} ms (0 on a feasible \
+         plant). Excess = max|e_i| − bound_i, the larger of the two actuators.\n\n",
+        rb::BOUND_HEAD_START * 1e3,
+        rb::BOUND_HEAD_START * 1e3,
+    );
+    // The bound is a property of (case, plant): one value per Monte Carlo label.
+    let mut rows = Vec::new();
+    for &case in cases {
+        let mut labels: Vec<&str> = Vec::new();
+        let mut plants: Vec<&Run> = Vec::new();
+        for r in mc.iter().filter(|r| r.case == case) {
+            if !labels.contains(&r.label.as_str()) {
+                labels.push(&r.label);
+                plants.push(r);
+            }
+        }
+        let bounds: Vec<f64> = plants.iter().map(|r| r.bound_mm()).collect();
+        let known = bounds.iter().filter(|b| !b.is_nan()).count();
+        if known == 0 {
+            continue;
+        }
+        let (p50, p95) = (rb::quantile(&bounds, 0.5), rb::quantile(&bounds, 0.95));
+        let worst = worst_by(&plants, Run::bound_mm).unwrap();
+        let positive = bounds.iter().filter(|&&b| b > 0.0).count();
+        if case == DemandCase::Case2 {
+            let over_p95 = p95 - targets::MC_P95_MM;
+            let over_worst = worst.bound_mm() - targets::MC_WORST_MM;
+            let mut what = format!(
+                "capacity bound, Monte Carlo, case2, {} plants ({positive} with a bound > 0): \
+                 p95 {} ≤ {} mm, worst {} ≤ {} mm ({})",
+                plants.len(),
+                f(p95, 4),
+                targets::MC_P95_MM,
+                f(worst.bound_mm(), 4),
+                targets::MC_WORST_MM,
+                worst.label
+            );
+            if over_p95 > 0.0 || over_worst > 0.0 {
+                let _ = write!(
+                    what,
+                    " — the Monte Carlo target is out of reach of any causal controller without \
+                     preview: the bound's p95 exceeds it by {} mm, its worst by {} mm",
+                    f(over_p95.max(0.0), 4),
+                    f(over_worst.max(0.0), 4)
+                );
+            }
+            rep.check(over_p95 <= 0.0 && over_worst <= 0.0, what);
+        }
+        rows.push(vec![
+            case.name().into(),
+            format!("{}", plants.len()),
+            format!("{positive}"),
+            f(p50, 4),
+            f(p95, 4),
+            format!("{} ({})", f(worst.bound_mm(), 4), worst.label),
+        ]);
+    }
+    let _ = write!(
+        rep.text,
+        "### The bound over the Monte Carlo plants
+
+{}
+",
+        table(
+            &[
+                "case",
+                "plants",
+                "bound > 0",
+                "p50 bound (mm)",
+                "p95 bound (mm)",
+                "worst bound (mm)",
+            ],
+            &rows,
+        )
+    );
+    let mut rows = Vec::new();
+    for &kind in &KINDS {
+        for &case in cases {
+            for &rate in rates {
+                let sel: Vec<&Run> = mc
+                    .iter()
+                    .copied()
+                    .filter(|r| r.kind == kind && r.case == case && r.rate_hz == rate)
+                    .collect();
+                if sel.is_empty() {
+                    continue;
+                }
+                let bounded: Vec<&Run> =
+                    sel.iter().copied().filter(|r| r.bound_mm() > 0.0).collect();
+                let ex: Vec<f64> = bounded.iter().map(|r| excess(r)).collect();
+                let below: Vec<f64> = sel
+                    .iter()
+                    .map(|r| r.excess_mm().into_iter().fold(f64::INFINITY, f64::min))
+                    .filter(|&x| x < 0.0)
+                    .collect();
+                let cell = |runs: &[&Run]| {
+                    worst_by(runs, excess).map_or("—".into(), |w| {
+                        format!("{} ({})", f(excess(w), 4), w.label)
+                    })
+                };
+                rows.push(vec![
+                    sim::controller_name(kind).to_string(),
+                    case.name().into(),
+                    format!("{rate}"),
+                    format!("{}", bounded.len()),
+                    f(rb::quantile(&ex, 0.5), 4),
+                    f(rb::quantile(&ex, 0.95), 4),
+                    cell(&bounded),
+                    cell(&sel),
+                    if below.is_empty() {
+                        "0".into()
+                    } else {
+                        format!(
+                            "{} (by up to {} mm)",
+                            below.len(),
+                            f(-rb::quantile(&below, 0.0), 4)
+                        )
+                    },
+                ]);
+            }
+        }
+    }
+    let _ = write!(
+        rep.text,
+        "### Each controller's excess over the bound, Monte Carlo
+
+{}
+",
+        table(
+            &[
+                "controller",
+                "case",
+                "rate (Hz)",
+                "plants with bound > 0",
+                "their p50 excess (mm)",
+                "p95 excess (mm)",
+                "worst excess (mm)",
+                "worst excess, all plants (mm)",
+                "runs below the bound (either actuator)",
+            ],
+            &rows,
+        )
+    );
+    // Every bounded plant (corners and Monte Carlo, case 2, the highest rate), controllers side
+    // by side.
+    let rate = rates.iter().cloned().fold(0.0, f64::max);
+    let mut rows = Vec::new();
+    for set in [corners, mc] {
+        let first = KINDS
+            .iter()
+            .find(|&&k| set.iter().any(|r| r.kind == k && r.rate_hz == rate));
+        let Some(&first) = first else { continue };
+        let mut plants: Vec<&Run> = set
+            .iter()
+            .copied()
+            .filter(|r| {
+                r.kind == first
+                    && r.case == DemandCase::Case2
+                    && r.rate_hz == rate
+                    && r.bound_mm() > 0.0
+            })
+            .collect();
+        plants.sort_by(|a, b| b.bound_mm().total_cmp(&a.bound_mm()));
+        for p in plants {
+            let b = p.bound.unwrap();
+            let fz = p.feasibility.unwrap_or_default();
+            let mut row = vec![
+                p.label.clone(),
+                format!(
+                    "{} / {} ({} %)",
+                    f(fz.peak_voltage[0], 2),
+                    f(fz.peak_voltage[1], 2),
+                    f(fz.over_limit_pct.amax(), 2)
+                ),
+                format!(
+                    "{} / {}",
+                    f(b.max_error[0] * 1e3, 4),
+                    f(b.max_error[1] * 1e3, 4)
+                ),
+            ];
+            for &kind in &KINDS {
+                let r = set.iter().find(|r| {
+                    r.kind == kind
+                        && r.case == DemandCase::Case2
+                        && r.rate_hz == rate
+                        && r.label == p.label
+                });
+                row.push(r.map_or("".into(), |r| {
+                    format!("{} / {}", f(r.max_error_mm(), 4), f(excess(r), 4))
+                }));
+            }
+            rows.push(row);
+        }
+    }
+    let mut head = vec![
+        "plant".to_string(),
+        "required max|u| 1 / 2 (V) (time above 10 V)".to_string(),
+        "bound 1 / 2 (mm)".to_string(),
+    ];
+    head.extend(
+        KINDS
+            .iter()
+            .map(|&k| format!("{}: max|e| / excess (mm)", sim::controller_name(k))),
+    );
+    let head: Vec<&str> = head.iter().map(String::as_str).collect();
+    let _ = write!(
+        rep.text,
+        "### Every plant with a bound > 0, case 2, {rate} Hz
+
+{}
+",
+        table(&head, &rows)
+    );
+}
+
 /// The Monte Carlo split by what the true plant needs ([`rb::feasibility`]): all plants, the
 /// feasible ones (required voltage ≤ 10 V), those with margin (≤ 9.5 V), and the infeasible.
 fn mc_feasibility_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &[DemandCase]) {
@@ -714,6 +974,7 @@ fn main() {
                         label,
                         perturbation: p,
                         seed,
+                        exact_sensing: args.exact,
                     })
                 };
                 push("nominal".into(), rb::nominal(), args.seed);
@@ -736,6 +997,7 @@ fn main() {
                         label: format!("mc{k}"),
                         perturbation: *p,
                         seed: args.seed.wrapping_add(1 + k as u64),
+                        exact_sensing: args.exact,
                     });
                 }
             }
@@ -782,12 +1044,12 @@ fn main() {
     nominal_section(&mut rep, &nominal);
     corner_section(&mut rep, &corner_runs, &args.rates);
     mc_section(&mut rep, &mc, &args.rates, &args.mc_cases);
+    bound_section(&mut rep, &corner_runs, &mc, &args.rates, &args.mc_cases);
     let wall = started.elapsed().as_secs_f64();
     let mut text = format!(
         "# Robustness of the bench preset (`eha-robustness`)\n\n\
          Native closed loop, coupled plant perturbed while the controllers keep their nominal \
-         parameters; realistic sensing: Gaussian noise 1 µm RMS on y and 0.05 bar RMS on p_L at \
-         every controller sample, y then quantised to 1 µm, velocity estimated (not measured). \
+         parameters; {} \
          {} s per run, metrics on t ∈ [1, {}] s, max|y| and end stops over the whole run. \
          Stable: the run completes with max|e| < {} mm over its settled samples, those at least \
          {} s after the true plant last needed more than the valve's 10 V (its inverse dynamics; \
@@ -796,6 +1058,13 @@ fn main() {
          uniformly over the envelope ({} further draws rejected: their combined mount offsets put \
          a dead point of the mount inside the ±32 mm stroke, a plant the model refuses).\n\n\
          ## Targets (issue 8, CDOB)\n\n",
+        if args.exact {
+            "**exact sensing** (`--sensing exact`: no noise, no quantisation, the measured \
+             velocity; the targets are for realistic sensing)."
+        } else {
+            "realistic sensing: Gaussian noise 1 µm RMS on y and 0.05 bar RMS on p_L at every \
+             controller sample, y then quantised to 1 µm, velocity estimated (not measured)."
+        },
         args.duration,
         args.duration,
         rb::STABLE_LIMIT_MM,

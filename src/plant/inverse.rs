@@ -23,9 +23,9 @@
 //! not positive).
 
 use super::actuator::{spool_for_flow, ActuatorKernel};
-use super::{LoadModel, PlantConfig};
+use super::{LoadModel, Plant, PlantConfig};
 use crate::arm_model::ArmModel;
-use crate::types::{Demand, Vec2};
+use crate::types::{restore_state, save_state, Demand, Vec2};
 
 /// What the true plant needs at one instant to follow the demand exactly (SI).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -61,6 +61,21 @@ impl Feasibility {
     pub fn within(&self, limit: f64) -> bool {
         self.peak() <= limit
     }
+}
+
+/// The least tracking error the valve's voltage limit forces on a demand the true plant cannot
+/// follow (see [`InversePlant::capacity_bound`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CapacityBound {
+    /// Per actuator, the largest lag behind the demand (m) of the plant driven at full valve
+    /// effort from the demand's own state at the onset of each stretch where it needs more than
+    /// the voltage limit; 0 where it never does.
+    pub max_error: Vec2,
+    /// Per actuator, the number of such stretches (onsets while on the demand).
+    pub stretches: [usize; 2],
+    /// Per actuator, the longest time (s) from an onset until the full-effort plant is back on
+    /// the demand (or the window ends).
+    pub longest_behind: Vec2,
 }
 
 /// The plant's equations inverted (see the module docs). Built from the same parameters and the
@@ -195,6 +210,119 @@ impl InversePlant {
         f.over_limit_pct = over * (100.0 / points.max(1) as f64);
         f
     }
+
+    /// The least max|e| that the valve's voltage limit permits over [`start`, `end`] (grid
+    /// `step`, s), by the plant's physics alone, for any controller without preview of the
+    /// demand that is on the demand at some instant of the last `head_start` (s) before each
+    /// stretch of infeasibility.
+    ///
+    /// For each actuator i and each stretch (grid points where the required voltage |u_req,i|
+    /// exceeds the plant's `voltage_limit`, the first at t_s), the *true* plant ([`Plant`], the
+    /// same equations) is started exactly on the demand's state at t_a = t_s − `head_start` (not
+    /// before the previous stretch's episode ended): positions and velocities of the demand, the
+    /// inverse's load pressures and spool positions, both actuators. It is driven with
+    ///
+    /// * actuator i on the rail in the direction the stretch needs (u_i = sgn(u_req,i(t_s))·u_max:
+    ///   the widest spool opening the first-order valve reaches at every instant, and so the
+    ///   largest flow the orifice passes against the load pressure at every instant);
+    /// * the other actuator with its own required voltage, clipped at the limit (held over each
+    ///   grid step as the mean of its two ends): it keeps following its part of the demand, so
+    ///   the arm couples into actuator i as it would under a controller that tracks it.
+    ///
+    /// Its lag sgn·(y_d,i − y_i) grows while the rail cannot keep pace, also past the formal end
+    /// of the stretch (the spool the demand needs can stay beyond the rail's after it), until
+    /// the full-effort plant is back on the demand (lag ≤ 0 past t_s at a point where the demand
+    /// is feasible again; a controller can at best be exactly on the demand there, and the next
+    /// stretch starts from that best case) or the window ends. The largest positive lag over all
+    /// stretches is [`CapacityBound::max_error`]; being ahead before t_s is not counted (a
+    /// controller need not have pushed early).
+    ///
+    /// What it bounds: the positions a plant started on the demand at t_a can reach at a later
+    /// instant lie between those of the two rails, so as long as more flow means more progress
+    /// at every later instant (exactly so for the linearised actuator, whose position response
+    /// to the voltage is non-negative; for this nonlinear coupled plant an assumption, checked
+    /// against the closed loop in `tests/robustness.rs` and by `eha-robustness --sensing exact`)
+    /// a controller on the demand at t_a is at least the lag behind, and one on the demand at a
+    /// later instant (less head start) further. Not covered: a controller with preview, which
+    /// can push earlier than `head_start`; one already behind does worse. Err if the plant
+    /// cannot be built or the full-effort plant leaves its range.
+    pub fn capacity_bound(
+        &self,
+        demand: impl Fn(f64) -> Demand,
+        start: f64,
+        end: f64,
+        step: f64,
+        head_start: f64,
+    ) -> Result<CapacityBound, String> {
+        let limit = self.cfg.voltage_limit;
+        let mut req: Vec<(f64, RequiredInputs)> = Vec::new();
+        self.sweep(&demand, start, end, step, |t, r| req.push((t, *r)));
+        let mut plant = Plant::new(self.cfg)?;
+        let mut bound = CapacityBound::default();
+        for i in 0..2 {
+            let mut k = 0;
+            // The first grid point after the previous episode.
+            let mut free = 0;
+            while k < req.len() {
+                if req[k].1.voltage[i].abs() <= limit {
+                    k += 1;
+                    continue;
+                }
+                bound.stretches[i] += 1;
+                let direction = req[k].1.voltage[i].signum();
+                // The episode starts `head_start` before the stretch (not before the previous
+                // episode's end).
+                let a = k
+                    .saturating_sub((head_start / step).round() as usize)
+                    .max(free);
+                let (t0, r0) = req[a];
+                Self::put_on_demand(&mut plant, t0, &demand(t0), &r0)?;
+                let mut j = a;
+                while j + 1 < req.len() {
+                    let clipped = |r: &RequiredInputs| r.voltage.map(|u| u.clamp(-limit, limit));
+                    let mut u = (clipped(&req[j].1) + clipped(&req[j + 1].1)) * 0.5;
+                    u[i] = direction * limit;
+                    plant
+                        .step(u, &demand(req[j].0), step)
+                        .map_err(|e| format!("full-effort plant from t = {t0} s: {e}"))?;
+                    j += 1;
+                    let (t, r) = req[j];
+                    let lag = direction
+                        * (demand(t).position[i] - plant.outputs().measurement.position[i]);
+                    bound.max_error[i] = bound.max_error[i].max(lag);
+                    if lag <= 0.0 && j > k && r.voltage[i].abs() <= limit {
+                        break;
+                    }
+                }
+                bound.longest_behind[i] = bound.longest_behind[i].max(req[j].0 - t0);
+                free = j + 1;
+                k = free;
+            }
+        }
+        Ok(bound)
+    }
+
+    /// Puts `plant` exactly on the demand's state at `t`: positions and velocities of `d`, the
+    /// load pressures and spool positions the inverse requires there (`r`).
+    fn put_on_demand(
+        plant: &mut Plant,
+        t: f64,
+        d: &Demand,
+        r: &RequiredInputs,
+    ) -> Result<(), String> {
+        // Visit order (Plant's VisitState): time, y1, y2, v1, v2, pL1, pL2, xv1, xv2, held u,
+        // held paper load.
+        let mut x = save_state(plant);
+        x[0] = t;
+        for i in 0..2 {
+            x[1 + i] = d.position[i];
+            x[3 + i] = d.velocity[i];
+            x[5 + i] = r.load_pressure[i];
+            x[7 + i] = r.spool_position[i];
+        }
+        restore_state(plant, &x)?;
+        plant.check_state()
+    }
 }
 
 #[cfg(test)]
@@ -202,7 +330,7 @@ mod tests {
     use super::*;
     use crate::params::table1::STROKE;
     use crate::plant::Plant;
-    use crate::types::{restore_state, save_state, DemandCase};
+    use crate::types::DemandCase;
 
     /// The open-loop plant driven by the required voltage follows the demand: started on the
     /// demand's own state at t0 (position, velocity, the required pressure and spool), 0.2 s of
@@ -224,23 +352,8 @@ mod tests {
             let mut req = Vec::new();
             inv.sweep(demand, t0, t0 + 0.2, step, |t, r| req.push((t, *r)));
             let drift = |scale: f64| {
-                let mut plant = Plant::new(PlantConfig {
-                    start_position: demand(t0).position,
-                    ..cfg
-                })
-                .unwrap();
-                // Put the plant on the demand's state at t0.
-                let d0 = demand(t0);
-                let r0 = req[0].1;
-                // Visit order: time, y1, y2, v1, v2, pL1, pL2, xv1, xv2, held u, held load.
-                let mut x = save_state(&mut plant);
-                x[0] = t0;
-                for i in 0..2 {
-                    x[3 + i] = d0.velocity[i];
-                    x[5 + i] = r0.load_pressure[i];
-                    x[7 + i] = r0.spool_position[i];
-                }
-                restore_state(&mut plant, &x).unwrap();
+                let mut plant = Plant::new(cfg).unwrap();
+                InversePlant::put_on_demand(&mut plant, t0, &demand(t0), &req[0].1).unwrap();
                 let mut worst: f64 = 0.0;
                 for w in req.windows(2) {
                     // the held voltage over [t_k, t_k+1]: the mean of the two ends (ZOH of a
