@@ -343,3 +343,58 @@ fn capacity_bound_never_exceeds_what_cdob_achieves() {
     }
     assert!(b.max_error[0] > 0.0);
 }
+
+/// The saturation-recovery governor (`eha::control::saturation_recovery`, the bench preset's
+/// for CDOB/HDOB at 10 kHz) on the Monte Carlo plant mc33, case 2: the shoulder falls 2.3 mm
+/// behind in the stretch at t ≈ 4.90–5.09 s where the plant needs up to 13 V (capacity bound
+/// 2.10 mm over the 10 s window). With the governor the lag peaks within 0.3 mm of the bound
+/// (measured over 10 s: 2.33 mm, excess 0.24 mm) and the return never crosses the demand by more
+/// than the noise (measured −0.016 mm after the peak); without it the law asks the lag back at
+/// k_11 on top of the demand's velocity and overshoots at the demand's next turn (measured
+/// 5.59 mm, −5.58 mm after the peak).
+#[test]
+fn saturation_recovery_returns_to_the_demand_without_overshoot() {
+    const RUN: f64 = 6.0;
+    let (draws, _) = rb::monte_carlo(200, 0x8_2017);
+    let mc33 = draws[33];
+    let bound = rb::capacity_bound(DemandCase::Case2, &mc33, 1.0, RUN).unwrap();
+    let run = |governor: bool| {
+        let mut cfg = rb::config(
+            ControllerKind::CdobBackstepping,
+            DemandCase::Case2,
+            10_000.0,
+            &mc33,
+            0x8_2017 + 34,
+            RUN,
+        )
+        .unwrap();
+        assert!(cfg.controller.saturation_recovery.bandwidth > 0.0);
+        if !governor {
+            cfg.controller.saturation_recovery =
+                eha::control::saturation_recovery::SaturationRecoveryParams::OFF;
+        }
+        cfg.record_every = 1;
+        let r = sim::run(&cfg).unwrap();
+        let s = r.series.unwrap();
+        // Shoulder error from t = 4.8 s: its peak lag, then the most it crosses the demand.
+        let e: Vec<f64> = s
+            .time
+            .iter()
+            .zip(s.demand.iter().zip(&s.position))
+            .filter(|(t, _)| **t >= 4.8)
+            .map(|(_, (d, y))| (d[0] - y[0]) * 1e3)
+            .collect();
+        let peak = (0..e.len()).max_by(|&a, &b| e[a].total_cmp(&e[b])).unwrap();
+        let crossing = e[peak..].iter().cloned().fold(f64::INFINITY, f64::min);
+        (e[peak], crossing, r.metrics[0].max_error_mm)
+    };
+    let b = bound.max_error[0] * 1e3;
+    let (peak, crossing, max_e) = run(true);
+    eprintln!("governor: bound {b:.3} mm, peak lag {peak:.3} mm, then {crossing:.3} mm, max|e1| {max_e:.3} mm");
+    assert!(b > 1.0, "the stretch is infeasible: bound {b} mm");
+    assert!(peak >= b && max_e <= b + 0.3, "{peak} {max_e} vs {b}");
+    assert!(crossing > -0.05, "overshoot {crossing} mm");
+    let (peak, crossing, max_e) = run(false);
+    eprintln!("without: peak lag {peak:.3} mm, then {crossing:.3} mm, max|e1| {max_e:.3} mm");
+    assert!(crossing < -2.0 && max_e > b + 2.0, "{crossing} {max_e}");
+}

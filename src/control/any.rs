@@ -18,7 +18,11 @@
 //!    aided by the hydraulic model acceleration w·(A_p·p_L − K·y − b·v̂)/m with the design mass m
 //!    when `velocity_estimator_model_weight` w > 0 (the default, w = 1), purely kinematic when
 //!    w = 0.
-//! 4. **Law**: CDOB/HDOB + backstepping ([`Backstepping`]), flatness + PIDOB ([`FlatnessPidob`]) or
+//! 4. **Saturation recovery** (`saturation_recovery_bandwidth` ω > 0, the `bench` preset): once
+//!    the previous commands have been on the valve's rail for `saturation_recovery_delay`, the
+//!    law tracks the plant's own position and velocity instead of the demand, and off the rail
+//!    it returns to the demand without crossing it ([`SaturationRecovery`]).
+//! 5. **Law**: CDOB/HDOB + backstepping ([`Backstepping`]), flatness + PIDOB ([`FlatnessPidob`]) or
 //!    H∞ ([`RobustHinf`]). The flatness law gets the design mass of the [`EquivalentMass`](super::equivalent_mass::EquivalentMass) model
 //!    every sample (the lumped m_i with the `paper` preset), and its PIDOB estimate, which is per
 //!    design mass, is converted to the plant's convention d_i = F_L,i/m_i exactly as the
@@ -35,6 +39,7 @@ use super::flatness::FlatnessPidob;
 use super::hinf::RobustHinf;
 use super::nominal::NominalActuator;
 use super::reference_filter::CommandFilter;
+use super::saturation_recovery::SaturationRecovery;
 use super::velocity_estimator::{VelocityEstimator, VelocityModel};
 use super::{ControlOutput, Controller, ControllerKind, ReferenceSource, VelocitySource};
 use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
@@ -135,6 +140,7 @@ pub struct AnyController {
     command_filter: Option<CommandFilter>,
     startup_ramp: Option<StartupRamp>,
     velocity_estimator: Option<VelocityFromPosition>,
+    saturation_recovery: Option<SaturationRecovery>,
     /// The period passed at the previous sample (s); 0 before the first one.
     last_period: f64,
     warnings: Vec<String>,
@@ -191,6 +197,7 @@ impl AnyController {
             command_filter,
             startup_ramp: StartupRamp::new(cfg.startup_ramp_time),
             velocity_estimator,
+            saturation_recovery: SaturationRecovery::new(cfg.saturation_recovery),
             last_period: 0.0,
             warnings,
         })
@@ -241,6 +248,9 @@ impl Controller for AnyController {
                 e.estimator.step(elapsed, meas.position)
             };
         }
+        if let Some(g) = &mut self.saturation_recovery {
+            d = g.apply(elapsed, &m.position, &d);
+        }
         let out = match &mut self.law {
             Law::Backstepping(b) => b.step(dt, &m, &d),
             Law::Flatness(f, model, nominal) => {
@@ -264,6 +274,9 @@ impl Controller for AnyController {
             }
             Law::Hinf(h) => h.step(dt, &m, &d),
         };
+        if let Some(g) = &mut self.saturation_recovery {
+            g.record(&out);
+        }
         if dt > 0.0 && dt.is_finite() {
             self.last_period = dt;
         }
@@ -285,13 +298,17 @@ impl Controller for AnyController {
         if let Some(e) = &mut self.velocity_estimator {
             e.estimator.reset();
         }
+        if let Some(g) = &mut self.saturation_recovery {
+            g.reset();
+        }
         self.last_period = 0.0;
     }
 }
 
 impl VisitState for AnyController {
     /// Order: the law's states, the command filter's (if used), the start-up ramp's (if used),
-    /// the velocity estimator's (if used), the previous period.
+    /// the velocity estimator's (if used), the saturation-recovery governor's (if used), the
+    /// previous period.
     fn visit_state(&mut self, v: &mut dyn StateVisitor) {
         match &mut self.law {
             Law::Backstepping(b) => b.visit_state(v),
@@ -306,6 +323,9 @@ impl VisitState for AnyController {
         }
         if let Some(e) = &mut self.velocity_estimator {
             e.estimator.visit_state(v);
+        }
+        if let Some(g) = &mut self.saturation_recovery {
+            g.visit_state(v);
         }
         v.real(&mut self.last_period);
     }

@@ -24,6 +24,7 @@ use super::flatness::FlatnessGains;
 use super::hinf::HinfGains;
 use super::nominal::NominalActuator;
 use super::reference_filter::CommandFilterParams;
+use super::saturation_recovery::{self, SaturationRecoveryParams};
 use super::theorem2;
 use super::velocity_estimator::VelocityEstimatorParams;
 use super::{ControllerKind, DerivativeMethod, Preset, ReferenceSource, VelocitySource};
@@ -71,6 +72,9 @@ pub struct ControllerConfig {
     /// sample and s the quintic smoothstep, with the derivatives of that blend (see
     /// [`super::any`]); from T_r on the demand is passed through unchanged.
     pub startup_ramp_time: f64,
+    /// The reference governor that recovers from a stretch at the valve limit without
+    /// overshoot ([`super::saturation_recovery`]; bandwidth 0: off).
+    pub saturation_recovery: SaturationRecoveryParams,
 }
 
 impl Default for ControllerConfig {
@@ -142,6 +146,16 @@ impl ControllerConfig {
             startup_ramp_time: match preset {
                 Preset::Paper | Preset::CoupledArm => 0.0,
                 Preset::Bench => bench::STARTUP_RAMP_TIME,
+            },
+            // The governor serves the backstepping laws; the flatness law integrates its error
+            // conditionally (anti-windup of its own) and got worse with it (bench, case 2,
+            // 10 kHz, Monte Carlo: stable 92.5 → 83 %).
+            saturation_recovery: match (preset, kind) {
+                (
+                    Preset::Bench,
+                    ControllerKind::CdobBackstepping | ControllerKind::HdobBackstepping,
+                ) => saturation_recovery::BENCH,
+                _ => SaturationRecoveryParams::OFF,
             },
         }
     }
@@ -382,7 +396,7 @@ const GEOMETRY: [ParamSpec<ControllerConfig>; 8] = [
     ),
 ];
 
-const OTHERS: [ParamSpec<ControllerConfig>; 33] = [
+const OTHERS: [ParamSpec<ControllerConfig>; 36] = [
     p!("kp", "1/s", "PIDOB proportional gain k_p, eq. (51) (paper: 30)", -1e9, 1e9, flatness.kp),
     p!("ki", "1/s2", "PIDOB integral gain k_i, eq. (51) (paper: 300)", -1e9, 1e9, flatness.ki),
     p!("k0", "1/s3", "Flatness integral tracking gain k0, eq. (53) (paper: 100)", -1e12, 1e12, flatness.k0),
@@ -416,6 +430,9 @@ const OTHERS: [ParamSpec<ControllerConfig>; 33] = [
     p!("observer_coupling", "1", "Weight w_o of the off-diagonal reflected inertia [R^-1 M R^-1]_12 in the disturbance observer's model (eq. 47 on the 2x2 inertia [m_1, w_o*N_12; w_o*N_12, m_2]): the coupling N_12 times the other actuator's estimated acceleration is modelled instead of left to the observer (0: diagonal model; excludes coupling_feedforward)", 0.0, 1.0, mass_model.observer_coupling),
     p!("observer_bias", "1", "Weight w_b of the nominal arm's bias forces R^-1 (C dtheta + G - M R^-1 dR dtheta) (gravity, Coriolis, centrifugal; at the measured positions and the velocity in use) in the disturbance observer's model (0: left to the observer)", 0.0, 1.0, mass_model.observer_bias),
     p!("observer_coupling_bandwidth", "rad/s", "Bandwidth of the low-pass on the observer's known coupling term (from the measured forces, observer_coupling > 0), which keeps the other actuator's pressure noise out of the pressure demand (0: unfiltered)", 0.0, 1e7, mass_model.observer_coupling_bandwidth),
+    p!("saturation_recovery_bandwidth", "rad/s", "Bandwidth omega of the saturation-recovery reference governor: after the valve command has been on the rail for saturation_recovery_delay, the law tracks the plant's own position and velocity, and once off the rail returns to the demand as the critically damped offset xi'' = -omega^2 xi - 2 omega xi' without crossing it (0: off; bench: see README)", 0.0, 1e6, saturation_recovery.bandwidth),
+    p!("saturation_recovery_delay", "s", "Time the valve command must stay on the rail before the saturation-recovery governor captures the reference (shorter rail touches, e.g. from sensor noise, change nothing)", 0.0, 1e3, saturation_recovery.delay),
+    p!("saturation_recovery_max_period", "s", "Longest sampling period at which the saturation-recovery governor works; at longer periods the demand passes through (0: every period; bench: 2e-4, i.e. 10 kHz but not 1 kHz, where limit cycles of the loop put the valve on the rail in stints the governor cannot tell from a stretch the valve cannot follow)", 0.0, 1e3, saturation_recovery.max_period),
 ];
 
 // The nominal hydraulics: the catalogue shared with the plant (names, units, ranges).
@@ -434,7 +451,7 @@ const HYD2: [ParamSpec<ControllerConfig>; 12] = hydraulic_parameters!(
 const MINE_A: [ParamSpec<ControllerConfig>; 38] = concat_params(GENERAL, GEOMETRY);
 const MINE_B: [ParamSpec<ControllerConfig>; 24] = concat_params(HYD1, HYD2);
 const MINE: [ParamSpec<ControllerConfig>; 62] = concat_params(MINE_A, MINE_B);
-static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 33, 95>(MINE, OTHERS);
+static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 36, 98>(MINE, OTHERS);
 
 #[cfg(test)]
 mod tests {

@@ -26,6 +26,7 @@ pub mod flatness;
 pub mod hinf;
 pub mod nominal;
 pub mod reference_filter;
+pub mod saturation_recovery;
 pub mod velocity_estimator;
 
 pub mod any;
