@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{8ff939c0-0431-8862-e652-ab5b89814b4c}"
+  guid="{e5b23fab-40fd-a522-59bc-722b208193d9}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1339,6 +1339,36 @@
       variability="fixed"
       initial="exact">
       <Real unit="rad/s" min="0" max="1e7" start="300"/>
+    </ScalarVariable>
+    <!-- index="125" -->
+    <ScalarVariable
+      name="saturation_recovery_bandwidth"
+      valueReference="195"
+      description="Bandwidth omega of the saturation-recovery reference governor: after the valve command has been on the rail towards the demand for saturation_recovery_delay, the law tracks the plant&apos;s own position (with the demand&apos;s velocity and acceleration), and once off the rail the offset xi returns to 0 as xi&apos;&apos; = -omega^2 xi - 2 omega xi&apos; without crossing it (0: off; bench: 20 for CDOB/HDOB, 0 for the other laws)"
+      causality="parameter"
+      variability="fixed"
+      initial="exact">
+      <Real unit="rad/s" min="0" max="1e6" start="20"/>
+    </ScalarVariable>
+    <!-- index="126" -->
+    <ScalarVariable
+      name="saturation_recovery_delay"
+      valueReference="196"
+      description="Time the valve command must stay on the rail before the saturation-recovery governor captures the reference (shorter rail touches, e.g. from sensor noise, change nothing)"
+      causality="parameter"
+      variability="fixed"
+      initial="exact">
+      <Real unit="s" min="0" max="1e3" start="0.01"/>
+    </ScalarVariable>
+    <!-- index="127" -->
+    <ScalarVariable
+      name="saturation_recovery_max_period"
+      valueReference="197"
+      description="Longest sampling period at which the saturation-recovery governor works; at longer periods the demand passes through (0: every period; bench: 2e-4, i.e. 10 kHz but not 1 kHz, where limit cycles of the loop put the valve on the rail in stints the governor cannot tell from a stretch the valve cannot follow)"
+      causality="parameter"
+      variability="fixed"
+      initial="exact">
+      <Real unit="s" min="0" max="1e3" start="2e-4"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
