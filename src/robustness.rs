@@ -24,6 +24,11 @@
 //! [`FEASIBLE_MARGIN_V`] leaves a controller a margin for its own corrections (noise, model
 //! error). The report gives the targets over all plants and over the feasible ones.
 //!
+//! How much error the valve's limit forces where it cannot follow is [`capacity_bound`]
+//! ([`InversePlant::capacity_bound`]: the true plant from the demand's state
+//! [`BOUND_HEAD_START`] before each infeasible stretch, the actuator that needs it on the rail);
+//! each run reports it per actuator with its excess max|e_i| − bound_i, the controller's share.
+//!
 //! # Verdicts
 //!
 //! Where the demand is infeasible (the true plant needs more than the 10 V limit) no controller
