@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{e5b23fab-40fd-a522-59bc-722b208193d9}"
+  guid="{9492dade-795d-464f-963c-7e8184d1c3a8}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1244,11 +1244,11 @@
     <ScalarVariable
       name="velocity_estimator_model_weight"
       valueReference="185"
-      description="Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator: 0 kinematic from position only, 1 model-aided"
+      description="Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator, which then assumes the mass m/w: 0 kinematic from position only, 1 the design mass, above 1 a lighter mass (bench: 1.6 with the backstepping laws, 1 with flatness)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1" min="0" max="1" start="1"/>
+      <Real unit="1" min="0" max="4" start="1.6"/>
     </ScalarVariable>
     <!-- index="116" -->
     <ScalarVariable
@@ -1268,13 +1268,13 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1" min="0" max="1e6" start="1"/>
+      <Real unit="1" min="0" max="1e6" start="2"/>
     </ScalarVariable>
     <!-- index="118" -->
     <ScalarVariable
       name="pressure_observer_gain"
       valueReference="188"
-      description="Gain L_p of the backstepping law&apos;s pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 300)"
+      description="Gain L_p of the backstepping law&apos;s pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 100)"
       causality="parameter"
       variability="fixed"
       initial="exact">

@@ -398,3 +398,51 @@ fn saturation_recovery_returns_to_the_demand_without_overshoot() {
     eprintln!("without: peak lag {peak:.3} mm, then {crossing:.3} mm, max|e1| {max_e:.3} mm");
     assert!(crossing < -2.0 && max_e > b + 2.0, "{crossing} {max_e}");
 }
+
+/// Monte Carlo plant `k` of the study (`eha-robustness`'s draws and noise seed), `rate` (Hz),
+/// case 2, over [`SHORT`], with `change` applied to the bench configuration: the larger of the
+/// two actuators' saturated shares (%).
+fn monte_carlo_saturation(k: usize, rate: f64, change: impl Fn(&mut ControllerConfig)) -> f64 {
+    let seed = 0x8_2017;
+    let p = rb::monte_carlo(k + 1, seed).0[k];
+    let mut cfg = rb::config(
+        ControllerKind::CdobBackstepping,
+        DemandCase::Case2,
+        rate,
+        &p,
+        seed.wrapping_add(1 + k as u64),
+        SHORT,
+    )
+    .unwrap();
+    change(&mut cfg.controller);
+    let m = sim::run(&cfg).unwrap().metrics;
+    eprintln!(
+        "mc{k} at {rate} Hz: max|e| {:.4} / {:.4} mm, saturated {:.2} / {:.2} %",
+        m[0].max_error_mm, m[1].max_error_mm, m[0].saturated_pct, m[1].saturated_pct
+    );
+    m[0].saturated_pct.max(m[1].saturated_pct)
+}
+
+/// The limit cycle on feasible plants (`bench::VELOCITY_MODEL_WEIGHT`, `bench::DSC_MIN_PERIODS`):
+/// mc63 (a shoulder 0.58 times as heavy as the design mass, a valve 1.7 times as slow; needs
+/// 6.1 V) limit-cycled at 10 kHz with the estimator on the design mass (measured over 3 s:
+/// 12 % saturated; 0 % with the lighter estimator mass), and mc45 on the elbow at 1 kHz with
+/// the DSC filters at one sampling period (27.5 %; 0 % at two periods).
+#[test]
+fn formerly_chattering_plants_stay_off_the_rail() {
+    let bench = |_: &mut ControllerConfig| {};
+    let sat = monte_carlo_saturation(63, 10_000.0, bench);
+    assert!(sat < rb::CHATTER_PCT, "mc63, 10 kHz: {sat} %");
+    let sat = monte_carlo_saturation(63, 10_000.0, |c| c.velocity_estimator_model_weight = 1.0);
+    assert!(
+        sat > 2.0 * rb::CHATTER_PCT,
+        "mc63, 10 kHz, design mass: {sat} %"
+    );
+    let sat = monte_carlo_saturation(45, 1_000.0, bench);
+    assert!(sat < rb::CHATTER_PCT, "mc45, 1 kHz: {sat} %");
+    let sat = monte_carlo_saturation(45, 1_000.0, |c| c.backstepping.dsc_min_periods = 1.0);
+    assert!(
+        sat > 2.0 * rb::CHATTER_PCT,
+        "mc45, 1 kHz, DSC at one period: {sat} %"
+    );
+}

@@ -16,8 +16,8 @@
 //! 3. **Velocity** ([`VelocitySource`]): `measured` passes the measured velocity through;
 //!    `estimated` replaces it by the [`VelocityEstimator`]'s estimate from the measured positions,
 //!    aided by the hydraulic model acceleration w·(A_p·p_L − K·y − b·v̂)/m with the design mass m
-//!    when `velocity_estimator_model_weight` w > 0 (the default, w = 1), purely kinematic when
-//!    w = 0.
+//!    when `velocity_estimator_model_weight` w > 0 (w = 1: the design mass; the `bench`
+//!    preset's w = 1.6 assumes the lighter m/w), purely kinematic when w = 0.
 //! 4. **Saturation recovery** (`saturation_recovery_bandwidth` ω > 0, the `bench` preset): once
 //!    the previous commands have been on the valve's rail for `saturation_recovery_delay`, the
 //!    law tracks the plant's own position and velocity instead of the demand, and off the rail

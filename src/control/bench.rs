@@ -7,11 +7,12 @@
 //!
 //! * **velocity estimated** (`velocity_source = estimated`) by the model-aided tracking observer
 //!   of [`super::velocity_estimator`] at [`VELOCITY_BANDWIDTH`], capped at 1/(5·h) for a
-//!   sampling period h ([`VELOCITY_MIN_PERIODS`]); a rig that has a velocity signal can still
+//!   sampling period h ([`VELOCITY_MIN_PERIODS`]), whose model assumes a mass lighter than the
+//!   design mass ([`VELOCITY_MODEL_WEIGHT`]); a rig that has a velocity signal can still
 //!   select `velocity_source = measured`;
 //! * **virtual-control derivatives by dynamic surface control** (`derivative_method = dsc`) with
-//!   a time constant of 1 ms (10 samples at 10 kHz, never under one sample), so that the
-//!   position noise is not differentiated
+//!   a time constant of 1 ms (10 samples at 10 kHz, never under two samples:
+//!   [`DSC_MIN_PERIODS`]), so that the position noise is not differentiated
 //!   (the one-sample difference turns 1 µm RMS into volts);
 //! * **lower position and velocity gains** than `coupled_arm` (k_i1 = k_i2 = 80 1/s against
 //!   120): (m_i/A_p)·k_i1·k_i2 is the design's position-to-pressure stiffness, and with a few
@@ -54,9 +55,33 @@ pub const VELOCITY_BANDWIDTH: f64 = 400.0;
 /// "The bench preset").
 pub const VELOCITY_MIN_PERIODS: f64 = 5.0;
 
-/// Smallest DSC time constant in sampling periods (τ_eff = max(τ, n·h)): one period, so that
-/// τ = 1 ms holds down to 1 kHz and grows with the period below.
-pub const DSC_MIN_PERIODS: f64 = 1.0;
+/// Weight of the model acceleration in the velocity estimator (`velocity_estimator_model_weight`):
+/// the estimator assumes the mass m/1.6, m the design (equivalent) mass.
+///
+/// Why (the limit cycle of issue 8 on feasible plants): the model-aided estimator integrates
+/// A_p·p_L/m, so at the frequency of the hydraulic mode it reports the velocity times
+/// m_true/m_est, and the chain of [`VELOCITY_BANDWIDTH`] corrects the rest with a lag. On a plant
+/// lighter than the model (rod-pin radius +2…5 mm, a light payload: 14 of the 15 plants that
+/// chattered at 10 kHz; m_true/m over the case-2 cycle down to 0.58 on mc63) the estimate
+/// under-reports the ~60 Hz pressure–velocity oscillation, the velocity feedback that damps it
+/// goes, and the sampled loop linearised along the noise-free run has a mode at 55–62 Hz growing
+/// at up to +42 1/s near y1 = +28 mm (nominal plant: every mode decays at ≥ 41 1/s). An estimate
+/// that over-reports it (a plant heavier than assumed) is benign, so the estimator assumes the
+/// lighter mass. Measured (the 164 feasible Monte Carlo plants, case 2, realistic sensing, with
+/// [`DSC_MIN_PERIODS`] = 2): plants saturated > 2 % of the time at 10 kHz 15 → 0 (worst
+/// 7.7 → 1.5 %), worst max|e| 0.240 → 0.181 mm; at 1 kHz 35 → 1; w = 1.4 left 1 at 10 kHz and
+/// 4 at 1 kHz, 1.8 and 2.2 0 and 1 with larger errors at 1 kHz (feasible p95 0.24 / 0.28 mm
+/// against 0.22) (README, "The bench preset"). The backstepping laws only: the flatness law
+/// has no velocity-feedback damping of that mode to lose, and with 1.6 its nominal case-1 error
+/// at 1 kHz rose from 0.016 to 0.10 mm (elbow), its feasible Monte Carlo worst at 10 kHz from
+/// 3.3 to 5.0 mm, so with flatness + PIDOB the preset keeps 1.
+pub const VELOCITY_MODEL_WEIGHT: f64 = 1.6;
+
+/// Smallest DSC time constant in sampling periods (τ_eff = max(τ, n·h)): two periods, so that
+/// τ = 1 ms holds at 10 kHz and is 2 ms at 1 kHz. With one period (τ = 1 ms at 1 kHz) and the
+/// estimator weight above, 28 feasible Monte Carlo plants saturated on more than 2 % of the time
+/// at 1 kHz (most on the elbow, up to 29 %); with two periods 1 (2.4 %).
+pub const DSC_MIN_PERIODS: f64 = 2.0;
 
 /// Smallest spool-loop time constant 1/k_i4 in sampling periods (see
 /// [`BacksteppingGains::spool_gain_min_periods`]): k_14 = 900 1/s at 10 kHz, 500 1/s at 1 kHz.

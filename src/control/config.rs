@@ -59,8 +59,12 @@ pub struct ControllerConfig {
     /// Velocity estimator from the positions and load pressures (`velocity_source = estimated`):
     /// its bandwidth.
     pub velocity_estimator: VelocityEstimatorParams,
-    /// Weight w ∈ [0, 1] of the hydraulic model acceleration (A_p·p_L − K·y − b·v̂)/m (design mass m)
-    /// in the velocity estimator: 0 kinematic (position only), 1 the full model.
+    /// Weight w ≥ 0 of the hydraulic model acceleration (A_p·p_L − K·y − b·v̂)/m (design mass m)
+    /// in the velocity estimator, which then assumes the mass m/w: 0 kinematic (position only),
+    /// 1 the design mass, w > 1 a lighter one (the `bench` preset's
+    /// [`bench::VELOCITY_MODEL_WEIGHT`] with the backstepping laws: an estimator that assumes more
+    /// mass than the plant has under-reports the velocity of the hydraulic mode and takes the
+    /// loop's damping away; 1 with the flatness law, see that constant).
     pub velocity_estimator_model_weight: f64,
     /// Nominal actuators (lumped mass m_i of eq. 2 and Table 1 hydraulics), one per actuator.
     pub nominal: [NominalActuator; 2],
@@ -140,7 +144,13 @@ impl ControllerConfig {
                     ..VelocityEstimatorParams::default()
                 },
             },
-            velocity_estimator_model_weight: 1.0,
+            velocity_estimator_model_weight: match (preset, kind) {
+                (
+                    Preset::Bench,
+                    ControllerKind::CdobBackstepping | ControllerKind::HdobBackstepping,
+                ) => bench::VELOCITY_MODEL_WEIGHT,
+                _ => 1.0,
+            },
             nominal,
             mass_model,
             startup_ramp_time: match preset {
@@ -420,10 +430,10 @@ const OTHERS: [ParamSpec<ControllerConfig>; 36] = [
     p!("hinf_error_unit", "m", "Unit of the tracking error fed to the H-infinity transfer function of eq. (50) (1e-3: millimetres)", 1e-9, 1e3, hinf.error_unit),
     p!("command_filter_bandwidth", "rad/s", "Bandwidth of the command filter deriving y_ref_der, y_ref_der2 from y_ref (reference_source = filtered)", 1e-3, 1e7, command_filter.bandwidth),
     p!("velocity_estimator_bandwidth", "rad/s", "Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated)", 1e-3, 1e7, velocity_estimator.bandwidth),
-    p!("velocity_estimator_model_weight", "1", "Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator: 0 kinematic from position only, 1 model-aided", 0.0, 1.0, velocity_estimator_model_weight),
+    p!("velocity_estimator_model_weight", "1", "Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator, which then assumes the mass m/w: 0 kinematic from position only, 1 the design mass, above 1 a lighter mass (bench: 1.6 with the backstepping laws, 1 with flatness)", 0.0, 4.0, velocity_estimator_model_weight),
     p!("startup_ramp_time", "s", "Start-up ramp-in T_r: over the first T_r the demand is blended from the position measured at the first sample by a quintic smoothstep (0: none; bench: 1 s)", 0.0, 1e3, startup_ramp_time),
     p!("dsc_min_periods", "1", "Smallest time constant of the backstepping DSC filters in sampling periods: tau_eff = max(dsc_time_constant, n*h) (0: dsc_time_constant alone; bench: 2)", 0.0, 1e6, backstepping.dsc_min_periods),
-    p!("pressure_observer_gain", "1/s", "Gain L_p of the backstepping law's pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 300)", 0.0, 1e6, backstepping.pressure_observer_gain),
+    p!("pressure_observer_gain", "1/s", "Gain L_p of the backstepping law's pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 100)", 0.0, 1e6, backstepping.pressure_observer_gain),
     p!("spool_observer_gain", "1/s", "Gain L_s of the backstepping law's spool-stage observer of the model error in the servo-valve equation (0: off, as in the paper)", 0.0, 1e6, backstepping.spool_observer_gain),
     p!("velocity_estimator_min_periods", "1", "Smallest pole time constant of the velocity estimator in sampling periods n: it runs at min(velocity_estimator_bandwidth, 1/(n*h)) (0: the bandwidth at every rate; bench: 5, i.e. 200 rad/s at 1 kHz)", 0.0, 1e6, velocity_estimator.min_periods),
     p!("spool_gain_min_periods", "1", "Smallest time constant 1/k_i4 of the backstepping law's spool loop in sampling periods n: it uses min(k_i4, 1/(n*h)) (0: k_i4 at every rate; bench: 2, i.e. k_14 = 900 at 10 kHz, 500 at 1 kHz)", 0.0, 1e6, backstepping.spool_gain_min_periods),

@@ -34,6 +34,16 @@
 //! the remainder is the whole load (hundreds of m/s²), which is why
 //! [`VelocityEstimatorParams::default`] is kinematic; the controller chooses per configuration
 //! (`velocity_estimator_model_weight`, default 1: model-aided with the design mass).
+//!
+//! Mass error. The model part integrates A_p·p_L/m, so for a motion well above ω_v the estimate
+//! is the velocity times m_true/m: an estimator that assumes more mass than the plant has
+//! *under-reports* a fast oscillation (the hydraulic mode, ~60 Hz on the shoulder), and a
+//! backstepping loop that damps that mode through its velocity feedback loses the damping. On
+//! the robustness envelope that is what limit-cycled the `bench` preset (README, "The bench
+//! preset"): the preset's estimator therefore assumes a lighter mass (m/w with
+//! `velocity_estimator_model_weight` w = 1.6, [`crate::control::bench::VELOCITY_MODEL_WEIGHT`]),
+//! for which a heavier plant over-reports instead, which is benign. `mass_error_sets_the_fast_gain`
+//! measures the effect.
 
 use super::nominal::NominalActuator;
 use super::reference_filter::ChainObserver;
@@ -322,6 +332,66 @@ mod tests {
             assert!(exact < 0.02 * kin, "{exact} vs {kin}");
             assert!(off < 0.3 * kin, "{off} vs {kin}");
         }
+    }
+
+    /// In-phase gain Σ v̂·v / Σ v² of the hydraulic-model estimator (400 rad/s, 10 kHz) on a
+    /// 60 Hz, 0.5 mm oscillation of an actuator of true mass `m_true` (no load) when it assumes
+    /// the mass `m_assumed`.
+    fn fast_gain(m_true: f64, m_assumed: f64) -> f64 {
+        use crate::params::HydraulicParams;
+        let h = HydraulicParams::default();
+        let params = VelocityEstimatorParams {
+            bandwidth: 400.0,
+            model: VelocityModel::Hydraulic,
+            min_periods: 0.0,
+        };
+        let mut est = VelocityEstimator::new(params).unwrap();
+        let mut nominal = [NominalActuator::paper(0), NominalActuator::paper(1)];
+        for n in nominal.iter_mut() {
+            n.mass = m_assumed;
+        }
+        let (w, amp, dt) = (2.0 * std::f64::consts::PI * 60.0, 5e-4, 1e-4);
+        let (mut cross, mut square) = (0.0, 0.0);
+        for k in 0..(0.5 / dt) as usize {
+            let t = k as f64 * dt;
+            let (y, v, a) = (
+                amp * (w * t).sin(),
+                amp * w * (w * t).cos(),
+                -amp * w * w * (w * t).sin(),
+            );
+            let p = (m_true * a + h.viscous_damping * v) / h.piston_area;
+            let meas = Measurement {
+                position: Vec2::new(y, y),
+                load_pressure: Vec2::new(p, p),
+                ..Default::default()
+            };
+            let ve = est.step_measured(dt, &meas, &nominal);
+            if t >= 0.2 {
+                cross += ve[0] * v;
+                square += v * v;
+            }
+        }
+        cross / square
+    }
+
+    /// The mechanism of the `bench` preset's lighter estimator mass: on a plant 0.6 times as
+    /// heavy as the design mass (m = 300 kg, the shoulder's order) the estimator that assumes
+    /// the design mass reports a 60 Hz oscillation at a fraction of its velocity (measured
+    /// in-phase gain 0.836), the one that assumes m/1.6 at about its velocity (0.968; with the
+    /// right mass 0.982, the rest is the sample hold and the damping term's b·v̂), and a heavier
+    /// plant is over-reported (1.3 times as heavy: 1.092).
+    #[test]
+    fn mass_error_sets_the_fast_gain() {
+        let m = 300.0;
+        let design = fast_gain(0.6 * m, m);
+        let lighter = fast_gain(0.6 * m, m / crate::control::bench::VELOCITY_MODEL_WEIGHT);
+        let exact = fast_gain(m, m);
+        let heavier = fast_gain(1.3 * m, m);
+        println!("fast gain: design mass {design:.3}, m/1.6 {lighter:.3}, exact {exact:.3}, plant 1.3x {heavier:.3}");
+        assert!(design < 0.9, "{design}");
+        assert!(lighter > 0.95, "{lighter}");
+        assert!((exact - 1.0).abs() < 0.03, "{exact}");
+        assert!(heavier > 1.05, "{heavier}");
     }
 
     #[test]
