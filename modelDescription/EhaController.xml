@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{9492dade-795d-464f-963c-7e8184d1c3a8}"
+  guid="{dd91168d-36a9-0916-814d-a4bb7cc0d677}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1364,11 +1364,11 @@
     <ScalarVariable
       name="saturation_recovery_max_period"
       valueReference="197"
-      description="Longest sampling period at which the saturation-recovery governor works; at longer periods the demand passes through (0: every period; bench: 2e-4, i.e. 10 kHz but not 1 kHz, where limit cycles of the loop put the valve on the rail in stints the governor cannot tell from a stretch the valve cannot follow)"
+      description="Longest sampling period at which the saturation-recovery governor works; at longer periods the demand passes through (0: every period; bench: 1e-3, i.e. 10 kHz and 1 kHz; a loop that limit-cycles puts the valve on the rail in stints the governor cannot tell from a stretch the valve cannot follow)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="s" min="0" max="1e3" start="2e-4"/>
+      <Real unit="s" min="0" max="1e3" start="1e-3"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

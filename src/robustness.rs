@@ -567,6 +567,9 @@ pub struct Job {
     /// quantisation, `velocity_source = measured`): the best the law does, against which the
     /// capacity bound is checked.
     pub exact_sensing: bool,
+    /// Controller parameters set over the `bench` preset's values, by FMU name
+    /// ([`ControllerConfig::parameter`]), in order: the study's variants (`eha-robustness --set`).
+    pub settings: Vec<(&'static str, f64)>,
 }
 
 /// Runs `jobs` of `duration` (s) each over `threads` worker threads; results in job order.
@@ -585,14 +588,26 @@ pub fn run_jobs_recorded(
     let cfgs: Vec<Result<ClosedLoopConfig, String>> = jobs
         .iter()
         .map(|j| {
-            config(j.kind, j.case, j.rate_hz, &j.perturbation, j.seed, duration).map(|mut c| {
-                c.record_every = record_every;
-                if j.exact_sensing {
-                    c.noise = None;
-                    c.controller.velocity_source = VelocitySource::Measured;
-                }
-                c
-            })
+            config(j.kind, j.case, j.rate_hz, &j.perturbation, j.seed, duration)
+                .map(|mut c| {
+                    c.record_every = record_every;
+                    if j.exact_sensing {
+                        c.noise = None;
+                        c.controller.velocity_source = VelocitySource::Measured;
+                    }
+                    c
+                })
+                .and_then(|mut c| {
+                    for &(name, value) in &j.settings {
+                        let p = ControllerConfig::parameter(name)
+                            .ok_or_else(|| format!("no controller parameter {name:?}"))?;
+                        if !(p.min..=p.max).contains(&value) {
+                            return Err(format!("{name} = {value} outside [{}, {}]", p.min, p.max));
+                        }
+                        (p.set)(&mut c.controller, value);
+                    }
+                    Ok(c)
+                })
         })
         .collect();
     let mut plants: Vec<(DemandCase, Perturbation)> = Vec::new();

@@ -24,6 +24,7 @@ fn run(kind: ControllerKind, case: DemandCase, rate: f64, p: &rb::Perturbation) 
         perturbation: *p,
         seed: 0x8_2017,
         exact_sensing: false,
+        settings: Vec::new(),
     }];
     rb::run_jobs(&jobs, SHORT, 1).pop().unwrap()
 }
@@ -215,6 +216,7 @@ fn graceful_at_the_valve_limit() {
             perturbation: rb::corner("rated_flow", false),
             seed: 0x8_2017,
             exact_sensing: false,
+            settings: Vec::new(),
         }],
         LIMIT_RUN,
         1,
@@ -345,24 +347,26 @@ fn capacity_bound_never_exceeds_what_cdob_achieves() {
 }
 
 /// The saturation-recovery governor (`eha::control::saturation_recovery`, the bench preset's
-/// for CDOB/HDOB at 10 kHz) on the Monte Carlo plant mc33, case 2: the shoulder falls 2.3 mm
-/// behind in the stretch at t ≈ 4.90–5.09 s where the plant needs up to 13 V (capacity bound
-/// 2.10 mm over the 10 s window). With the governor the lag peaks within 0.3 mm of the bound
-/// (measured over 10 s: 2.33 mm, excess 0.24 mm) and the return never crosses the demand by more
-/// than the noise (measured −0.016 mm after the peak); without it the law asks the lag back at
-/// k_11 on top of the demand's velocity and overshoots at the demand's next turn (measured
-/// 5.59 mm, −5.58 mm after the peak).
+/// for CDOB/HDOB at 10 kHz and 1 kHz) on the Monte Carlo plant mc33, case 2: the shoulder falls
+/// 2.3 mm behind in the stretch at t ≈ 4.90–5.09 s where the plant needs up to 13 V (capacity
+/// bound 2.10 mm over the 10 s window). With the governor the lag peaks within 0.3 mm (10 kHz)
+/// or 0.45 mm (1 kHz) of the bound (measured over 10 s: 2.32 / 2.43 mm) and the return never
+/// crosses the demand by more than the loop's own error off the limit (measured over 6 s:
+/// 0.020 / 0.144 mm; its settled max|e| over 10 s is 0.27 / 0.24 mm); without it the law asks the lag back at k_11 on
+/// top of the demand's velocity and overshoots at the demand's next turn (measured over 6 s:
+/// max|e1| 5.74 mm, 5.74 mm past the demand after the stretch, at 10 kHz; at 1 kHz max|e1|
+/// 7.33 mm, 1.45 mm past the demand after the stretch).
 #[test]
 fn saturation_recovery_returns_to_the_demand_without_overshoot() {
     const RUN: f64 = 6.0;
     let (draws, _) = rb::monte_carlo(200, 0x8_2017);
     let mc33 = draws[33];
     let bound = rb::capacity_bound(DemandCase::Case2, &mc33, 1.0, RUN).unwrap();
-    let run = |governor: bool| {
+    let run = |rate: f64, governor: bool| {
         let mut cfg = rb::config(
             ControllerKind::CdobBackstepping,
             DemandCase::Case2,
-            10_000.0,
+            rate,
             &mc33,
             0x8_2017 + 34,
             RUN,
@@ -389,14 +393,25 @@ fn saturation_recovery_returns_to_the_demand_without_overshoot() {
         (e[peak], crossing, r.metrics[0].max_error_mm)
     };
     let b = bound.max_error[0] * 1e3;
-    let (peak, crossing, max_e) = run(true);
-    eprintln!("governor: bound {b:.3} mm, peak lag {peak:.3} mm, then {crossing:.3} mm, max|e1| {max_e:.3} mm");
     assert!(b > 1.0, "the stretch is infeasible: bound {b} mm");
-    assert!(peak >= b && max_e <= b + 0.3, "{peak} {max_e} vs {b}");
-    assert!(crossing > -0.05, "overshoot {crossing} mm");
-    let (peak, crossing, max_e) = run(false);
-    eprintln!("without: peak lag {peak:.3} mm, then {crossing:.3} mm, max|e1| {max_e:.3} mm");
-    assert!(crossing < -2.0 && max_e > b + 2.0, "{crossing} {max_e}");
+    for (rate, margin, crossing_tolerance) in [(10_000.0, 0.3, 0.05), (1_000.0, 0.45, 0.25)] {
+        let (peak, crossing, max_e) = run(rate, true);
+        eprintln!("{rate} Hz, governor: bound {b:.3} mm, peak lag {peak:.3} mm, then {crossing:.3} mm, max|e1| {max_e:.3} mm");
+        assert!(
+            peak >= b && max_e <= b + margin,
+            "{rate} Hz: {peak} {max_e} vs {b}"
+        );
+        assert!(
+            crossing > -crossing_tolerance,
+            "{rate} Hz: overshoot {crossing} mm"
+        );
+        let (peak, crossing, max_e) = run(rate, false);
+        eprintln!("{rate} Hz, without: peak lag {peak:.3} mm, then {crossing:.3} mm, max|e1| {max_e:.3} mm");
+        assert!(
+            crossing < -1.0 && max_e > b + 2.0,
+            "{rate} Hz: {crossing} {max_e}"
+        );
+    }
 }
 
 /// Monte Carlo plant `k` of the study (`eha-robustness`'s draws and noise seed), `rate` (Hz),

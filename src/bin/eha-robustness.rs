@@ -7,6 +7,7 @@
 //! eha-robustness [--samples N] [--seed S] [--rates 10000,1000] [--threads N] [--out DIR]
 //!                [--duration S] [--mc-cases 2] [--cases 1,2] [--controllers cdob,hdob,flatness]
 //!                [--only LABEL,...] [--trace DIR] [--sensing realistic|exact]
+//!                [--set NAME=VALUE,...]
 //! ```
 //!
 //! For iterating on a subset: `--controllers` (cdob, hdob, flatness), `--cases` (the nominal
@@ -14,7 +15,10 @@
 //! `mcK`), `--samples 0` (no Monte Carlo). `--trace DIR` also writes every run's time series
 //! (1 ms resolution) to `DIR/<controller>_<case>_<rate>_<label>.csv`. `--sensing exact` runs
 //! every loop with exact sensing and the measured velocity instead (the best the laws do, against
-//! which the capacity bound is checked; the targets are for realistic sensing).
+//! which the capacity bound is checked; the targets are for realistic sensing). `--set` sets
+//! controller parameters (the controller FMU's names, e.g. `saturation_recovery_max_period=1e-3`)
+//! over the bench preset's values in every run of the selected controllers, for measuring a
+//! variant; the report's first paragraph names them.
 //!
 //! Runs the nominal plant and every single-group corner (cases 1 and 2, every rate), then `N`
 //! (default 200) plants drawn uniformly over the whole envelope (`--mc-cases`, default case 2,
@@ -46,11 +50,37 @@ struct Args {
     only: Option<Vec<String>>,
     trace: Option<PathBuf>,
     exact: bool,
+    settings: Vec<(&'static str, f64)>,
 }
 
 const USAGE: &str = "usage: eha-robustness [--samples N] [--seed S] [--rates 10000,1000] \
 [--threads N] [--out DIR] [--duration S] [--mc-cases 2] [--cases 1,2] \
-[--controllers cdob,hdob,flatness] [--only LABEL,...] [--trace DIR] [--sensing realistic|exact]";
+[--controllers cdob,hdob,flatness] [--only LABEL,...] [--trace DIR] [--sensing realistic|exact] \
+[--set NAME=VALUE,...]";
+
+/// `NAME=VALUE,...` (`--set`): controller parameters by their FMU names, each within its range.
+fn settings(s: &str) -> Result<Vec<(&'static str, f64)>, String> {
+    s.split(',')
+        .map(|item| {
+            let (name, value) = item
+                .split_once('=')
+                .ok_or_else(|| format!("--set: {item:?} is not NAME=VALUE"))?;
+            let p = eha::control::ControllerConfig::parameter(name.trim())
+                .ok_or_else(|| format!("--set: no controller parameter {:?}", name.trim()))?;
+            let v: f64 = value
+                .trim()
+                .parse()
+                .map_err(|e| format!("--set {}: {e}", p.name))?;
+            if !(p.min..=p.max).contains(&v) {
+                return Err(format!(
+                    "--set {}: {v} outside [{}, {}] {}",
+                    p.name, p.min, p.max, p.unit
+                ));
+            }
+            Ok((p.name, v))
+        })
+        .collect()
+}
 
 fn parse() -> Result<Args, String> {
     let mut a = Args {
@@ -66,6 +96,7 @@ fn parse() -> Result<Args, String> {
         only: None,
         trace: None,
         exact: false,
+        settings: Vec::new(),
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -108,6 +139,7 @@ fn parse() -> Result<Args, String> {
                         .collect(),
                 )
             }
+            "--set" => a.settings.extend(settings(&value("--set")?)?),
             "--trace" => a.trace = Some(PathBuf::from(value("--trace")?)),
             "--sensing" => {
                 a.exact = match value("--sensing")?.as_str() {
@@ -975,6 +1007,7 @@ fn main() {
                         perturbation: p,
                         seed,
                         exact_sensing: args.exact,
+                        settings: args.settings.clone(),
                     })
                 };
                 push("nominal".into(), rb::nominal(), args.seed);
@@ -998,6 +1031,7 @@ fn main() {
                         perturbation: *p,
                         seed: args.seed.wrapping_add(1 + k as u64),
                         exact_sensing: args.exact,
+                        settings: args.settings.clone(),
                     });
                 }
             }
@@ -1057,7 +1091,7 @@ fn main() {
          settled samples (on the rail where the plant does not need it). Seed {}, {} Monte Carlo plants drawn \
          uniformly over the envelope ({} further draws rejected: their combined mount offsets put \
          a dead point of the mount inside the ±32 mm stroke, a plant the model refuses).\n\n\
-         ## Targets (issue 8, CDOB)\n\n",
+         {}## Targets (issue 8, CDOB)\n\n",
         if args.exact {
             "**exact sensing** (`--sensing exact`: no noise, no quantisation, the measured \
              velocity; the targets are for realistic sensing)."
@@ -1072,7 +1106,19 @@ fn main() {
         rb::CHATTER_PCT,
         args.seed,
         args.samples,
-        rejected
+        rejected,
+        if args.settings.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "**Not the bench preset**: set over it (`--set`): {}.\n\n",
+                args.settings
+                    .iter()
+                    .map(|(n, v)| format!("`{n}` = {v}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        }
     );
     for (ok, what) in &rep.checks {
         let _ = writeln!(text, "* {} {what}", mark(*ok));

@@ -20,8 +20,9 @@
 //!    preset's w = 1.6 assumes the lighter m/w), purely kinematic when w = 0.
 //! 4. **Saturation recovery** (`saturation_recovery_bandwidth` ω > 0, the `bench` preset): once
 //!    the previous commands have been on the valve's rail for `saturation_recovery_delay`, the
-//!    law tracks the plant's own position and velocity instead of the demand, and off the rail
-//!    it returns to the demand without crossing it ([`SaturationRecovery`]).
+//!    law tracks the plant's own position (with the demand's velocity and acceleration) instead
+//!    of the demand, and off the rail it returns to the demand without crossing it
+//!    ([`SaturationRecovery`]).
 //! 5. **Law**: CDOB/HDOB + backstepping ([`Backstepping`]), flatness + PIDOB ([`FlatnessPidob`]) or
 //!    H∞ ([`RobustHinf`]). The flatness law gets the design mass of the [`EquivalentMass`](super::equivalent_mass::EquivalentMass) model
 //!    every sample (the lumped m_i with the `paper` preset), and its PIDOB estimate, which is per

@@ -47,10 +47,15 @@ pub struct SaturationRecoveryParams {
     /// t_c (s): how long the command must stay on the rail before the reference is captured.
     pub delay: f64,
     /// Longest sampling period (s) at which the governor works; at longer periods the demand
-    /// passes through (0: every period). At 1 kHz the bench preset's loop limit-cycles on some
-    /// feasible plants in ~10 ms stints on the rail, which the governor cannot tell from a stretch
-    /// the valve cannot follow (measured with it on at 1 kHz, case 2, CDOB, feasible Monte Carlo
-    /// plants: p95 0.42 → 0.67 mm, worst 0.97 → 1.08 mm).
+    /// passes through (0: every period). The bench preset's 1 ms covers the two rates it is
+    /// measured at, 10 kHz and 1 kHz. A loop that limit-cycles puts the valve on the rail in
+    /// ~10 ms stints, which the governor cannot tell from a stretch the valve cannot follow:
+    /// before the velocity estimator assumed the lighter mass (`bench::VELOCITY_MODEL_WEIGHT`)
+    /// and the DSC filters two sampling periods, the 1 kHz loop did so on feasible plants and
+    /// the governor raised the feasible Monte Carlo p95 there from 0.42 to 0.67 mm, so it was off
+    /// at 1 kHz (2e-4 s); without those limit cycles it changes no feasible plant's p95 or worst
+    /// (0.221 / 0.330 mm) and takes the 1 kHz Monte Carlo from 196 to 200 stable plants (README,
+    /// "The bench preset").
     pub max_period: f64,
 }
 
@@ -58,7 +63,7 @@ pub struct SaturationRecoveryParams {
 pub const BENCH: SaturationRecoveryParams = SaturationRecoveryParams {
     bandwidth: 20.0,
     delay: 0.01,
-    max_period: 2e-4,
+    max_period: 1e-3,
 };
 
 impl SaturationRecoveryParams {
