@@ -461,3 +461,34 @@ fn formerly_chattering_plants_stay_off_the_rail() {
         "mc45, 1 kHz, DSC at one period: {sat} %"
     );
 }
+
+/// `velocity_source = measured` (a rig with a velocity sensor) does not read the estimator, so
+/// its weight changes nothing there, bit for bit; and that path holds mc63 off the rail too.
+#[test]
+fn measured_velocity_path_ignores_the_estimator_weight() {
+    let measured = |weight: f64| {
+        let p = rb::monte_carlo(64, 0x8_2017).0[63];
+        let mut cfg = rb::config(
+            ControllerKind::CdobBackstepping,
+            DemandCase::Case2,
+            10_000.0,
+            &p,
+            0x8_2017 + 64,
+            SHORT,
+        )
+        .unwrap();
+        cfg.controller.velocity_source = VelocitySource::Measured;
+        cfg.controller.velocity_estimator_model_weight = weight;
+        sim::run(&cfg).unwrap().metrics
+    };
+    let bench = measured(eha::control::bench::VELOCITY_MODEL_WEIGHT);
+    assert_eq!(bench, measured(1.0));
+    eprintln!(
+        "mc63, measured velocity: max|e| {:.4} / {:.4} mm, saturated {:.2} / {:.2} %",
+        bench[0].max_error_mm,
+        bench[1].max_error_mm,
+        bench[0].saturated_pct,
+        bench[1].saturated_pct
+    );
+    assert!(bench[0].saturated_pct.max(bench[1].saturated_pct) < rb::CHATTER_PCT);
+}
