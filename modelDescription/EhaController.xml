@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{dd91168d-36a9-0916-814d-a4bb7cc0d677}"
+  guid="{7aaf77b0-8f58-7f0e-f279-6134dd39fb91}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1274,11 +1274,11 @@
     <ScalarVariable
       name="pressure_observer_gain"
       valueReference="188"
-      description="Gain L_p of the backstepping law&apos;s pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 100)"
+      description="Gain L_p of the backstepping law&apos;s pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 200)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s" min="0" max="1e6" start="100"/>
+      <Real unit="1/s" min="0" max="1e6" start="200"/>
     </ScalarVariable>
     <!-- index="119" -->
     <ScalarVariable

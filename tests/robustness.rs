@@ -441,8 +441,9 @@ fn monte_carlo_saturation(k: usize, rate: f64, change: impl Fn(&mut ControllerCo
 /// The limit cycle on feasible plants (`bench::VELOCITY_MODEL_WEIGHT`, `bench::DSC_MIN_PERIODS`):
 /// mc63 (a shoulder 0.58 times as heavy as the design mass, a valve 1.7 times as slow; needs
 /// 6.1 V) limit-cycled at 10 kHz with the estimator on the design mass (measured over 3 s:
-/// 12 % saturated; 0 % with the lighter estimator mass), and mc45 on the elbow at 1 kHz with
-/// the DSC filters at one sampling period (27.5 %; 0 % at two periods).
+/// 10.5 % saturated, 12 % with the pressure-stage observer at 100 1/s; 0 % with the lighter
+/// estimator mass), and mc45 on the elbow at 1 kHz with the DSC filters at one sampling period
+/// (21.7 %, 27.5 % at 100 1/s; 0 % at two periods).
 #[test]
 fn formerly_chattering_plants_stay_off_the_rail() {
     let bench = |_: &mut ControllerConfig| {};
@@ -463,9 +464,22 @@ fn formerly_chattering_plants_stay_off_the_rail() {
 }
 
 /// `velocity_source = measured` (a rig with a velocity sensor) does not read the estimator, so
-/// its weight changes nothing there, bit for bit; and that path holds mc63 off the rail too.
+/// its weight changes nothing there, bit for bit; and that path holds mc63 off the rail too, and
+/// mc20 (payload × 1.9), which limit-cycled there with the pressure-stage observer at 100 1/s
+/// (measured over 3 s: 10.5 % saturated; 0 % at the bench's 200 1/s).
 #[test]
 fn measured_velocity_path_ignores_the_estimator_weight() {
+    let to_measured = |c: &mut ControllerConfig| c.velocity_source = VelocitySource::Measured;
+    let sat = monte_carlo_saturation(20, 10_000.0, to_measured);
+    assert!(sat < rb::CHATTER_PCT, "mc20, measured velocity: {sat} %");
+    let sat = monte_carlo_saturation(20, 10_000.0, |c| {
+        to_measured(c);
+        c.backstepping.pressure_observer_gain = 100.0;
+    });
+    assert!(
+        sat > 2.0 * rb::CHATTER_PCT,
+        "mc20, measured velocity, L_p = 100: {sat} %"
+    );
     let measured = |weight: f64| {
         let p = rb::monte_carlo(64, 0x8_2017).0[63];
         let mut cfg = rb::config(

@@ -68,7 +68,8 @@ pub const VELOCITY_MIN_PERIODS: f64 = 5.0;
 /// at up to +42 1/s near y1 = +28 mm (nominal plant: every mode decays at ≥ 41 1/s). An estimate
 /// that over-reports it (a plant heavier than assumed) is benign, so the estimator assumes the
 /// lighter mass. Measured (the 164 feasible Monte Carlo plants, case 2, realistic sensing, with
-/// [`DSC_MIN_PERIODS`] = 2): plants saturated > 2 % of the time at 10 kHz 15 → 0 (worst
+/// [`DSC_MIN_PERIODS`] = 2 and the pressure-stage observer still at 100 1/s, see
+/// [`PRESSURE_OBSERVER_GAIN`]): plants saturated > 2 % of the time at 10 kHz 15 → 0 (worst
 /// 7.7 → 1.5 %), worst max|e| 0.240 → 0.181 mm; at 1 kHz 35 → 1; w = 1.4 left 1 at 10 kHz and
 /// 4 at 1 kHz, 1.8 and 2.2 0 and 1 with larger errors at 1 kHz (feasible p95 0.24 / 0.28 mm
 /// against 0.22) (README, "The bench preset"). The backstepping laws only: the flatness law
@@ -91,8 +92,14 @@ pub const DSC_MIN_PERIODS: f64 = 2.0;
 /// Monte Carlo (78 feasible plants saturating > 2 % of the time, against 56 with 2 periods).
 pub const SPOOL_GAIN_MIN_PERIODS: f64 = 2.0;
 
-/// Gain L_p of the pressure-stage observer (1/s), see [`super::backstepping`].
-pub const PRESSURE_OBSERVER_GAIN: f64 = 100.0;
+/// Gain L_p of the pressure-stage observer (1/s), see [`super::backstepping`]. 200 rather than
+/// 100: measured over the 164 feasible Monte Carlo plants (case 2, realistic sensing, 10 kHz),
+/// with `velocity_source = measured` 3 plants limit-cycled at 100 (mc20, mc76, mc149: heavy
+/// payloads, 3–8 % saturated) and none at 200; with the estimated velocity the feasible p95 /
+/// worst max|e| go 0.115 / 0.181 → 0.090 / 0.136 mm (none chattering either way), at 1 kHz
+/// 0.221 / 0.330 → 0.207 / 0.288 mm; the nominal plant moves by ≤ 0.001 mm. 300 measured
+/// 0.081 / 0.120 mm at 10 kHz but more saturation (worst feasible 1.65 %, at 1 kHz 2.82 %).
+pub const PRESSURE_OBSERVER_GAIN: f64 = 200.0;
 
 /// Gain L_s of the spool-stage observer (1/s), see [`super::backstepping`].
 pub const SPOOL_OBSERVER_GAIN: f64 = 300.0;
