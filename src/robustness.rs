@@ -365,6 +365,10 @@ pub fn corners() -> Vec<(String, Perturbation)> {
         .collect()
 }
 
+/// The seed of the study's Monte Carlo plants (`eha-robustness`, `eha-observer`, `eha-linearise`
+/// and the tests name a plant `mcK`, the K-th plant drawn from it; README: 532503).
+pub const MONTE_CARLO_SEED: u64 = 0x8_2017;
+
 /// `n` plants drawn uniformly over the whole envelope from `seed`, and the number of draws
 /// rejected on the way: a draw whose mount the plant model rejects (the combined geometry
 /// offsets can put a dead point of the mount inside the ±32 mm stroke, a plant that cannot be

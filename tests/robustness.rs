@@ -22,7 +22,7 @@ fn run(kind: ControllerKind, case: DemandCase, rate: f64, p: &rb::Perturbation) 
         rate_hz: rate,
         label: "test".into(),
         perturbation: *p,
-        seed: 0x8_2017,
+        seed: rb::MONTE_CARLO_SEED,
         exact_sensing: false,
         settings: Vec::new(),
     }];
@@ -214,7 +214,7 @@ fn graceful_at_the_valve_limit() {
             rate_hz: 10_000.0,
             label: "rated_flow low".into(),
             perturbation: rb::corner("rated_flow", false),
-            seed: 0x8_2017,
+            seed: rb::MONTE_CARLO_SEED,
             exact_sensing: false,
             settings: Vec::new(),
         }],
@@ -262,7 +262,7 @@ fn spool_gain_cap_keeps_1_khz_off_the_rail_with_a_fast_valve() {
         DemandCase::Case1,
         1_000.0,
         &p,
-        0x8_2017,
+        rb::MONTE_CARLO_SEED,
         SHORT,
     )
     .unwrap();
@@ -359,7 +359,7 @@ fn capacity_bound_never_exceeds_what_cdob_achieves() {
 #[test]
 fn saturation_recovery_returns_to_the_demand_without_overshoot() {
     const RUN: f64 = 6.0;
-    let (draws, _) = rb::monte_carlo(200, 0x8_2017);
+    let (draws, _) = rb::monte_carlo(200, rb::MONTE_CARLO_SEED);
     let mc33 = draws[33];
     let bound = rb::capacity_bound(DemandCase::Case2, &mc33, 1.0, RUN).unwrap();
     let run = |rate: f64, governor: bool| {
@@ -368,7 +368,7 @@ fn saturation_recovery_returns_to_the_demand_without_overshoot() {
             DemandCase::Case2,
             rate,
             &mc33,
-            0x8_2017 + 34,
+            rb::MONTE_CARLO_SEED + 34,
             RUN,
         )
         .unwrap();
@@ -418,7 +418,7 @@ fn saturation_recovery_returns_to_the_demand_without_overshoot() {
 /// case 2, over [`SHORT`], with `change` applied to the bench configuration: the larger of the
 /// two actuators' saturated shares (%).
 fn monte_carlo_saturation(k: usize, rate: f64, change: impl Fn(&mut ControllerConfig)) -> f64 {
-    let seed = 0x8_2017;
+    let seed = rb::MONTE_CARLO_SEED;
     let p = rb::monte_carlo(k + 1, seed).0[k];
     let mut cfg = rb::config(
         ControllerKind::CdobBackstepping,
@@ -481,13 +481,13 @@ fn measured_velocity_path_ignores_the_estimator_weight() {
         "mc20, measured velocity, L_p = 100: {sat} %"
     );
     let measured = |weight: f64| {
-        let p = rb::monte_carlo(64, 0x8_2017).0[63];
+        let p = rb::monte_carlo(64, rb::MONTE_CARLO_SEED).0[63];
         let mut cfg = rb::config(
             ControllerKind::CdobBackstepping,
             DemandCase::Case2,
             10_000.0,
             &p,
-            0x8_2017 + 64,
+            rb::MONTE_CARLO_SEED + 64,
             SHORT,
         )
         .unwrap();

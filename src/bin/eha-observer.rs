@@ -36,9 +36,6 @@ struct Args {
     monte_carlo: usize,
 }
 
-/// Seed of the Monte Carlo plants: `eha-robustness`'s default, so the plants are the same.
-const MONTE_CARLO_SEED: u64 = 0x8_2017;
-
 const USAGE: &str = "usage: eha-observer [--kd 30,60,100,200,300] [--cases 1,2] \
 [--rates 10000,1000] [--duration S] [--sensing realistic|ideal] [--variants hdob,cdob,...] \
 [--corners | --monte-carlo N] [--threads N] [--out DIR]";
@@ -119,7 +116,7 @@ fn main() {
     };
     let t0 = std::time::Instant::now();
     let plants: Vec<(String, Perturbation)> = if args.monte_carlo > 0 {
-        rb::monte_carlo(args.monte_carlo, MONTE_CARLO_SEED)
+        rb::monte_carlo(args.monte_carlo, rb::MONTE_CARLO_SEED)
             .0
             .into_iter()
             .enumerate()

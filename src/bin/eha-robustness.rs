@@ -85,7 +85,7 @@ fn settings(s: &str) -> Result<Vec<(&'static str, f64)>, String> {
 fn parse() -> Result<Args, String> {
     let mut a = Args {
         samples: 200,
-        seed: 0x8_2017,
+        seed: rb::MONTE_CARLO_SEED,
         rates: vec![10_000.0, 1_000.0],
         threads: 2,
         out: PathBuf::from("target/robustness"),

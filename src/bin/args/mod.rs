@@ -1,5 +1,5 @@
 //! Command-line values shared by the native binaries (`eha-closed-loop`, `eha-robustness`,
-//! `eha-observer`): one parser per kind of value, with one wording of its error.
+//! `eha-observer`, `eha-linearise`): one parser per kind of value, with one wording of its error.
 // Each binary includes this module and uses the parsers of its own options only.
 #![allow(dead_code)]
 

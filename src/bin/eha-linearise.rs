@@ -1,7 +1,7 @@
 //! The sampled closed loop linearised along a noise-free run: which mode limit-cycles, and where.
 //!
 //! ```text
-//! cargo run --release --example linearise -- [LABEL] [--rate HZ] [--measured] [NAME=VALUE ...]
+//! cargo run --release --bin eha-linearise -- [LABEL] [--rate HZ] [--measured] [NAME=VALUE ...]
 //! ```
 //!
 //! LABEL is a plant of the robustness study (`nominal`, a corner such as `rated_flow_low`, or
@@ -16,55 +16,119 @@
 //! least damped modes (Re s in 1/s, frequency); last line: the most unstable one. The valve rail
 //! is lifted in the controller (u_max = 1000 V); the plant keeps its 10 V, so a saturated sample
 //! would show as a lost input (none on the runs this was written for, which need ≤ 8.6 V).
+//! Exit code 2 on bad arguments.
+
+mod args;
 
 use eha::control::{AnyController, Controller, ControllerConfig, ControllerKind, VelocitySource};
 use eha::plant::Plant;
 use eha::robustness as rb;
+use eha::robustness::Perturbation;
 use eha::types::{restore_state, save_state, DemandCase};
 use nalgebra::DMatrix;
 
 /// Relative size of each state's perturbation (and its scale, floored at 1e-4 times it).
 const EPS: f64 = 1e-6;
 
-fn main() {
+const USAGE: &str = "usage: eha-linearise [LABEL] [--rate HZ] [--measured] [NAME=VALUE ...]\n  \
+LABEL: nominal (default), a corner of eha-robustness (e.g. rated_flow_low) or mcK (K < 1000);\n  \
+NAME=VALUE: a Real controller parameter by its FMU name";
+
+struct Args {
+    label: String,
+    plant: Perturbation,
+    rate: f64,
+    measured: bool,
+    overrides: Vec<(String, f64)>,
+}
+
+fn parse() -> Result<Args, String> {
     let mut label = "nominal".to_string();
     let mut rate = 10_000.0;
     let mut measured = false;
     let mut overrides = Vec::new();
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
+    let mut argv = std::env::args().skip(1);
+    while let Some(a) = argv.next() {
         match a.as_str() {
-            "--rate" => rate = args.next().and_then(|r| r.parse().ok()).expect("--rate HZ"),
+            "-h" | "--help" => {
+                println!("{USAGE}");
+                std::process::exit(0);
+            }
+            "--rate" => {
+                let v = argv.next().ok_or("--rate needs a value (Hz)")?;
+                rate = match args::positive_list("--rate", &v)?.as_slice() {
+                    [r] => *r,
+                    _ => return Err("--rate takes one rate (Hz)".into()),
+                };
+            }
             "--measured" => measured = true,
-            _ if a.contains('=') => overrides.push(a),
+            _ if a.contains('=') => {
+                let (name, value) = a.split_once('=').unwrap_or_default();
+                if ControllerConfig::parameter(name).is_none() {
+                    return Err(format!("{name}: not a Real parameter of the controller"));
+                }
+                let value: f64 = value.parse().map_err(|e| format!("{name}: {e}"))?;
+                overrides.push((name.to_string(), value));
+            }
+            _ if a.starts_with('-') => return Err(format!("unknown option {a}\n{USAGE}")),
             _ => label = a,
         }
     }
-    let p = if label == "nominal" {
+    let plant = if label == "nominal" {
         rb::nominal()
     } else if let Some(k) = label.strip_prefix("mc") {
-        let k: usize = k.parse().expect("mcK");
-        rb::monte_carlo(k + 1, 0x8_2017).0[k]
+        let k: usize = k
+            .parse()
+            .ok()
+            .filter(|&k| k < 1000)
+            .ok_or_else(|| format!("{label}: mcK with K a number below 1000"))?;
+        rb::monte_carlo(k + 1, rb::MONTE_CARLO_SEED).0[k]
     } else {
         rb::corners()
             .into_iter()
             .find(|(l, _)| *l == label)
-            .unwrap_or_else(|| panic!("no plant {label}"))
+            .ok_or_else(|| format!("no plant {label:?}\n{USAGE}"))?
             .1
     };
+    Ok(Args {
+        label,
+        plant,
+        rate,
+        measured,
+        overrides,
+    })
+}
+
+fn fail(message: &str) -> ! {
+    eprintln!("eha-linearise: {message}");
+    std::process::exit(2)
+}
+
+fn main() {
+    let Args {
+        label,
+        plant: p,
+        rate,
+        measured,
+        overrides,
+    } = match parse() {
+        Ok(a) => a,
+        Err(e) => fail(&e),
+    };
     let case = DemandCase::Case2;
-    let mut cfg = rb::config(ControllerKind::CdobBackstepping, case, rate, &p, 1, 10.0).unwrap();
+    let mut cfg = rb::config(ControllerKind::CdobBackstepping, case, rate, &p, 1, 10.0)
+        .unwrap_or_else(|e| fail(&e.to_string()));
     cfg.controller.u_max = 1e3;
     if measured {
         cfg.controller.velocity_source = VelocitySource::Measured;
     }
-    for o in &overrides {
-        let (name, value) = o.split_once('=').unwrap();
-        let spec = ControllerConfig::parameter(name).unwrap_or_else(|| panic!("no {name}"));
-        (spec.set)(&mut cfg.controller, value.parse().expect("a number"));
+    for (name, value) in &overrides {
+        if let Some(spec) = ControllerConfig::parameter(name) {
+            (spec.set)(&mut cfg.controller, *value);
+        }
     }
-    let mut plant = Plant::new(cfg.plant).unwrap();
-    let mut ctrl = AnyController::new(&cfg.controller).unwrap();
+    let mut plant = Plant::new(cfg.plant).unwrap_or_else(|e| fail(&e.to_string()));
+    let mut ctrl = AnyController::new(&cfg.controller).unwrap_or_else(|e| fail(&e.to_string()));
     let h = 1.0 / rate;
     let instants: Vec<usize> = (0..27)
         .map(|k| ((2.0 + 0.05 * k as f64) * rate).round() as usize)
