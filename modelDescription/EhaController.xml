@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{7aaf77b0-8f58-7f0e-f279-6134dd39fb91}"
+  guid="{0bc61524-bb69-1d0d-0a05-7281dc9ed459}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1064,11 +1064,11 @@
     <ScalarVariable
       name="k3"
       valueReference="167"
-      description="Flatness pressure-error gain k3, eq. (53) (paper: 50)"
+      description="Flatness pressure-error gain k3, eq. (53) (paper: 50; bench: 1200)"
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real unit="1/s" min="-1e9" max="1e9" start="300"/>
+      <Real unit="1/s" min="-1e9" max="1e9" start="1200"/>
     </ScalarVariable>
     <!-- index="98" -->
     <ScalarVariable
@@ -1234,7 +1234,7 @@
     <ScalarVariable
       name="velocity_estimator_bandwidth"
       valueReference="184"
-      description="Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated)"
+      description="Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated; bench: 400 with the backstepping laws, 150 with flatness)"
       causality="parameter"
       variability="fixed"
       initial="exact">

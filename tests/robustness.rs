@@ -506,3 +506,48 @@ fn measured_velocity_path_ignores_the_estimator_weight() {
     );
     assert!(bench[0].saturated_pct.max(bench[1].saturated_pct) < rb::CHATTER_PCT);
 }
+
+/// Flatness + PIDOB on a valve twice as fast as modelled (the T_sv × 0.5 corner), case 2, 10 kHz
+/// and 1 kHz, over [`SHORT`]: the law inverts the valve open-loop (eq. 54), and with the former
+/// bench numbers (k3 = 300 1/s, velocity estimate at 400 rad/s; measured over 10 s: 48 % / 45 %
+/// saturated, 2.25 / 2.48 mm) it limit-cycles on the rail; with `bench::FLATNESS_PRESSURE_GAIN`
+/// and `bench::FLATNESS_VELOCITY_BANDWIDTH` it holds the corner targets (measured over 10 s:
+/// 0.030 mm, 0 % at 10 kHz; 0.030 mm, 0.01 % at 1 kHz).
+#[test]
+fn flatness_holds_the_fast_valve_corner() {
+    let corner = rb::corner("valve_time_constant", false);
+    for rate in [10_000.0, 1_000.0] {
+        let run = |former: bool| {
+            let mut cfg = rb::config(
+                ControllerKind::FlatnessPidob,
+                DemandCase::Case2,
+                rate,
+                &corner,
+                0x8_2017,
+                SHORT,
+            )
+            .unwrap();
+            if former {
+                cfg.controller.flatness.k3 = 300.0;
+                cfg.controller.velocity_estimator.bandwidth = 400.0;
+            }
+            let m = sim::run(&cfg).unwrap().metrics;
+            let (e, sat) = (
+                m[0].max_error_mm.max(m[1].max_error_mm),
+                m[0].saturated_pct.max(m[1].saturated_pct),
+            );
+            eprintln!("flatness, T_sv x 0.5, {rate} Hz, former {former}: max|e| {e:.4} mm, saturated {sat:.2} %");
+            (e, sat)
+        };
+        let (e, sat) = run(false);
+        assert!(
+            e <= targets::CORNER_CASE2_MM && sat < targets::CORNER_SAT_PCT,
+            "{rate} Hz: {e} mm, {sat} %"
+        );
+        let (e, sat) = run(true);
+        assert!(
+            e > targets::CORNER_CASE2_MM && sat > 5.0 * targets::CORNER_SAT_PCT,
+            "{rate} Hz, former: {e} mm, {sat} %"
+        );
+    }
+}

@@ -134,10 +134,40 @@ pub fn backstepping_gains() -> BacksteppingGains {
 }
 
 /// Flatness + PIDOB gains of the `bench` preset: [`FlatnessGains::coupled_arm`] (triple pole of
-/// the error dynamics at 80 rad/s, k3 = 300 1/s, DSC 1 ms).
+/// the error dynamics at 80 rad/s, DSC 1 ms) with the pressure gain [`FLATNESS_PRESSURE_GAIN`];
+/// the law's velocity estimate runs at [`FLATNESS_VELOCITY_BANDWIDTH`]. Both are the paper's law
+/// (eq. 51–54) with other numbers: no spool feedback is added.
 pub fn flatness_gains() -> FlatnessGains {
-    FlatnessGains::coupled_arm()
+    FlatnessGains {
+        k3: FLATNESS_PRESSURE_GAIN,
+        ..FlatnessGains::coupled_arm()
+    }
 }
+
+/// The flatness law's pressure-error gain k3 (1/s, eq. 53) in the `bench` preset (coupled_arm:
+/// 300). Why (the limit cycle of flatness + PIDOB on the robustness envelope): the law inverts
+/// the valve open-loop (eq. 54, u from the desired spool and its derivative with the nominal
+/// T_sv), so on a valve faster than modelled the spool is (1 + T_sv·s)/(1 + T_sv,true·s) times
+/// the desired one and the cancellation of the velocity and leakage terms of the pressure
+/// equation in x*_i4 over-shoots at high frequency; with k3 = 300 the T_sv × 0.5 corner
+/// saturated 48 % of the time (2.25 mm, case 2) and 46 of the 164 feasible Monte Carlo plants
+/// chattered at 10 kHz (shoulder, T_sv,1 × 0.98 on average against × 1.37 over the others). A
+/// stiffer pressure loop holds the pressure against that residual: measured (case 2, 10 kHz,
+/// realistic sensing, estimator at 400 rad/s) k3 = 600 / 900 / 1200 / 1800: T_sv × 0.5 corner
+/// 0.35 / 0.26 / 0.20 / 0.11 mm, feasible Monte Carlo p95 0.35 / 0.25 / 0.20 / 0.26 mm, but
+/// chattering 38 / 40 / 47 / 73 plants, the velocity estimate's noise now being what reaches
+/// the rail, hence [`FLATNESS_VELOCITY_BANDWIDTH`]. (The `coupled_arm` grid search, with the
+/// estimator at 500 rad/s, lost stability in case 2 at k3 ≥ 600.)
+pub const FLATNESS_PRESSURE_GAIN: f64 = 1200.0;
+
+/// The velocity estimator's bandwidth (rad/s) with flatness + PIDOB in the `bench` preset (the
+/// backstepping laws: [`VELOCITY_BANDWIDTH`]). The flatness law feeds the estimated velocity
+/// through the pressure equation's γ1·v̂ term into the desired spool, with no velocity-error
+/// damping of its own to filter it; a slower estimate passes less noise. Measured with k3 =
+/// 1200 (case 2, 10 kHz, realistic sensing, 164 feasible Monte Carlo plants): 400 / 200 / 150 /
+/// 120 rad/s: chattering 47 / 14 / 2 / 1 plants, p95 0.200 / 0.200 / 0.185 / 0.180 mm, worst
+/// 0.343 / 0.250 / 0.228 / 0.247 mm (120 rad/s: worst infeasible plant 7.92 against 7.23 mm).
+pub const FLATNESS_VELOCITY_BANDWIDTH: f64 = 150.0;
 
 /// The design-mass and observer model of the `bench` preset: the equivalent mass of
 /// `coupled_arm`, and the disturbance observer on the nominal arm model (`observer_coupling =

@@ -139,7 +139,10 @@ impl ControllerConfig {
                     ..VelocityEstimatorParams::default()
                 },
                 Preset::Bench => VelocityEstimatorParams {
-                    bandwidth: bench::VELOCITY_BANDWIDTH,
+                    bandwidth: match kind {
+                        ControllerKind::FlatnessPidob => bench::FLATNESS_VELOCITY_BANDWIDTH,
+                        _ => bench::VELOCITY_BANDWIDTH,
+                    },
                     min_periods: bench::VELOCITY_MIN_PERIODS,
                     ..VelocityEstimatorParams::default()
                 },
@@ -412,7 +415,7 @@ const OTHERS: [ParamSpec<ControllerConfig>; 36] = [
     p!("k0", "1/s3", "Flatness integral tracking gain k0, eq. (53) (paper: 100)", -1e12, 1e12, flatness.k0),
     p!("k1", "1/s2", "Flatness position gain k1, eq. (53) (paper: 5000)", -1e12, 1e12, flatness.k1),
     p!("k2", "1/s", "Flatness velocity-error gain k2, eq. (53) (paper: 500)", -1e9, 1e9, flatness.k2),
-    p!("k3", "1/s", "Flatness pressure-error gain k3, eq. (53) (paper: 50)", -1e9, 1e9, flatness.k3),
+    p!("k3", "1/s", "Flatness pressure-error gain k3, eq. (53) (paper: 50; bench: 1200)", -1e9, 1e9, flatness.k3),
     p!("k1v", "1/s", "Flatness velocity virtual-control gain k1v, eq. (53) (paper: 100)", -1e9, 1e9, flatness.k1v),
     p!("flatness_dsc_time_constant", "s", "Time constant of the flatness controller's dynamic-surface filters on x*_i3, x*_i4 (derivative_method = dsc), Remark 4", 1e-7, 1.0, flatness.dsc_time_constant),
     p!("flatness_sign_spool_scale", "m", "Spool scale of the tanh replacing sgn(x_v) in the flatness law's orifice radicand, eq. (53)", 1e-9, 1e-1, flatness.sign_spool_scale),
@@ -429,7 +432,7 @@ const OTHERS: [ParamSpec<ControllerConfig>; 36] = [
     p!("hinf_d4", "", "H-infinity denominator coefficient d4 of eq. (50) (paper: 1; multiplies s^0 in the adopted reading)", -1e9, 1e9, hinf.d4),
     p!("hinf_error_unit", "m", "Unit of the tracking error fed to the H-infinity transfer function of eq. (50) (1e-3: millimetres)", 1e-9, 1e3, hinf.error_unit),
     p!("command_filter_bandwidth", "rad/s", "Bandwidth of the command filter deriving y_ref_der, y_ref_der2 from y_ref (reference_source = filtered)", 1e-3, 1e7, command_filter.bandwidth),
-    p!("velocity_estimator_bandwidth", "rad/s", "Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated)", 1e-3, 1e7, velocity_estimator.bandwidth),
+    p!("velocity_estimator_bandwidth", "rad/s", "Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated; bench: 400 with the backstepping laws, 150 with flatness)", 1e-3, 1e7, velocity_estimator.bandwidth),
     p!("velocity_estimator_model_weight", "1", "Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator, which then assumes the mass m/w: 0 kinematic from position only, 1 the design mass, above 1 a lighter mass (bench: 1.6 with the backstepping laws, 1 with flatness)", 0.0, 4.0, velocity_estimator_model_weight),
     p!("startup_ramp_time", "s", "Start-up ramp-in T_r: over the first T_r the demand is blended from the position measured at the first sample by a quintic smoothstep (0: none; bench: 1 s)", 0.0, 1e3, startup_ramp_time),
     p!("dsc_min_periods", "1", "Smallest time constant of the backstepping DSC filters in sampling periods: tau_eff = max(dsc_time_constant, n*h) (0: dsc_time_constant alone; bench: 2)", 0.0, 1e6, backstepping.dsc_min_periods),
