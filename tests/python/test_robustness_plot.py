@@ -35,3 +35,18 @@ def test_feasible_plants_get_their_own_curve(tmp_path):
     assert data[("case2", 10000.0)]["CDOB"] == [0.04, 3.0]
     assert data[("case2", 10000.0)]["CDOB" + robustness_plot.FEASIBLE_SUFFIX] == [0.04]
     assert robustness_plot.figure(data, tmp_path / "fig.png").stat().st_size > 10_000
+
+
+def test_the_capacity_bound_is_one_curve_over_the_plants(tmp_path):
+    csv = tmp_path / "montecarlo.csv"
+    csv.write_text(
+        "controller,case,rate_Hz,label,max_e1_mm,max_e2_mm,bound_max_e1_mm,bound_max_e2_mm\n"
+        + "CDOB,case2,10000,mc0,0.01,0.04,0,0\n"
+        + "CDOB,case2,10000,mc1,3.0,0.02,2.5,0.1\n"
+        + "HDOB,case2,10000,mc0,0.01,0.05,0,0\n"
+        + "HDOB,case2,10000,mc1,3.1,0.02,2.5,0.1\n"
+    )
+    data = robustness_plot.load(csv)
+    # Per plant (the larger actuator), once, whatever the number of controllers.
+    assert data[("case2", 10000.0)][robustness_plot.BOUND] == [0.0, 2.5]
+    assert robustness_plot.figure(data, tmp_path / "fig.png").stat().st_size > 10_000

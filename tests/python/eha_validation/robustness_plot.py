@@ -7,7 +7,10 @@ actuators, mm, log scale) for every controller, with the issue-8 targets for CDO
 ≤ 0.2 mm, worst ≤ 0.5 mm) as reference lines. A plant whose run failed or went unstable counts at
 the right edge of the axis (it has no finite max|e| worth plotting). Where the CSV has the
 ``feasible`` column (the true plant can follow the demand within the valve's 10 V, from its
-inverse dynamics), each controller also gets a dashed curve over the feasible plants only.
+inverse dynamics), each controller also gets a dashed curve over the feasible plants only. Where it
+has the capacity bound (``bound_max_e1_mm``/``bound_max_e2_mm``: the least max|e| the valve's limit
+forces on any controller without preview of the demand, the same for every controller), the bound's
+distribution over the plants is drawn in black: where it lies right of a target, no controller meets it.
 
 Usage: ``python -m eha_validation.robustness_plot [--csv target/robustness/montecarlo.csv]
 [--out target/robustness/montecarlo_max_error.png]``.
@@ -30,12 +33,14 @@ import numpy as np
 P95_TARGET_MM = 0.2
 WORST_TARGET_MM = 0.5
 FEASIBLE_SUFFIX = ", feasible plants"
+BOUND = "capacity bound (any controller without preview)"
 COLORS = {"CDOB": "tab:green", "HDOB": "tab:olive", "flatness+PIDOB": "tab:orange", "Hinf": "tab:purple"}
 
 
 def load(path: Path) -> dict[tuple[str, float], dict[str, list[float]]]:
     """{(case, rate_Hz): {controller: [max|e| per plant (mm), inf for a failed run]}}."""
     out: dict[tuple[str, float], dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    bounds: dict[tuple[str, float], dict[str, float]] = defaultdict(dict)  # per plant, once
     with path.open(newline="") as f:
         for row in csv.DictReader(f):
             try:
@@ -46,6 +51,12 @@ def load(path: Path) -> dict[tuple[str, float], dict[str, list[float]]]:
             out[key][row["controller"]].append(e)
             if row.get("feasible") == "true":
                 out[key][row["controller"] + FEASIBLE_SUFFIX].append(e)
+            try:
+                bounds[key][row["label"]] = max(float(row["bound_max_e1_mm"]), float(row["bound_max_e2_mm"]))
+            except (KeyError, ValueError):
+                pass
+    for key, per_plant in bounds.items():
+        out[key][BOUND] = list(per_plant.values())
     return out
 
 
@@ -55,7 +66,7 @@ def figure(data: dict[tuple[str, float], dict[str, list[float]]], out: Path) -> 
     if not keys:
         raise ValueError("no Monte Carlo rows")
     fig, axes = plt.subplots(1, len(keys), figsize=(6.0 * len(keys), 4.2), squeeze=False)
-    finite = [e for k in keys for v in data[k].values() for e in v if math.isfinite(e)]
+    finite = [e for k in keys for v in data[k].values() for e in v if math.isfinite(e) and e > 0]
     lo = max(min(finite, default=1e-3) / 1.5, 1e-4)
     hi = max(max(finite, default=1.0) * 1.5, 2 * WORST_TARGET_MM)
     for ax, key in zip(axes[0], keys):
@@ -64,11 +75,13 @@ def figure(data: dict[tuple[str, float], dict[str, list[float]]], out: Path) -> 
             n = len(v)
             p95 = v[max(math.ceil(0.95 * n), 1) - 1]
             base = ctrl.removesuffix(FEASIBLE_SUFFIX)
+            bound = ctrl == BOUND
             ax.step(
-                v,
+                np.maximum(v, lo) if bound else v,  # a bound of 0 (feasible plant) at the left edge
                 np.arange(1, n + 1) / n,
                 where="post",
-                color=COLORS.get(base),
+                color="k" if bound else COLORS.get(base),
+                lw=2.0 if bound else 1.5,
                 ls="--" if base != ctrl else "-",
                 label=f"{ctrl}: p95 {p95:.3g} mm, worst {v[-1]:.3g} mm (n = {n})",
             )
