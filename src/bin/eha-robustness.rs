@@ -466,15 +466,7 @@ fn corner_section(rep: &mut Report, corners: &[&Run], rates: &[f64]) {
         }
         rows.push(row);
     }
-    let mut head = vec![
-        "corner".to_string(),
-        "required max|u| 1 / 2 (V) (time above 10 V)".to_string(),
-    ];
-    head.extend(
-        KINDS
-            .iter()
-            .map(|&k| format!("{}: max|e| (mm) / sat (%)", sim::controller_name(k))),
-    );
+    let head = per_controller_head(&["corner", REQUIRED_COLUMN], "max|e| (mm) / sat (%)");
     let head: Vec<&str> = head.iter().map(String::as_str).collect();
     let _ = write!(
         rep.text,
@@ -830,15 +822,9 @@ fn bound_section(
             rows.push(row);
         }
     }
-    let mut head = vec![
-        "plant".to_string(),
-        "required max|u| 1 / 2 (V) (time above 10 V)".to_string(),
-        "bound 1 / 2 (mm)".to_string(),
-    ];
-    head.extend(
-        KINDS
-            .iter()
-            .map(|&k| format!("{}: max|e| / excess (mm)", sim::controller_name(k))),
+    let head = per_controller_head(
+        &["plant", REQUIRED_COLUMN, "bound 1 / 2 (mm)"],
+        "max|e| / excess (mm)",
     );
     let head: Vec<&str> = head.iter().map(String::as_str).collect();
     let _ = write!(
@@ -1151,4 +1137,20 @@ fn main() {
         "wrote {}/{{report.md,corners.csv,montecarlo.csv}}",
         args.out.display()
     );
+}
+
+/// The required-voltage column of the per-plant tables.
+const REQUIRED_COLUMN: &str = "required max|u| 1 / 2 (V) (time above 10 V)";
+
+/// A per-plant table's header: the `fixed` columns, then one `column` per controller.
+fn per_controller_head(fixed: &[&str], column: &str) -> Vec<String> {
+    fixed
+        .iter()
+        .map(|c| c.to_string())
+        .chain(
+            KINDS
+                .iter()
+                .map(|&k| format!("{}: {column}", sim::controller_name(k))),
+        )
+        .collect()
 }
