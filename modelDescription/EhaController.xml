@@ -1118,7 +1118,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="12.173783839"/>
+      <Real min="-1e9" max="1e9" start="12.22394781"/>
     </ScalarVariable>
     <!-- index="103" -->
     <ScalarVariable
@@ -1128,7 +1128,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="11867.560944"/>
+      <Real min="-1e9" max="1e9" start="11916.417298"/>
     </ScalarVariable>
     <!-- index="104" -->
     <ScalarVariable
@@ -1138,7 +1138,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="4903881.1384"/>
+      <Real min="-1e9" max="1e9" start="4924155.408"/>
     </ScalarVariable>
     <!-- index="105" -->
     <ScalarVariable
@@ -1148,7 +1148,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="383869673.93"/>
+      <Real min="-1e9" max="1e9" start="385458918.84"/>
     </ScalarVariable>
     <!-- index="106" -->
     <ScalarVariable
@@ -1158,7 +1158,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="382945.55782"/>
+      <Real min="-1e9" max="1e9" start="382661.17412"/>
     </ScalarVariable>
     <!-- index="107" -->
     <ScalarVariable
@@ -1178,7 +1178,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="1243.4333313"/>
+      <Real min="-1e9" max="1e9" start="1243.4287857"/>
     </ScalarVariable>
     <!-- index="109" -->
     <ScalarVariable
@@ -1188,7 +1188,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="698265.43773"/>
+      <Real min="-1e9" max="1e9" start="698262.93616"/>
     </ScalarVariable>
     <!-- index="110" -->
     <ScalarVariable
@@ -1198,7 +1198,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="171007972.6"/>
+      <Real min="-1e9" max="1e9" start="171004385.09"/>
     </ScalarVariable>
     <!-- index="111" -->
     <ScalarVariable
@@ -1208,7 +1208,7 @@
       causality="parameter"
       variability="fixed"
       initial="exact">
-      <Real min="-1e9" max="1e9" start="684020.7162"/>
+      <Real min="-1e9" max="1e9" start="684006.36623"/>
     </ScalarVariable>
     <!-- index="112" -->
     <ScalarVariable

@@ -125,26 +125,30 @@ impl HinfGains {
     }
 
     /// A mixed-sensitivity H∞ design of the same structure as eq. (50) (README, "Robust H∞"):
-    /// `build/hinf/synthesise.py` (python-control 0.10.2 with slycot 0.7.1; not part of CI) on
+    /// `build/hinf/synthesise.py` (python-control 0.10.2 with slycot 0.7.1) on
     /// Table 1's actuator linearised at p_L = 0 with a 30 kg moving mass, weights
     /// W1 = (s/2 + 40)/(s + 0.004) on S, W2 = 0.05 mm/V on K·S, W3 = (s + 200)/(0.5·s + 400) on T,
-    /// γ = 0.79; the sixth-order controller without its modes above 1e5 rad/s (replaced by
-    /// their static gain), fourth order, in the adopted ascending reading with the error in mm.
+    /// optimal γ = 0.79; the sixth-order controller without its mode above 1e5 rad/s, fourth
+    /// order, its gain matched to the full controller's at 1 rad/s, in the adopted ascending
+    /// reading with the error in mm. These digits are one machine's: across BLAS kernels the
+    /// script's response agrees to 6e-5 over 0.1–1e4 rad/s, while n4 and d4 (the DC gain, set by
+    /// a zero near 1e-3 rad/s that cancels the synthesis model's shifted integrator) move by
+    /// ±5 %; `tests/python/test_hinf_synthesis.py` compares responses, not digits.
     /// Crossover 65 rad/s and phase margin 75–84° for 1.5–30 kg, 44 rad/s / 36° at 300 kg and
     /// 27 rad/s / 21° at 960 kg (the coupled arm's reflected mass); DC gain 0.56 V/mm against
     /// the paper's 0.032 V/mm, whose slowest pole also lies at ~0.004 rad/s.
     pub fn synthesised() -> Self {
         Self {
-            n0: 1.2173783839e1,
-            n1: 1.1867560944e4,
-            n2: 4.9038811384e6,
-            n3: 3.8386967393e8,
-            n4: 3.8294555782e5,
+            n0: 1.2223947810e1,
+            n1: 1.1916417298e4,
+            n2: 4.9241554080e6,
+            n3: 3.8545891884e8,
+            n4: 3.8266117412e5,
             d0: 1.0,
-            d1: 1.2434333313e3,
-            d2: 6.9826543773e5,
-            d3: 1.7100797260e8,
-            d4: 6.8402071620e5,
+            d1: 1.2434287857e3,
+            d2: 6.9826293616e5,
+            d3: 1.7100438509e8,
+            d4: 6.8400636623e5,
             coefficient_order: HinfCoefficientOrder::Ascending,
             error_unit: 1e-3,
         }
