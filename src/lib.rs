@@ -3,8 +3,8 @@
 //! Design source: Guo, Yin, Yu, Jiang, *Coupled-disturbance-observer-based position tracking control
 //! for a cascade electro-hydraulic system*, ISA Transactions (2017). Equation numbers in the docs
 //! refer to that paper; where the printed equations cannot be taken literally the reading adopted is
-//! stated next to the code and collected, numbered, in the README section "Readings of the paper
-//! adopted": "README reading N" in the docs is item N of that list.
+//! stated next to the code and collected, numbered, in [`readings`]: "reading N" in the docs is
+//! its heading "Reading N".
 //!
 //! Layering (each layer only knows the ones above it):
 //!
@@ -40,6 +40,8 @@ pub mod fmu;
 pub mod observer_study;
 pub mod params;
 pub mod plant;
+/// The paper's readings adopted, numbered (documentation only).
+pub mod readings;
 pub mod rng;
 pub mod robustness;
 pub mod sim;

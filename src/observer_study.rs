@@ -17,7 +17,7 @@
 //!   controller FMU's `d1_hat`/`d2_hat`. On the coupled arm `d̂_i − d_i = (δ̂_i − δ_i) +
 //!   (1/m_i − 1/m_model,i)·(F̂_i − F_i)`: the second term is the measured force's error (0.05 bar
 //!   on A_p, ×1/m_i), no observer state, and it sets a floor of about A_p·σ_p/m_i = 0.73 / 1.64 m/s²
-//!   that no observer moves (see the README, "The coupled observer, once more").
+//!   that no observer moves (measured: `target/observer/observer.md`).
 
 use crate::control::{ControllerConfig, ControllerKind};
 use crate::robustness::{self, Perturbation};

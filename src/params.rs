@@ -3,7 +3,7 @@
 //! * [`HydraulicParams`] — Table 1, one set per actuator.
 //! * [`ArmParams`] — Table 2, the 2-DOF arm.
 //!
-//! Reading adopted for the valve flow (README reading 1): the orifice law is carried as a
+//! Reading adopted for the valve flow ([reading 1](crate::readings)): the orifice law is carried as a
 //! rated-flow parameter, `Q = Q_N · (x_v / x_v,N) · sqrt(Δp / Δp_N)` with `x_v,N = K_sv·u_max`.
 //! Its default equals the paper's printed formula `Q = (C_d·w/ρ)·x_v·sqrt(p_s − sgn(x_v)·p_L)`
 //! (ρ, not √ρ): 1.75e-4 m³/s (10.5 l/min) at 10 V and 40 bar, a realistic figure for the bench's
@@ -28,7 +28,7 @@ pub struct HydraulicParams {
     pub viscous_damping: f64,
     /// Load spring constant K (N/m). Table 1: 0.
     pub load_stiffness: f64,
-    /// Servo-valve gain K_sv (m/V): spool travel per volt (counted once, README reading 2).
+    /// Servo-valve gain K_sv (m/V): spool travel per volt (counted once, [reading 2](crate::readings)).
     /// Table 1: 5e-4 m/V.
     pub valve_gain: f64,
     /// Servo-valve time constant T_sv (s). Table 1: 10 ms.

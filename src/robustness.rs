@@ -366,7 +366,7 @@ pub fn corners() -> Vec<(String, Perturbation)> {
 }
 
 /// The seed of the study's Monte Carlo plants (`eha-robustness`, `eha-observer`, `eha-linearise`
-/// and the tests name a plant `mcK`, the K-th plant drawn from it; README: 532503).
+/// and the tests name a plant `mcK`, the K-th plant drawn from it; 532503 in decimal).
 pub const MONTE_CARLO_SEED: u64 = 0x8_2017;
 
 /// `n` plants drawn uniformly over the whole envelope from `seed`, and the number of draws

@@ -42,8 +42,8 @@ fn max_error(r: &RunResult) -> [f64; 2] {
     r.metrics.map(|m| m.max_error_mm)
 }
 
-/// The ordering under realistic sensing at Kd = 100 1/s (the 10 s figures are in the README,
-/// "The coupled observer, once more").
+/// The ordering under realistic sensing at Kd = 100 1/s (the 10 s figures are in
+/// `target/observer/observer.md`, written by `eha-observer`).
 #[test]
 fn the_arm_model_observer_beats_the_decoupled_one_under_noise() {
     let kd = 100.0;

@@ -34,7 +34,7 @@ CTL = 2.5e-11
 B = 2200.0
 KSV = 5e-4
 TSV = 0.010
-KQ = 0.62 * 0.024 / 850.0  # C_d w / rho, README reading 1 (k_q = 1.7506e-5)
+KQ = 0.62 * 0.024 / 850.0  # C_d w / rho, `eha::readings`, reading 1 (k_q = 1.7506e-5)
 
 
 def plant(mass, integrator_shift=0.0):

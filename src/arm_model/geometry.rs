@@ -1,6 +1,6 @@
 //! Cylinder-to-joint mount geometry: how a cylinder position y maps onto a joint angle θ.
 //!
-//! The paper gives no geometry (README reading 5). The one adopted is a triangle mount: the
+//! The paper gives no geometry ([reading 5](crate::readings)). The one adopted is a triangle mount: the
 //! cylinder's rod pin sits on one link at radius `a` from the joint, its barrel pin on the other
 //! link at radius `c`, and the pin-to-pin length is, by the law of cosines,
 //!
@@ -189,7 +189,7 @@ pub(crate) use mount_parameter;
 /// measured from the horizontal, positive lifting), index 1 the elbow (relative angle θ2 of the
 /// forearm to the upper arm, same sense).
 ///
-/// Default posture at mid-stroke (README reading 5): upper arm horizontal (θ1 = 0), forearm
+/// Default posture at mid-stroke ([reading 5](crate::readings)): upper arm horizontal (θ1 = 0), forearm
 /// hanging vertically (θ2 = −π/2, so the absolute forearm angle θ1 + θ2 = −π/2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MountGeometry {

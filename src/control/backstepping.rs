@@ -19,11 +19,11 @@
 //!   u_i  = (−k_i4·z_i4 − g_i2·z_i3 − f_i3 + α̇_i3)/g_i3,    saturated at ±u_max.
 //! ```
 //!
-//! `k_q = Q_N/(K_sv·u_N·sqrt(Δp_N))` is the valve's flow coefficient (README reading 1, it equals the
+//! `k_q = Q_N/(K_sv·u_N·sqrt(Δp_N))` is the valve's flow coefficient ([reading 1](crate::readings), it equals the
 //! paper's `C_d·w/ρ`), and `K_sv` is counted once (item 2): it only converts the spool into the
 //! volt-equivalent coordinate below, hence `g_i3 = 1/T_sv`.
 //!
-//! # Units: the reading of eq. (17) (README reading 8)
+//! # Units: the reading of eq. (17) ([reading 8](crate::readings))
 //!
 //! The Lyapunov function `V = Σ ½·z_ij² + ½·d̃_i²` adds squares of quantities in different units, so the
 //! design, and in particular the cross terms `z_i1`, `g_i1·z_i2` and `g_i2·z_i3` that cancel the
@@ -43,14 +43,14 @@
 //! rad/s and bar (σ_p = 0.1 MPa) the z3–z4 coupling to ~5600 rad/s, neither realisable at 10 kHz.
 //! Every gain k_ij is therefore in 1/s *in these coordinates*.
 //!
-//! # tanh(k·x_i4) (Remark 3, README reading 8)
+//! # tanh(k·x_i4) (Remark 3, [reading 8](crate::readings))
 //!
 //! `k` multiplies the volt-equivalent spool, so it is in 1/V. The default 10 /V makes the switch of
 //! `sqrt(p_s ∓ p_L)` happen over about ±0.1 V (±1 % of the spool stroke, ±50 µm): narrow enough that
 //! g_i2 matches the plant's `sgn` for any spool opening that carries flow, wide enough that a spool
 //! crossing zero does not step g_i2 (up to ×1.4 at 14 bar) within one sample and kick α̇_i3.
 //!
-//! # Virtual-control derivatives (Remark 4, README reading 11)
+//! # Virtual-control derivatives (Remark 4, [reading 11](crate::readings))
 //!
 //! `α̇_i1 = −k_i1·(x_i2 − ẏ_id) + ÿ_id` is exact (the demand's acceleration is an input). `α̇_i2`, `α̇_i3`:
 //! * [`DerivativeMethod::Difference`]: one-sample backward difference `(α[k] − α[k−1])/h` with h the
@@ -77,7 +77,7 @@
 //!
 //! # Coupled observer model (`observer_coupling` w_o, `observer_bias` w_b)
 //!
-//! On the coupled arm the rods obey `(m_rod·I + N(y))·ẍ = F − b(y, ẏ) − D` (README reading 6),
+//! On the coupled arm the rods obey `(m_rod·I + N(y))·ẍ = F − b(y, ẏ) − D` ([reading 6](crate::readings)),
 //! with `F_i = A_p·p_L,i − K·y_i − b·v_i` the hydraulic force, `b` the arm's bias forces (gravity,
 //! Coriolis, centrifugal: `R⁻¹·(C·θ̇ + G − M·R⁻¹·Ṙ·θ̇)`) and `D` whatever the nominal model misses.
 //! The diagonal design mass leaves the observer the residual per design mass
@@ -99,7 +99,7 @@
 //! computed from the measured pressures: `observer_coupling_bandwidth` low-passes it so that the
 //! other actuator's pressure noise does not reach the pressure demand unfiltered through `N_12`.
 //! `c` takes the place of the feed-forward on the demand above (the two are exclusive).
-//! Measured (README, "The coupled observer, once more"; `eha-observer`): the off-diagonal inertia
+//! Measured (`eha-observer`, `target/observer/observer.md`): the off-diagonal inertia
 //! alone lowers the observer error by 5–25 %, the whole arm model by 65–95 %.
 
 use nalgebra::Matrix2;
@@ -111,7 +111,7 @@ use super::{saturate, ControlOutput, Controller, DerivativeMethod};
 use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
 
 /// Smallest radicand of g_i2 as a fraction of p_s: keeps α_i3 = …/g_i2 finite if the measured
-/// load pressure ever exceeds the supply pressure (README reading 3).
+/// load pressure ever exceeds the supply pressure ([reading 3](crate::readings)).
 const MIN_RADICAND_FRACTION: f64 = 1e-2;
 
 /// Gains and design settings of the backstepping controller with its disturbance observer.

@@ -1,4 +1,4 @@
-//! The controller's model of the mass each cylinder drives (README readings 4 and 6, and the
+//! The controller's model of the mass each cylinder drives ([readings 4 and 6](crate::readings), and the
 //! `coupled_arm` preset there).
 //!
 //! On the physically coupled arm the rods see the arm's inertia through the mount geometry: with the

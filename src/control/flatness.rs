@@ -18,13 +18,13 @@
 //!
 //! # Readings adopted
 //!
-//! * **e_i1 coefficient (README reading 9).** As printed, `K − b·k1 + m·k1v² − m·k1` leaves a
+//! * **e_i1 coefficient ([reading 9](crate::readings)).** As printed, `K − b·k1 + m·k1v² − m·k1` leaves a
 //!   residual `b·(k1v − k1)/m·e_i1` (≈ −3e6 s⁻² with the paper's numbers) in ė_i2; with `b·k1v`
 //!   the error dynamics become exactly ė0 = e1, ė1 = e2 − k1v·e1, ė2 = −k0·e0 − k1·e1 − k2·e2
 //!   (+ A_p/m·e3 + d̂ − d), i.e. s³ + (k1v + k2)s² + (k1 + k2·k1v)s + k0. The unit test
 //!   `error_dynamics_follow_the_design_polynomial` checks this by simulation.
 //! * **The load term** in x*_i3 is m·d̂_i (a force): d̂_i is an acceleration (F_L/m) here.
-//! * **Ksv counted once (README reading 2)**: x_i4 is the spool position in metres, so
+//! * **Ksv counted once ([reading 2](crate::readings))**: x_i4 is the spool position in metres, so
 //!   γ3 = (4β_e/V_t)·k_q with k_q the orifice flow coefficient (Q = k_q·x_v·√Δp).
 //! * **sgn(x_v)** is the sign of the spool opening the law itself demands (the sign of the
 //!   numerator of x*_i4), smoothed as tanh(x̃_v/ε) with ε = [`FlatnessGains::sign_spool_scale`];
@@ -37,7 +37,7 @@
 //!
 //! Masses: `m_if` is the nominal mass of each [`NominalActuator`]; [`FlatnessPidob::set_mass`]
 //! replaces it every sample (the coupled-arm preset feeds the posture-dependent equivalent mass,
-//! README reading 6 and the `coupled_arm` preset).
+//! [reading 6](crate::readings) and the `coupled_arm` preset there).
 
 use super::nominal::NominalActuator;
 use super::{saturate, ControlOutput, Controller, DerivativeMethod};
@@ -97,7 +97,7 @@ impl FlatnessGains {
     }
 
     /// Gains designed for the physically coupled arm, to be used with the posture-dependent
-    /// equivalent mass fed through [`FlatnessPidob::set_mass`] every sample (README, the `coupled_arm` preset)
+    /// equivalent mass fed through [`FlatnessPidob::set_mass`] every sample ([`crate::readings`], the `coupled_arm` preset)
     /// and [`DerivativeMethod::Dsc`].
     ///
     /// Error dynamics with a triple pole at λ = 80 rad/s: k1v = λ, k2 = 2λ, k1 = 3λ² − k2·k1v,

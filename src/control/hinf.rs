@@ -4,7 +4,7 @@
 //! actuator, `u_i(s) = N(s)/D(s)·(y_id − y_i)` (eq. 50), and prints its coefficients as
 //! `n4…n0`, `d4…d0`.
 //!
-//! # Reading adopted (README reading 10)
+//! # Reading adopted ([reading 10](crate::readings))
 //!
 //! Taken as printed (`n4`, `d4` multiplying s⁴ … `n0`, `d0` multiplying s⁰), the loop with the
 //! linearised actuator (valve lag, orifice flow gain at p_L = 0 and 14 bar, oil compliance,
@@ -59,7 +59,7 @@ type V4 = SVector<f64, 4>;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(i32)]
 pub enum HinfCoefficientOrder {
-    /// `n4`, `d4` multiply s⁰ … `n0`, `d0` multiply s⁴ (adopted; README reading 10).
+    /// `n4`, `d4` multiply s⁰ … `n0`, `d0` multiply s⁴ (adopted; [reading 10](crate::readings)).
     Ascending = 1,
     /// As printed: `n4`, `d4` multiply s⁴ … `n0`, `d0` multiply s⁰ (unstable loop in mm).
     AsPrinted = 2,
@@ -92,7 +92,7 @@ pub struct HinfGains {
     pub d3: f64,
     /// d4 of eq. (50): 1. Multiplies s⁰ in the adopted reading.
     pub d4: f64,
-    /// Which power of s each coefficient multiplies (README reading 10).
+    /// Which power of s each coefficient multiplies ([reading 10](crate::readings)).
     pub coefficient_order: HinfCoefficientOrder,
     /// Unit of the tracking error fed to N(s)/D(s), in metres (m): 1e-3, i.e. millimetres.
     pub error_unit: f64,
@@ -124,7 +124,7 @@ impl HinfGains {
         Self::synthesised()
     }
 
-    /// A mixed-sensitivity H∞ design of the same structure as eq. (50) (README, "Robust H∞"):
+    /// A mixed-sensitivity H∞ design of the same structure as eq. (50) (see [reading 10](crate::readings)):
     /// `build/hinf/synthesise.py` (python-control 0.10.2 with slycot 0.7.1; not part of CI) on
     /// Table 1's actuator linearised at p_L = 0 with a 30 kg moving mass, weights
     /// W1 = (s/2 + 40)/(s + 0.004) on S, W2 = 0.05 mm/V on K·S, W3 = (s + 200)/(0.5·s + 400) on T,

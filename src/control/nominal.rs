@@ -6,7 +6,7 @@ use crate::params::HydraulicParams;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NominalActuator {
     /// Lumped moving mass m_i (kg) of eq. (2); the `paper` preset uses Table 2's link masses
-    /// (3.347 kg, 1.498 kg, README reading 4).
+    /// (3.347 kg, 1.498 kg, [reading 4](crate::readings)).
     pub mass: f64,
     /// Nominal hydraulic parameters (Table 1).
     pub hydraulics: HydraulicParams,

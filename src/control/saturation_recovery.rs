@@ -54,12 +54,12 @@ pub struct SaturationRecoveryParams {
     /// and the DSC filters two sampling periods, the 1 kHz loop did so on feasible plants and
     /// the governor raised the feasible Monte Carlo p95 there from 0.42 to 0.67 mm, so it was off
     /// at 1 kHz (2e-4 s); without those limit cycles it changes no feasible plant's p95 or worst
-    /// (0.221 / 0.330 mm) and takes the 1 kHz Monte Carlo from 196 to 200 stable plants (README,
-    /// "The bench preset").
+    /// (0.221 / 0.330 mm) and takes the 1 kHz Monte Carlo from 196 to 200 stable plants (measured by
+    /// `eha-robustness`, see `target/robustness/report.md`).
     pub max_period: f64,
 }
 
-/// The `bench` preset's governor (measured in the README, "The bench preset").
+/// The `bench` preset's governor (why: [`crate::control::bench`]; measured by `eha-robustness`).
 pub const BENCH: SaturationRecoveryParams = SaturationRecoveryParams {
     bandwidth: 20.0,
     delay: 0.01,

@@ -39,8 +39,8 @@
 //! is the velocity times m_true/m: an estimator that assumes more mass than the plant has
 //! *under-reports* a fast oscillation (the hydraulic mode, ~60 Hz on the shoulder), and a
 //! backstepping loop that damps that mode through its velocity feedback loses the damping. On
-//! the robustness envelope that is what limit-cycled the `bench` preset (README, "The bench
-//! preset"): the preset's estimator therefore assumes a lighter mass (m/w with
+//! the robustness envelope that is what limit-cycled the `bench` preset (see
+//! [`crate::control::bench`]): the preset's estimator therefore assumes a lighter mass (m/w with
 //! `velocity_estimator_model_weight` w = 1.6, [`crate::control::bench::VELOCITY_MODEL_WEIGHT`]),
 //! for which a heavier plant over-reports instead, which is benign. `mass_error_sets_the_fast_gain`
 //! measures the effect.

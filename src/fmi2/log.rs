@@ -7,7 +7,8 @@
 //! name or a category name the environment passed), interior NULs are replaced, and the string
 //! is passed with no variadic arguments.
 //!
-//! Filtering (decided from FMI 2.0 §2.1.3/§2.1.5, documented in the README):
+//! Filtering (decided from FMI 2.0 §2.1.3/§2.1.5; the FMU's `documentation/index.html` lists
+//! the categories):
 //! * fmi2Error and fmi2Fatal messages are always sent: the standard ties these return codes to
 //!   a logger call that has shown the message to the user.
 //! * fmi2Warning and fmi2Discard messages are sent while debug logging is off (for the same

@@ -4,7 +4,8 @@
 //! fmi2GetVersion work without an instance. `StepInProgress` and `StepCanceled` are never entered
 //! (no asynchronous steps), but the masks keep them so the table reads as the standard's.
 //!
-//! Transitions decided from the standard's text (documented in the README):
+//! Transitions decided from the standard's text (the FMU's `documentation/index.html` states
+//! them for users):
 //! * Every fmi2Error answer moves the instance to `Error` ("the simulation cannot be continued
 //!   with this FMU instance"); from there only the functions the table allows in `Error` work:
 //!   Get*, SetDebugLogging, Reset, FreeInstance and the FMU-state functions (restoring a state

@@ -306,7 +306,7 @@ mod tests {
 
     /// `d1_hat_model` … `m2_model` are the law's own estimate per design mass and its design
     /// mass: the same as a native controller's, and consistent with `d1_hat` through
-    /// d̂_i = δ̂_i + (1/m_i − 1/m_model,i)·F_i (README, "The coupled observer, once more").
+    /// d̂_i = δ̂_i + (1/m_i − 1/m_model,i)·F_i (the measured force's error over the lumped mass).
     #[test]
     fn the_observer_outputs_are_the_laws_own_estimate() {
         let vars = EhaController::variables();

@@ -2,7 +2,7 @@
 //!
 //! State (8 reals, SI): cylinder positions y_i from mid-stroke (m), velocities v_i (m/s), load
 //! pressures p_L,i (Pa) and spool positions x_v,i (m), i = 1 (shoulder), 2 (elbow). Per actuator,
-//! eq. (2) with README readings 1–3 ("Readings of the paper adopted"):
+//! eq. (2) with [readings 1–3](crate::readings):
 //!
 //! ```text
 //! T_sv·ẋ_v = −x_v + K_sv·u                                   (K_sv counted once)
