@@ -1,34 +1,90 @@
 //! The `bench` preset: the gains for a real rig (the controller FMU's default).
 //!
-//! A rig measures the cylinder positions and the load pressures, with noise and quantisation,
-//! and no velocity; its plant is never the nominal one. The `bench` preset is the `coupled_arm`
-//! design (equivalent mass from the measured positions, Table 1 hydraulics, the same observer
-//! structure) with every setting chosen for that situation:
+//! # Which preset for what
 //!
-//! * **velocity estimated** (`velocity_source = estimated`) by the model-aided tracking observer
-//!   of [`super::velocity_estimator`] at [`VELOCITY_BANDWIDTH`], capped at 1/(5·h) for a
-//!   sampling period h ([`VELOCITY_MIN_PERIODS`]), whose model assumes a mass lighter than the
-//!   design mass ([`VELOCITY_MODEL_WEIGHT`]); a rig that has a velocity signal can still
-//!   select `velocity_source = measured`;
-//! * **virtual-control derivatives by dynamic surface control** (`derivative_method = dsc`) with
-//!   a time constant of 1 ms (10 samples at 10 kHz, never under two samples:
-//!   [`DSC_MIN_PERIODS`]), so that the position noise is not differentiated
-//!   (the one-sample difference turns 1 µm RMS into volts);
-//! * **lower position and velocity gains** than `coupled_arm` (k_i1 = k_i2 = 80 1/s against
+//! * `bench` (the default): a real rig — position and load-pressure sensors with noise and
+//!   quantisation, no velocity sensor, a plant that is not the nominal one.
+//! * `coupled_arm`: the same equivalent-mass design for perfect sensors (a simulation against
+//!   this project's own plant); more accurate there, but it differentiates and feeds back the
+//!   raw measurements, so with noisy sensors it saturates. It is the accuracy reference of the
+//!   validation table (see [`crate::readings`], the `coupled_arm` preset).
+//! * `paper`: the paper's gains and lumped masses, for the paper's load model only.
+//!
+//! # What a rig is assumed to have
+//!
+//! The sensor model the preset is designed and checked against (`SensorNoise` of the native lab,
+//! the validation's `--sensing realistic`): Gaussian noise of 1 µm RMS on each position, then
+//! quantisation to 1 µm; 0.05 bar RMS on each load pressure; the spool positions (the
+//! backstepping laws read the `xv` inputs); no velocity. And a valve whose rated flow covers the
+//! demand on the rig's real plant: where the plant needs more than the valve's voltage no
+//! controller without preview follows the demand (`eha::plant::inverse` gives the voltage a plant
+//! needs, the capacity bound of the native lab's robustness module the error that forces).
+//!
+//! # Why each choice
+//!
+//! The `coupled_arm` design (equivalent mass from the measured positions, Table 1 hydraulics),
+//! with every setting chosen for noisy sensors and an uncertain plant:
+//!
+//! * **Velocity estimated** (`velocity_source = estimated`) by the model-aided tracking observer
+//!   of [`super::velocity_estimator`]: differentiating a 1 µm-quantised position gives no usable
+//!   velocity. Its bandwidth [`VELOCITY_BANDWIDTH`] is a compromise: its lag sits inside the
+//!   pressure–spool loop (too slow limit-cycles on slow valves), its noise reaches the valve (too
+//!   fast saturates). The bandwidth is capped in sampling periods ([`VELOCITY_MIN_PERIODS`]) so
+//!   that the same preset serves 10 kHz and 1 kHz, and its model assumes a mass *lighter* than
+//!   the design mass ([`VELOCITY_MODEL_WEIGHT`]): an estimator that assumes too much mass
+//!   under-reports the fast hydraulic mode and takes the damping of the velocity feedback away on
+//!   light plants, while one that assumes too little over-reports it, which is benign. A rig with
+//!   a velocity signal can select `velocity_source = measured`.
+//! * **Dynamic surface control** for the virtual-control derivatives (`derivative_method = dsc`,
+//!   1 ms, never under two sampling periods: [`DSC_MIN_PERIODS`]) instead of the one-sample
+//!   difference, which differentiates the position noise twice and turns micrometres into volts.
+//! * **Lower position and velocity gains** than `coupled_arm` (k_i1 = k_i2 = 80 1/s against
 //!   120): (m_i/A_p)·k_i1·k_i2 is the design's position-to-pressure stiffness, and with a few
-//!   hundred kilograms of reflected mass 1 µm of noise must not become tenths of a bar;
-//! * **start-up ramp-in** ([`STARTUP_RAMP_TIME`]): the demand is blended in from the measured
-//!   start position, so that the first second never asks for a velocity step (the paper's case 2
-//!   starts at 0.18 m/s);
-//! * **no wind-up at the voltage limit**: the backstepping law has no integrator of the tracking
-//!   error; its only integral action is the disturbance observer, which integrates the residual
-//!   of the measured pressure and velocity against the model and so sees what the saturated valve
-//!   really did. The flatness law's error integral e_i0 stops integrating while the valve is
-//!   saturated in the direction the integral pushes (conditional integration, see
-//!   [`super::flatness`]).
+//!   hundred kilograms of reflected mass 1 µm of noise must not become tenths of a bar. A stiffer
+//!   shoulder spool loop (k_14, [`backstepping_gains`]), because a valve slower than modelled
+//!   weakens exactly that loop; capped in sampling periods ([`SPOOL_GAIN_MIN_PERIODS`]) because
+//!   at 1 kHz the uncapped gain limit-cycles on a valve faster than modelled.
+//! * **Two stage observers** in the backstepping cascade ([`PRESSURE_OBSERVER_GAIN`],
+//!   [`SPOOL_OBSERVER_GAIN`]), the stage-3 and stage-4 analogues of the paper's disturbance
+//!   observer: flow gain, leakage, bulk modulus and supply pressure errors show up in the
+//!   load-pressure equation (16), not in the mechanical disturbance the CDOB sees, and valve gain
+//!   and time-constant errors in the valve equation. The spool observer is fed the voltage
+//!   actually applied (after saturation), so it cannot wind up. Theorem 2 does not cover them;
+//!   their error enters the cascade like the CDOB's, as a bounded input.
+//! * **The disturbance observer on the nominal arm model** ([`mass_model`]: the 2×2 reflected
+//!   inertia and the arm's gravity, Coriolis and centrifugal forces): what the decoupled observer
+//!   must otherwise track is dominated by those posture-dependent loads, and under noise its
+//!   bandwidth is limited, so modelling them leaves it only the model error. The observer's cross
+//!   gain alone, or the off-diagonal inertia alone, does not help (`eha-observer`). The observer
+//!   gains Kd satisfy Theorem 2 ([`super::theorem2`]; the FMU warns at initialisation otherwise).
+//! * **Start-up ramp-in** ([`STARTUP_RAMP_TIME`]): the demand is blended in from the measured
+//!   start position by a quintic smoothstep with exact derivatives, so that the first second
+//!   never asks for a velocity step (the paper's case 2 starts at a non-zero velocity); the
+//!   blend lies between the start position and the demand, so no demand inside the stroke is
+//!   overshot towards the end stops.
+//! * **No wind-up at the voltage limit**: the backstepping law has no integrator of the tracking
+//!   error; its only integral action is the observers, which integrate the residual of measured
+//!   signals against the model with the applied voltage, and so see what the saturated valve
+//!   really did. The flatness law's error integral stops integrating while the valve is saturated
+//!   in the direction the integral pushes (conditional integration, see [`super::flatness`]).
+//! * **Saturation recovery** ([`super::saturation_recovery`], CDOB/HDOB only): where the plant
+//!   needs more than the valve gives, the law would see the whole lag as error and ask it back on
+//!   top of the demand's velocity, leaving no authority to brake at the demand's next turn. The
+//!   governor takes the lag the valve cannot close out of the error and returns it without
+//!   overshoot. Its delay ignores rail touches of sensor noise, so feasible plants run as without
+//!   it. Off for flatness + PIDOB, whose error integral and open-loop valve inversion do not take
+//!   the offset reference.
+//! * **Flatness + PIDOB** ([`flatness_gains`]): the paper's law with other numbers, no spool
+//!   feedback added. It inverts the valve open-loop, so on a valve faster than modelled its
+//!   pressure loop over-shoots the cancellation: a stiffer pressure gain
+//!   ([`FLATNESS_PRESSURE_GAIN`]) holds the pressure against that residual, and a slower velocity
+//!   estimate ([`FLATNESS_VELOCITY_BANDWIDTH`]) keeps the estimate's noise off the rail.
 //!
-//! The tuning, the robustness envelope it was checked on and the measured results are in the
-//! README ("The bench preset") and in `target/robustness/report.md` (`eha-robustness`).
+//! Every value is an FMU parameter and can be overridden. The envelope the preset is checked on,
+//! and every measured number, are in the reports of the native lab (`eha-robustness`:
+//! `target/robustness/report.md`; `eha-observer`: `target/observer/observer.md`) and of the
+//! validation (`target/validation/results.md`, the bench rows), all written by `build/main.sh`.
+//! The constants below say what was measured when each was chosen.
 
 use nalgebra::Matrix2;
 
@@ -51,8 +107,7 @@ pub const VELOCITY_BANDWIDTH: f64 = 400.0;
 /// 1 kHz, 300 rad/s passed √10 times the 10 kHz velocity noise (≈ 1.3·σ_y·√(ω³·h)) into the
 /// law, whose valve command then rode 1.4 V above the 8.6 V the plant needs and saturated
 /// 1.76 % of the time in case 2 (nominal plant; with exact sensors it peaks at the required
-/// 8.60 V), against 0.1 % with the cap. Measured with `eha-robustness --only nominal` (README,
-/// "The bench preset").
+/// 8.60 V), against 0.1 % with the cap. Measured with `eha-robustness --only nominal`.
 pub const VELOCITY_MIN_PERIODS: f64 = 5.0;
 
 /// Weight of the model acceleration in the velocity estimator (`velocity_estimator_model_weight`):
@@ -72,7 +127,7 @@ pub const VELOCITY_MIN_PERIODS: f64 = 5.0;
 /// [`PRESSURE_OBSERVER_GAIN`]): plants saturated > 2 % of the time at 10 kHz 15 → 0 (worst
 /// 7.7 → 1.5 %), worst max|e| 0.240 → 0.181 mm; at 1 kHz 35 → 1; w = 1.4 left 1 at 10 kHz and
 /// 4 at 1 kHz, 1.8 and 2.2 0 and 1 with larger errors at 1 kHz (feasible p95 0.24 / 0.28 mm
-/// against 0.22) (README, "The bench preset"). The backstepping laws only: the flatness law
+/// against 0.22). The backstepping laws only: the flatness law
 /// has no velocity-feedback damping of that mode to lose, and with 1.6 its nominal case-1 error
 /// at 1 kHz rose from 0.016 to 0.10 mm (elbow), its feasible Monte Carlo worst at 10 kHz from
 /// 3.3 to 5.0 mm, so with flatness + PIDOB the preset keeps 1.
@@ -117,7 +172,7 @@ pub const STARTUP_RAMP_TIME: f64 = 1.0;
 /// by [`SPOOL_GAIN_MIN_PERIODS`].
 /// Measured over the 200 Monte Carlo plants (case 2, 10 kHz, realistic sensing) with the
 /// velocity estimator at 400 rad/s: plants saturating on more than 2 % of the time while
-/// feasible 66 → 20, worst max|e| over the feasible plants 0.33 → 0.18 mm (README).
+/// feasible 66 → 20, worst max|e| over the feasible plants 0.33 → 0.18 mm (`eha-robustness`).
 pub fn backstepping_gains() -> BacksteppingGains {
     BacksteppingGains {
         k: [[80.0, 80.0, 150.0, 900.0], [80.0, 80.0, 150.0, 150.0]],
