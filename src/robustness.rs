@@ -428,7 +428,7 @@ pub struct Run {
     pub case: DemandCase,
     /// Control rate (Hz).
     pub rate_hz: f64,
-    /// "nominal", a corner name or "mc<index>".
+    /// "nominal", a corner name or "`mc<index>`".
     pub label: String,
     /// The plant perturbation.
     pub perturbation: Perturbation,

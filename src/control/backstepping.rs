@@ -132,7 +132,7 @@ pub struct BacksteppingGains {
     pub dsc_min_periods: f64,
     /// Smallest time constant 1/k_i4 of the spool loop in sampling periods: the law uses
     /// k_i4,eff = min(k_i4, 1/(n·h)) (0: k_i4 alone). The discrete spool loop
-    /// x4[k+1] − x4[k] ≈ −h·k_i4·(T_sv,nominal/T_sv)·z4 oscillates as h·k_i4 approaches 1 on a
+    /// x4\[k+1\] − x4\[k\] ≈ −h·k_i4·(T_sv,nominal/T_sv)·z4 oscillates as h·k_i4 approaches 1 on a
     /// valve faster than modelled; the cap lets one gain serve 10 kHz and 1 kHz.
     pub spool_gain_min_periods: f64,
     /// Position unit σ_y of the design coordinates (m).

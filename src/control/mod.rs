@@ -16,7 +16,7 @@
 //! * [`equivalent_mass`]: the design mass, lumped (paper) or reflected through the arm (coupled arm).
 //! * [`reference_filter`], [`velocity_estimator`]: derivatives of a position-only demand and a
 //!   velocity estimate from the measured positions and pressures.
-//! * [`bench`]: the `bench` preset's settings for a real rig (the default).
+//! * [`bench`](mod@bench): the `bench` preset's settings for a real rig (the default).
 //! * [`config`]: [`config::ControllerConfig`], every gain and nominal parameter with its presets, and
 //!   the parameter catalogue the controller FMU's variable table is generated from.
 //! * [`any`]: [`any::AnyController`], enum dispatch over the laws plus the shared pre-processing

@@ -22,6 +22,25 @@
 //! # A new FMU
 //! Implement [`Model`] for a struct (its table as three `static`s, see [`VariableTable`]) and
 //! export it from a `cdylib` crate with `eha_fmi2::export_fmi2!(MyModel);`.
+//!
+//! # Behaviour at the boundary
+//!
+//! Every exported function checks its pointers, the instance's state against the FMI 2.0
+//! Co-Simulation state machine ([`state`]) and every value reference. Unknown references, wrong
+//! types, setting an output or a fixed parameter after initialisation, non-finite inputs and
+//! out-of-range parameters answer `fmi2Error` with a message naming the variable, and nothing is
+//! stored. An empty `instanceName` is refused, and so is a GUID other than the one derived from
+//! the modelDescription (for an FMU with a baked parameter set, from its
+//! `resources/baked_parameters.txt`, see [`baked`]). Any `fmi2Error` moves the instance to the
+//! error state. A failed model step or a non-finite computed output answers `fmi2Discard` with
+//! `fmi2LastSuccessfulTime` = t, and from then on `fmi2GetReal` answers the outputs of the last
+//! successful step; `fmi2GetReal` never answers `fmi2OK` with a non-finite value. No panic
+//! crosses the boundary (a caught panic answers `fmi2Fatal`). `fmi2DoStep` allocates nothing and
+//! takes no lock. Log messages are printf-safe and FMI-escaped ([`log`]). FMU states serialize
+//! with a format version, length and checksum ([`serialize`]); a truncated or corrupted buffer,
+//! or one whose values the model refuses, is rejected, and every state an FMU hands out restores,
+//! in the same or a fresh instance, bit for bit. Directional and input/output derivatives are
+//! not provided (declared absent; the functions answer `fmi2Error` with a logged reason).
 
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]

@@ -288,6 +288,13 @@ def test_documented_fmpy_example_runs_and_tracks(tmp_path):
     assert block.group(1).strip() == example.strip(), "README's fmpy example differs from the FMU's documentation"
 
 
+def test_readme_is_at_most_250_lines():
+    """The README is what a newcomer reads in five minutes: what it is, the two commands, how to use
+    the FMUs. Measured numbers belong in the generated reports, design notes in the rustdoc."""
+    lines = (REPO_ROOT / "README.md").read_text().splitlines()
+    assert len(lines) <= 250, f"README.md has {len(lines)} lines (at most 250)"
+
+
 def test_documentation_states_the_glibc_the_library_needs(shared_libraries):
     for mid, lib in shared_libraries.items():
         out = subprocess.run(

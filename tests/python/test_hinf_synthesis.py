@@ -1,8 +1,8 @@
 """The synthesised H-infinity coefficients in the Rust code are the synthesis script's output.
 
 `HinfGains::synthesised()` (src/control/hinf.rs) holds the fourth-order controller that
-build/hinf/synthesise.py computes (python-control + slycot, mixed sensitivity; README "Robust H∞,
-synthesised"). This runs the script in its pinned environment (target/hinf-venv from
+build/hinf/synthesise.py computes (python-control + slycot, mixed sensitivity; the weights are in
+its rustdoc). This runs the script in its pinned environment (target/hinf-venv from
 build/hinf/requirements.txt, created the way `bash build/main.sh hinf` creates it) and compares its
 printed coefficients with the ones committed in the Rust source, so neither can change alone.
 """

@@ -297,7 +297,7 @@ def test_a_small_study_on_a_local_cluster_records_every_run(small_study):
     hi = [r for r in rows if r["status"] == "ok" and r["controller"] == "robust_hinf"]
     assert max(r["max_e_mm_1"] for r in cd) < min(r["max_e_mm_1"] for r in hi)  # CDOB ahead on every plant
     assert any("reset instance equals a fresh one" in n for n in result.worker_notes)
-    # The study's workers neither profile nor get MALLOC_TRIM_THRESHOLD_ (README, throughput).
+    # The study's workers neither profile nor get MALLOC_TRIM_THRESHOLD_ (study/run.py, QUIET_WORKERS).
     assert not any("profiler is on" in n or "MALLOC_TRIM_THRESHOLD_" in n for n in result.worker_notes)
 
 

@@ -290,7 +290,7 @@ def _merge_timing(path: Path, new: list[dict]) -> list[dict]:
 
 
 #: The study's worker configuration (measured: ``eha-validation study-bench --dask-defaults``,
-#: README "Robustness studies"). A study's tasks are long, compute-bound and in Python between
+#: ``target/study/bench.md``). A study's tasks are long, compute-bound and in Python between
 #: their FMI calls, and everything else a worker process does runs in its event-loop thread, which
 #: must take the GIL from the run to do it:
 #:
