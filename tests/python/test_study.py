@@ -426,6 +426,32 @@ def test_a_study_runs_on_a_tls_scheduler(tmp_path, mds):
     assert any("Dask's profiler is on" in n and "MALLOC_TRIM_THRESHOLD_=65536" in n for n in result.worker_notes)
 
 
+def test_a_tls_scheduler_without_certificates_is_a_one_line_usage_error(tmp_path):
+    import os
+    import sys
+
+    from distributed import Security
+    from eha_validation.study.run import tls_problem
+
+    # A fresh user's command: no --tls-* options and no TLS in Dask's configuration (the variables
+    # override any config file of the machine). Refused before the study or the FMUs are read.
+    env = dict(os.environ)
+    for k in ("CA_FILE", "CLIENT__CERT", "CLIENT__KEY"):
+        env[f"DASK_DISTRIBUTED__COMM__TLS__{k}"] = "None"
+    r = subprocess.run(
+        [sys.executable, "-m", "eha_validation", "study", str(write(tmp_path, SMALL)), "--scheduler", "tls://127.0.0.1:1"],
+        capture_output=True, text=True, env=env, timeout=120,
+    )
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
+    assert r.stderr.startswith("error: the tls:// scheduler tls://127.0.0.1:1 needs certificates"), r.stderr
+    assert "--tls-ca-file, --tls-cert and --tls-key" in r.stderr and "Dask's security configuration" in r.stderr
+    # A partial set names what is missing; a tcp:// scheduler or a complete set is no problem.
+    assert "(a CA file missing)" in tls_problem("tls://h:1", Security(tls_client_cert="c.pem"))
+    assert tls_problem("tls://h:1", Security(tls_ca_file="ca.pem", tls_client_cert="c.pem")) is None
+    assert tls_problem("tcp://h:1") is None and tls_problem(None) is None
+
+
 def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_study, cluster, tmp_path):
     import os
     import signal

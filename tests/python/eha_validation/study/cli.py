@@ -10,7 +10,7 @@ from .. import metrics, plots
 from ..cosim import run
 from ..fmu import ExtractedFmu, FmuError, fmu_paths
 from . import load
-from .run import run_study
+from .run import run_study, tls_problem
 from .spec import StudyError
 from .worker import PlantProbe, buildable_draw, classify, run_config
 
@@ -42,8 +42,29 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
+def security_of(a: argparse.Namespace):
+    """The ``distributed.Security`` of the --tls-* options (None without them: Dask's
+    configuration applies). A given option wins, one not given comes from the configuration."""
+    given = {
+        k: v
+        for k, v in (("tls_ca_file", a.tls_ca_file), ("tls_client_cert", a.tls_cert), ("tls_client_key", a.tls_key))
+        if v
+    }
+    if not given:
+        return None
+    from distributed import Security
+
+    return Security(require_encryption=True, **given)
+
+
 def main(argv: list[str]) -> int:
     a = parse_args(argv)
+    # Usage errors first, before the study and the FMUs are read.
+    security = security_of(a)
+    problem = tls_problem(a.scheduler, security)
+    if problem:
+        print(f"error: {problem}", file=sys.stderr)
+        return 2
     try:
         spec = load(a.study, a.fmu_dir)
     except (StudyError, FmuError) as exc:
@@ -53,13 +74,6 @@ def main(argv: list[str]) -> int:
         print(f"note: {n}")
     if a.sample is not None:
         return repeat(spec, a)
-    security = None
-    if a.tls_ca_file or a.tls_cert or a.tls_key:
-        from distributed import Security
-
-        security = Security(
-            tls_ca_file=a.tls_ca_file, tls_client_cert=a.tls_cert, tls_client_key=a.tls_key, require_encryption=True
-        )
     try:
         result = run_study(
             spec, a.out, a.fmu_dir, a.scheduler, a.workers, security, a.restart, progress=not a.no_progress

@@ -344,9 +344,39 @@ def local_cluster(workers: int | None = None, security=None, worker_config: dict
         )
 
 
+def tls_problem(scheduler: str | None, security=None) -> str | None:
+    """Why a client of `scheduler` could not open TLS, in one line, or None.
+
+    A ``tls://`` address needs a CA file and a client certificate (its key in the same file or
+    beside it), from `security` or, without one, from Dask's security configuration; without
+    them distributed fails deep inside its connection code (a ``TypeError`` about a missing
+    ``ssl_context``), which says nothing about what to give.
+    """
+    if not scheduler or not scheduler.startswith("tls://"):
+        return None
+    if security is not None:
+        ca, cert = security.tls_ca_file, security.tls_client_cert
+    else:
+        import dask
+
+        ca = dask.config.get("distributed.comm.tls.ca-file", None)
+        cert = dask.config.get("distributed.comm.tls.client.cert", None)
+    missing = [what for what, x in (("a CA file", ca), ("a client certificate", cert)) if not x]
+    if not missing:
+        return None
+    return (
+        f"the tls:// scheduler {scheduler} needs certificates ({' and '.join(missing)} missing): give "
+        "--tls-ca-file, --tls-cert and --tls-key, or distributed.comm.tls.ca-file, .client.cert and "
+        ".client.key in Dask's security configuration"
+    )
+
+
 def _client(scheduler, workers, security):
     from distributed import Client
 
+    problem = tls_problem(scheduler, security)
+    if problem:
+        raise StudyError(problem)
     if scheduler:
         client = Client(scheduler, security=security) if security is not None else Client(scheduler)
         return client, None
