@@ -133,9 +133,43 @@ def test_bad_files_and_the_command_line_error(tmp_path, mds, capsys):
         study.spec.load(write(tmp_path, "[study\nname = 1"), *mds)
     with pytest.raises(StudyError, match="no such study file"):
         study.spec.load(tmp_path / "missing.toml", *mds)
-    bad = write(tmp_path, HEAD + "[plant.bulk_modulus3]\ndistribution = 'uniform'\nrange = [1e8, 1e9]")
+    bad = write(tmp_path, THREE_MISTAKES)
     assert cli.main(["study", str(bad), "--fmu-dir", str(packaged_fmu_dir())]) == 2
-    assert "no variable 'bulk_modulus3'" in capsys.readouterr().err
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 3 and all(line.startswith(f"error: {bad}: ") for line in err), err
+    assert "no variable 'bulk_modulus3'" in err[2]
+
+
+#: A study file with three mistakes in three places: a misspelt key, a value out of range, an
+#: unknown parameter.
+THREE_MISTAKES = HEAD + """seeds = 4
+stop_time = -1.0
+
+[plant.bulk_modulus3]
+distribution = 'uniform'
+range = [1e8, 1e9]
+"""
+
+
+def test_every_mistake_of_a_study_file_is_reported_at_once(tmp_path, mds):
+    with pytest.raises(StudyError) as exc:
+        study.spec.load(write(tmp_path, THREE_MISTAKES), *mds)
+    f = tmp_path / "study.toml"
+    assert exc.value.messages == [
+        f"{f}: study.seeds: unknown key; did you mean seed? known: " + ", ".join(study.spec._STUDY_KEYS),
+        f"{f}: study.stop_time: must be > 0, got -1.0",
+        f"{f}: plant.bulk_modulus3: EhaArmPlant has no variable 'bulk_modulus3' (did you mean bulk_modulus2, "
+        "bulk_modulus1?)",
+    ]
+    assert str(exc.value) == "\n".join(exc.value.messages)
+    # A key already reported is not checked further, nor what depends on it (no second message
+    # for the rates or the window of a wrong stop_time, none for max_draws of a wrong switch).
+    with pytest.raises(StudyError) as exc:
+        parse(HEAD + "stop_time = 'long'\ncontrol_rates = [3]\nmetric_window = [0.5, 20.0]\n"
+              "redraw_unbuildable = 'yes'\nmax_draws = 3\npresets = ['bench', 'fast']\npreset_if_missing = 4", mds)
+    assert [m.split(": ")[1] for m in exc.value.messages] == [
+        "study.stop_time", "study.redraw_unbuildable", "study.preset_if_missing",
+    ], exc.value.messages
 
 
 def test_the_default_study_names_the_envelope_the_fmus_declare():

@@ -67,7 +67,11 @@ def main(argv: list[str]) -> int:
         return 2
     try:
         spec = load(a.study, a.fmu_dir)
-    except (StudyError, FmuError) as exc:
+    except StudyError as exc:
+        for m in exc.messages:  # every mistake of the file at once, one line each
+            print(f"error: {m}", file=sys.stderr)
+        return 2
+    except FmuError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     for n in spec.notes:

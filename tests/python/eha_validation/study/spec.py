@@ -52,10 +52,11 @@ sample whose ``max_draws`` draws were all refused. Off by default: an arbitrary 
 refused plant as a row.
 
 Every run of the study is one sample i under one combination of controller × preset × demand ×
-sensing × control rate, so the controllers meet the same plants. Checks (each a
-:class:`StudyError` naming the file and the key): unknown keys, names the modelDescriptions do not
-declare, parameters that are not tunable at initialisation, wrong types, values outside a
-variable's declared min/max (for a normal distribution: mean ± 6 std).
+sensing × control rate, so the controllers meet the same plants. Checks (one
+:class:`StudyError` listing every mistake of the file, each naming the file and the key): unknown
+keys, names the modelDescriptions do not declare (with the nearest names), parameters that are not
+tunable at initialisation, wrong types, values outside a variable's declared min/max (for a normal
+distribution: mean ± 6 std).
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ import hashlib
 import json
 import math
 import tomllib
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -77,7 +79,17 @@ NORMAL_SIGMAS = 6.0  #: a normal distribution's mean ± this many std must lie w
 
 
 class StudyError(ValueError):
-    """The study file is wrong; the message names the file, the key and what is expected."""
+    """The study file is wrong; each message names the file, the key and what is expected.
+
+    ``messages`` holds every mistake :func:`parse` found (one line each); ``str()`` joins them.
+    """
+
+    def __init__(self, *messages: str):
+        super().__init__(*messages)
+        self.messages = list(messages)
+
+    def __str__(self) -> str:
+        return "\n".join(self.messages)
 
 
 @dataclass(frozen=True)
@@ -215,56 +227,88 @@ def load(path: str | Path, controller_md, plant_md) -> StudySpec:
 
 
 def parse(raw: dict, controller_md, plant_md, source: str = "<study>", base_dir: Path | None = None) -> StudySpec:
+    """Check `raw` (a parsed study file); a :class:`StudyError` lists every mistake found, one
+    message per key (a key whose value is wrong is not checked further, nor what depends on it)."""
+    errors: list[str] = []
+
     def err(key: str, msg: str) -> StudyError:
         return StudyError(f"{source}: {key}: {msg}")
 
+    @contextmanager
+    def checking():
+        try:
+            yield
+        except StudyError as exc:
+            errors.extend(exc.messages)
+
     unknown_tables = set(raw) - {"study", "plant", "controller"}
     if unknown_tables:
-        raise err(", ".join(sorted(unknown_tables)), "unknown table; the file has [study], [plant.NAME], [controller.NAME]")
+        errors.append(str(err(", ".join(sorted(unknown_tables)), "unknown table; the file has [study], [plant.NAME], [controller.NAME]")))
     st = raw.get("study")
     if not isinstance(st, dict):
-        raise err("[study]", "missing table")
+        errors.append(str(err("[study]", "missing table")))
+        st = {}
+    good = {}
     for k, v in st.items():
         if k not in _STUDY_KEYS:
-            raise err(f"study.{k}", f"unknown key; known: {', '.join(_STUDY_KEYS)}")
+            near = difflib.get_close_matches(k, _STUDY_KEYS, 1)
+            hint = f"did you mean {near[0]}? " if near else ""
+            errors.append(str(err(f"study.{k}", f"unknown key; {hint}known: {', '.join(_STUDY_KEYS)}")))
+            continue
         t = _STUDY_KEYS[k]
         ok = isinstance(v, bool) if t is bool else isinstance(v, t) and not isinstance(v, bool)
         if not ok:
             names = t.__name__ if isinstance(t, type) else " or ".join(x.__name__ for x in t)
-            raise err(f"study.{k}", f"expected {names}, got {type(v).__name__} {v!r}")
+            errors.append(str(err(f"study.{k}", f"expected {names}, got {type(v).__name__} {v!r}")))
+            continue
+        good[k] = v
     for k in _REQUIRED:
         if k not in st:
-            raise err(f"study.{k}", "required")
-    name = st["name"]
-    if not name or any(c in name for c in "/\\") or name.startswith("."):
-        raise err("study.name", f"must be a plain folder name, got {name!r}")
-    n = st["n"]
-    if n < 1:
-        raise err("study.n", f"must be ≥ 1, got {n}")
-    seed = st.get("seed", 0)
-    if seed < 0:
-        raise err("study.seed", f"must be ≥ 0, got {seed}")
-    stop = float(st.get("stop_time", 10.0))
-    if not (math.isfinite(stop) and stop > 0):
-        raise err("study.stop_time", f"must be > 0, got {stop}")
-    win = st.get("metric_window", [min(1.0, stop / 2), stop])
-    if len(win) != 2 or not all(_is_number(x) for x in win) or not (0 <= win[0] < win[1] <= stop):
-        raise err("study.metric_window", f"expected [from, to] with 0 ≤ from < to ≤ stop_time, got {win!r}")
-    timeout = st.get("timeout")
-    if timeout is not None and not timeout > 0:
-        raise err("study.timeout", f"must be > 0 s, got {timeout}")
-    max_draws = st.get("max_draws", 100)
-    if max_draws < 1:
-        raise err("study.max_draws", f"must be ≥ 1, got {max_draws}")
-    if "max_draws" in st and not st.get("redraw_unbuildable", False):
-        raise err("study.max_draws", "applies only with redraw_unbuildable = true")
+            errors.append(str(err(f"study.{k}", "required")))
+    bad = set(st) - set(good)  #: keys already reported: not checked further
+    st = good
+
+    name, n, seed, stop, win, timeout, max_draws = "", 1, 0, 10.0, (0.0, 1.0), None, 100
+    stop_ok = "stop_time" not in bad
+    with checking():
+        name = st.get("name", "")
+        if "name" in st and (not name or any(c in name for c in "/\\") or name.startswith(".")):
+            raise err("study.name", f"must be a plain folder name, got {name!r}")
+    with checking():
+        n = st.get("n", 1)
+        if n < 1:
+            raise err("study.n", f"must be ≥ 1, got {n}")
+    with checking():
+        seed = st.get("seed", 0)
+        if seed < 0:
+            raise err("study.seed", f"must be ≥ 0, got {seed}")
+    with checking():
+        stop = float(st.get("stop_time", 10.0))
+        if not (math.isfinite(stop) and stop > 0):
+            stop_ok = False
+            raise err("study.stop_time", f"must be > 0, got {stop}")
+    with checking():
+        win = st.get("metric_window", [min(1.0, stop / 2), stop] if stop_ok else [0.0, 1.0])
+        if len(win) != 2 or not all(_is_number(x) for x in win) or not (0 <= win[0] < win[1] <= (stop if stop_ok else math.inf)):
+            raise err("study.metric_window", f"expected [from, to] with 0 ≤ from < to ≤ stop_time, got {win!r}")
+    with checking():
+        timeout = st.get("timeout")
+        if timeout is not None and not timeout > 0:
+            raise err("study.timeout", f"must be > 0 s, got {timeout}")
+    with checking():
+        max_draws = st.get("max_draws", 100)
+        if max_draws < 1:
+            raise err("study.max_draws", f"must be ≥ 1, got {max_draws}")
+        if "max_draws" in st and not st.get("redraw_unbuildable", "redraw_unbuildable" in bad):
+            raise err("study.max_draws", "applies only with redraw_unbuildable = true")
     rates = st.get("control_rates", [10000])
-    for r in rates:
-        if not _is_number(r) or r <= 0:
-            raise err("study.control_rates", f"rates in Hz must be positive numbers, got {r!r}")
-        steps = stop * r
-        if abs(steps - round(steps)) > 1e-9 * steps:
-            raise err("study.control_rates", f"stop_time {stop} s is not a whole number of steps at {r} Hz")
+    with checking():
+        for r in rates:
+            if not _is_number(r) or r <= 0:
+                raise err("study.control_rates", f"rates in Hz must be positive numbers, got {r!r}")
+            steps = stop * r
+            if stop_ok and abs(steps - round(steps)) > 1e-9 * steps:
+                raise err("study.control_rates", f"stop_time {stop} s is not a whole number of steps at {r} Hz")
     notes: list[str] = []
 
     def items_of(md, variable, values, key):
@@ -273,84 +317,101 @@ def parse(raw: dict, controller_md, plant_md, source: str = "<study>", base_dir:
             if not isinstance(v, str):
                 raise err(key, f"expected item names (strings), got {v!r}")
             if v not in items:
-                raise err(key, f"{md.modelName} has no {variable} {v!r}; one of {', '.join(items)}")
+                near = difflib.get_close_matches(v, items, 1)
+                hint = f" (did you mean {near[0]}?)" if near else ""
+                raise err(key, f"{md.modelName} has no {variable} {v!r}{hint}; one of {', '.join(items)}")
         return values
 
-    controllers = items_of(controller_md, "controller", st["controllers"], "study.controllers")
-    if not controllers:
-        raise err("study.controllers", "empty")
+    controllers = []
+    with checking():
+        controllers = items_of(controller_md, "controller", st.get("controllers", []), "study.controllers")
+        if not controllers and "controllers" in st:
+            raise err("study.controllers", "empty")
     declared_presets = enumeration_items(controller_md, "preset")
     presets = []
-    for p in st.get("presets", ["coupled_arm"]):
-        if not isinstance(p, str):
-            raise err("study.presets", f"expected item names (strings), got {p!r}")
-        if p in declared_presets:
-            presets.append(p)
-        elif "preset_if_missing" in st:
-            sub = items_of(controller_md, "preset", [st["preset_if_missing"]], "study.preset_if_missing")[0]
-            notes.append(f"{controller_md.modelName} declares no preset {p!r}: {sub!r} stands in for it")
-            presets.append(sub)
-        else:
-            raise err("study.presets", f"{controller_md.modelName} has no preset {p!r}; one of {', '.join(declared_presets)}")
-    load_model = items_of(plant_md, "load_model", [st.get("load_model", "coupled")], "study.load_model")[0]
+    with checking():
+        for p in st.get("presets", ["coupled_arm"]):
+            if not isinstance(p, str):
+                raise err("study.presets", f"expected item names (strings), got {p!r}")
+            if p in declared_presets:
+                presets.append(p)
+            elif "preset_if_missing" in st:
+                sub = items_of(controller_md, "preset", [st["preset_if_missing"]], "study.preset_if_missing")[0]
+                notes.append(f"{controller_md.modelName} declares no preset {p!r}: {sub!r} stands in for it")
+                presets.append(sub)
+            elif "preset_if_missing" not in bad:
+                near = difflib.get_close_matches(p, declared_presets, 1)
+                hint = f" (did you mean {near[0]}?)" if near else ""
+                raise err("study.presets", f"{controller_md.modelName} has no preset {p!r}{hint}; one of {', '.join(declared_presets)}")
+    load_model = "coupled"
+    with checking():
+        load_model = items_of(plant_md, "load_model", [st.get("load_model", "coupled")], "study.load_model")[0]
     demands = []
-    for d in st.get("demands", ["case1"]):
-        if isinstance(d, str) and d in ("case1", "case2"):
-            demands.append(d)
-        elif isinstance(d, dict) and set(d) == {"csv"} and isinstance(d["csv"], str):
-            p = Path(d["csv"])
-            if not p.is_absolute() and base_dir is not None and not p.is_file():
-                p = base_dir / p
-            try:
-                CsvDemand(p)
-            except (OSError, ValueError) as exc:
-                raise err("study.demands", f"CSV demand: {exc}") from None
-            demands.append(f"csv:{p.resolve()}")
-        else:
-            raise err("study.demands", f'expected "case1", "case2" or {{ csv = "file.csv" }}, got {d!r}')
+    with checking():
+        for d in st.get("demands", ["case1"]):
+            if isinstance(d, str) and d in ("case1", "case2"):
+                demands.append(d)
+            elif isinstance(d, dict) and set(d) == {"csv"} and isinstance(d["csv"], str):
+                p = Path(d["csv"])
+                if not p.is_absolute() and base_dir is not None and not p.is_file():
+                    p = base_dir / p
+                try:
+                    CsvDemand(p)
+                except (OSError, ValueError) as exc:
+                    raise err("study.demands", f"CSV demand: {exc}") from None
+                demands.append(f"csv:{p.resolve()}")
+            else:
+                raise err("study.demands", f'expected "case1", "case2" or {{ csv = "file.csv" }}, got {d!r}')
     sensings = []
-    for s in st.get("sensing", ["ideal"]):
-        if isinstance(s, str):
-            if s not in SENSINGS:
-                raise err("study.sensing", f"unknown sensing {s!r}; one of {', '.join(SENSINGS)} or a table")
-            sensings.append(SENSINGS[s])
-        elif isinstance(s, dict):
-            bad = set(s) - _SENSING_KEYS
-            if bad or "name" not in s or not isinstance(s["name"], str):
-                raise err("study.sensing", f"a table needs a name and takes {', '.join(sorted(_SENSING_KEYS))}; got {s!r}")
-            kw = {k: v for k, v in s.items() if k != "name"}
-            for k, v in kw.items():
-                if k == "velocity_measured":
-                    if not isinstance(v, bool):
-                        raise err(f"study.sensing.{k}", f"expected true/false, got {v!r}")
-                elif not _is_number(v) or v < 0:
-                    raise err(f"study.sensing.{k}", f"expected a number ≥ 0, got {v!r}")
-            base = REALISTIC_SENSING if s["name"] != "ideal" else Sensing()
-            sensings.append(
-                Sensing(
-                    name=s["name"],
-                    position_noise_rms=float(kw.get("position_noise_rms", base.position_noise_rms)),
-                    pressure_noise_rms=float(kw.get("pressure_noise_rms", base.pressure_noise_rms)),
-                    position_quantum=float(kw.get("position_quantum", base.position_quantum)),
-                    velocity_measured=kw.get("velocity_measured", base.velocity_measured),
+    with checking():
+        for s in st.get("sensing", ["ideal"]):
+            if isinstance(s, str):
+                if s not in SENSINGS:
+                    near = difflib.get_close_matches(s, SENSINGS, 1)
+                    hint = f" (did you mean {near[0]}?)" if near else ""
+                    raise err("study.sensing", f"unknown sensing {s!r}{hint}; one of {', '.join(SENSINGS)} or a table")
+                sensings.append(SENSINGS[s])
+            elif isinstance(s, dict):
+                bad_keys = set(s) - _SENSING_KEYS
+                if bad_keys or "name" not in s or not isinstance(s["name"], str):
+                    raise err("study.sensing", f"a table needs a name and takes {', '.join(sorted(_SENSING_KEYS))}; got {s!r}")
+                kw = {k: v for k, v in s.items() if k != "name"}
+                for k, v in kw.items():
+                    if k == "velocity_measured":
+                        if not isinstance(v, bool):
+                            raise err(f"study.sensing.{k}", f"expected true/false, got {v!r}")
+                    elif not _is_number(v) or v < 0:
+                        raise err(f"study.sensing.{k}", f"expected a number ≥ 0, got {v!r}")
+                base = REALISTIC_SENSING if s["name"] != "ideal" else Sensing()
+                sensings.append(
+                    Sensing(
+                        name=s["name"],
+                        position_noise_rms=float(kw.get("position_noise_rms", base.position_noise_rms)),
+                        pressure_noise_rms=float(kw.get("pressure_noise_rms", base.pressure_noise_rms)),
+                        position_quantum=float(kw.get("position_quantum", base.position_quantum)),
+                        velocity_measured=kw.get("velocity_measured", base.velocity_measured),
+                    )
                 )
-            )
-        else:
-            raise err("study.sensing", f"expected a name or a table, got {s!r}")
-    if len({s.name for s in sensings}) != len(sensings):
-        raise err("study.sensing", "two sensings with the same name")
+            else:
+                raise err("study.sensing", f"expected a name or a table, got {s!r}")
+        if len({s.name for s in sensings}) != len(sensings):
+            raise err("study.sensing", "two sensings with the same name")
 
     parameters = []
     for fmu_key, md in (("plant", plant_md), ("controller", controller_md)):
         table = raw.get(fmu_key, {})
         if not isinstance(table, dict):
-            raise err(f"[{fmu_key}]", "expected tables [plant.NAME] / [controller.NAME]")
+            errors.append(str(err(f"[{fmu_key}]", "expected tables [plant.NAME] / [controller.NAME]")))
+            continue
         variables = {v.name: v for v in md.modelVariables}
         for pname, pdef in table.items():
             key = f"{fmu_key}.{pname}"
-            if (fmu_key, pname) in _RESERVED:
-                raise err(key, "set by the study itself (controllers, presets, sensing, demand), not by a distribution")
-            parameters.append(_parameter(fmu_key, pname, pdef, variables, md, f"{source}: {key}"))
+            with checking():
+                if (fmu_key, pname) in _RESERVED:
+                    raise err(key, "set by the study itself (controllers, presets, sensing, demand), not by a distribution")
+                parameters.append(_parameter(fmu_key, pname, pdef, variables, md, f"{source}: {key}"))
+    if errors:
+        raise StudyError(*errors)
 
     combos = tuple(
         Combo(controller=c, preset=p, demand=d, sensing=s, control_rate=float(r))
