@@ -145,6 +145,7 @@ def test_closed_loop_with_no_parameter_set_equals_ours_with_the_set_set(
     (explicit,) = loop(ours, plant, BARE.with_(controller_params=explicit_set(example)))
     (default,) = loop(ours, plant, BARE)
     assert first.rec.shape == explicit.rec.shape
+    # Exact: one process, the same controller code on the same inputs and parameter values.
     assert np.array_equal(first.rec.view(np.uint64), explicit.rec.view(np.uint64))
     assert np.array_equal(after_reset.rec.view(np.uint64), first.rec.view(np.uint64))
     assert not np.array_equal(first.rec, default.rec), "the set changes nothing: a weak test"
@@ -259,3 +260,12 @@ def test_the_packager_bakes_a_set_file_and_refuses_bad_ones(tmp_path, example):
         assert r.returncode != 0
         assert f"{bad}: {expected}" in r.stderr, r.stderr
         assert not (tmp_path / "bad-out").exists()
+    # Three mistakes in one file: three error lines in one run, each naming the file and the key.
+    text = EXAMPLE.read_text().replace("u_max = 9.5", "u_max = 9e9").replace("k11 = 120", "k_11 = 120")
+    bad.write_text(text.replace('preset = "coupled_arm"', 'preset = "fast"'))
+    r = run_packager("--bake", str(bad), "--no-build", "--out", str(tmp_path / "bad-out"))
+    assert r.returncode != 0
+    errors = [line for line in r.stderr.splitlines() if line.startswith("eha-packager: error: ")]
+    assert len(errors) == 3 and all(f"error: {bad}: " in line for line in errors), r.stderr
+    assert "preset: 'preset': 'fast'" in errors[0] and "parameters.k_11: 'k_11' is not a variable of EhaController (did you mean 'k11'?)" in r.stderr
+    assert "parameters.u_max: value 9000000000 V" in r.stderr and not (tmp_path / "bad-out").exists()

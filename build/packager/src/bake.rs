@@ -17,8 +17,9 @@
 //! ```
 //!
 //! Every name, type and value is checked against the controller's variable table (the one the
-//! modelDescription is generated from) before anything is built or written; an error names the
-//! file and the key. The preset is applied first, then the overrides in modelDescription order,
+//! modelDescription is generated from) before anything is built or written; every mistake of
+//! the file is reported at once, one line each naming the file and the key (with the nearest
+//! name for a misspelt one). The preset is applied first, then the overrides in modelDescription order,
 //! each like an `fmi2Set*` call before initialisation (an override stays explicit, so the preset
 //! never overwrites it).
 
@@ -27,7 +28,7 @@ use std::path::{Path, PathBuf};
 
 use eha::fmi2::baked::{self, Assignment, BakedSet, Value};
 use eha::fmi2::xml::{escape as esc, fmt_real};
-use eha::fmi2::{Model, VarType, Variable};
+use eha::fmi2::{Causality, Model, VarType, Variable};
 
 /// The model every set is baked into.
 pub type Baked = eha::fmu::EhaController;
@@ -63,7 +64,13 @@ pub fn load(path: &Path) -> Result<BakeFile, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     let text =
         std::str::from_utf8(&bytes).map_err(|_| format!("{}: not UTF-8 text", path.display()))?;
-    let set = parse::<Baked>(text, PRESET).map_err(|e| format!("{}: {e}", path.display()))?;
+    let set = parse::<Baked>(text, PRESET).map_err(|errors| {
+        errors
+            .iter()
+            .map(|e| format!("{}: {e}", path.display()))
+            .collect::<Vec<_>>()
+            .join("\n")
+    })?;
     Ok(BakeFile {
         path: path.to_path_buf(),
         sha256: sha256_hex(&bytes),
@@ -117,12 +124,47 @@ fn a_type(x: &toml::Value) -> String {
     format!("{article} {t}")
 }
 
+/// Levenshtein distance of `a` and `b` (characters).
+fn distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (diagonal + usize::from(ca != cb))
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
+            diagonal = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
+
+/// " (did you mean 'x'?)" for the candidate nearest `name`, when it is near (at most a third
+/// of the name's characters differ), or nothing.
+fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    candidates
+        .into_iter()
+        .map(|c| (distance(name, c), c))
+        .filter(|&(d, _)| d > 0 && d <= name.chars().count().div_ceil(3))
+        .min()
+        .map(|(_, c)| format!(" (did you mean '{c}'?)"))
+        .unwrap_or_default()
+}
+
 /// The assignment `key = x`, checked against `M`'s table.
 fn assignment<M: Model>(key: &str, x: &toml::Value) -> Result<Assignment<M>, String> {
     let v = M::variables().by_name(key).ok_or_else(|| {
+        let parameters = M::variables()
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter)
+            .map(|v| v.name);
         format!(
-            "'{key}' is not a variable of {} (names as in its modelDescription.xml)",
-            M::info().model_identifier
+            "'{key}' is not a variable of {}{} (names as in its modelDescription.xml)",
+            M::info().model_identifier,
+            did_you_mean(key, parameters)
         )
     })?;
     Assignment::new(key, value(v, x)?)
@@ -137,71 +179,112 @@ fn string<'a>(t: &'a toml::Table, key: &str) -> Result<Option<&'a str>, String> 
 }
 
 /// Parses a set file's text for model `M` whose Enumeration parameter `selector` is the
-/// top-level key the set starts from. Errors are `key: what is wrong`.
-pub fn parse<M: Model>(text: &str, selector: &str) -> Result<BakedSet<M>, String> {
-    let t: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string())?;
+/// top-level key the set starts from. The errors are every mistake found, each `key: what is
+/// wrong` (a key whose value is wrong is not checked further, nor what depends on it).
+pub fn parse<M: Model>(text: &str, selector: &str) -> Result<BakedSet<M>, Vec<String>> {
+    let t: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| vec![e.to_string()])?;
+    let mut errors = Vec::new();
     let allowed = ["model_name", "model_identifier", selector, "parameters"];
-    if let Some(k) = t.keys().find(|k| !allowed.contains(&k.as_str())) {
-        return Err(format!(
-            "{k}: unknown key (the file holds {}; parameters go under [parameters])",
+    for k in t.keys().filter(|k| !allowed.contains(&k.as_str())) {
+        errors.push(format!(
+            "{k}: unknown key{} (the file holds {}; parameters go under [parameters])",
+            did_you_mean(k, allowed),
             allowed.join(", ")
         ));
     }
-    let model_name =
-        string(&t, "model_name")?.ok_or("model_name: missing (the modelName of the baked FMU)")?;
-    BakedSet::<M>::check_model_name(model_name).map_err(|e| format!("model_name: {e}"))?;
-    let model_identifier = match string(&t, "model_identifier")? {
-        Some(id) => id,
-        None if BakedSet::<M>::check_model_identifier(model_name).is_ok() => model_name,
-        None => {
-            return Err(format!(
-                "model_identifier: missing, and model_name '{model_name}' cannot be the modelIdentifier (a C identifier other than {})",
-                M::info().model_identifier
-            ))
+    let model_name = match string(&t, "model_name") {
+        Ok(Some(name)) => match BakedSet::<M>::check_model_name(name) {
+            Ok(()) => Some(name),
+            Err(e) => {
+                errors.push(format!("model_name: {e}"));
+                None
+            }
+        },
+        Ok(None) => {
+            errors.push("model_name: missing (the modelName of the baked FMU)".to_owned());
+            None
+        }
+        Err(e) => {
+            errors.push(e);
+            None
         }
     };
-    BakedSet::<M>::check_model_identifier(model_identifier)
-        .map_err(|e| format!("model_identifier: {e}"))?;
-    let preset = t.get(selector).ok_or_else(|| {
-        let items: Vec<&str> = M::variables()
-            .by_name(selector)
-            .map(|v| v.enumeration_items().iter().map(|i| i.name).collect())
-            .unwrap_or_default();
-        format!(
-            "{selector}: missing (the {selector} the set starts from: one of {})",
-            items.join(", ")
-        )
-    })?;
-    let mut assignments =
-        vec![assignment::<M>(selector, preset).map_err(|e| format!("{selector}: {e}"))?];
+    let model_identifier = match (string(&t, "model_identifier"), model_name) {
+        (Ok(Some(id)), _) => match BakedSet::<M>::check_model_identifier(id) {
+            Ok(()) => Some(id),
+            Err(e) => {
+                errors.push(format!("model_identifier: {e}"));
+                None
+            }
+        },
+        (Ok(None), Some(name)) if BakedSet::<M>::check_model_identifier(name).is_ok() => Some(name),
+        (Ok(None), Some(name)) => {
+            errors.push(format!(
+                "model_identifier: missing, and model_name '{name}' cannot be the modelIdentifier (a C identifier other than {})",
+                M::info().model_identifier
+            ));
+            None
+        }
+        (Ok(None), None) => None, // the model name's mistake is reported
+        (Err(e), _) => {
+            errors.push(e);
+            None
+        }
+    };
+    let mut assignments = Vec::new();
+    match t.get(selector) {
+        Some(preset) => match assignment::<M>(selector, preset) {
+            Ok(a) => assignments.push(a),
+            Err(e) => errors.push(format!("{selector}: {e}")),
+        },
+        None => {
+            let items: Vec<&str> = M::variables()
+                .by_name(selector)
+                .map(|v| v.enumeration_items().iter().map(|i| i.name).collect())
+                .unwrap_or_default();
+            errors.push(format!(
+                "{selector}: missing (the {selector} the set starts from: one of {})",
+                items.join(", ")
+            ));
+        }
+    }
     let overrides = match t.get("parameters") {
         None => None,
         Some(toml::Value::Table(p)) => Some(p),
         Some(x) => {
-            return Err(format!(
+            errors.push(format!(
                 "parameters: a table ([parameters]) is expected, got {}",
                 a_type(x)
-            ))
+            ));
+            None
         }
     };
-    let mut overrides: Vec<Assignment<M>> = overrides
-        .into_iter()
-        .flatten()
-        .map(|(k, x)| {
-            if k == selector {
-                return Err(format!(
-                    "parameters.{k}: give {selector} at the top of the file, not as an override"
-                ));
-            }
-            assignment::<M>(k, x).map_err(|e| format!("parameters.{k}: {e}"))
-        })
-        .collect::<Result<_, _>>()?;
-    overrides.sort_by_key(|a| M::variables().position(a.variable.vr));
-    assignments.extend(overrides);
-    let set = BakedSet::new(model_name, model_identifier, assignments)?;
+    let mut overridden = Vec::new();
+    for (k, x) in overrides.into_iter().flatten() {
+        if k == selector {
+            errors.push(format!(
+                "parameters.{k}: give {selector} at the top of the file, not as an override"
+            ));
+            continue;
+        }
+        match assignment::<M>(k, x) {
+            Ok(a) => overridden.push(a),
+            Err(e) => errors.push(format!("parameters.{k}: {e}")),
+        }
+    }
+    let (Some(model_name), Some(model_identifier), true) =
+        (model_name, model_identifier, errors.is_empty())
+    else {
+        return Err(errors);
+    };
+    overridden.sort_by_key(|a| M::variables().position(a.variable.vr));
+    assignments.extend(overridden);
+    let set = BakedSet::new(model_name, model_identifier, assignments).map_err(|e| vec![e])?;
     // The start values the modelDescription will declare must be legal as well (a preset value
     // outside a bound would be a model bug, but the XML must never carry one).
-    eha::fmi2::xml::check_start_values(&set.model()?)?;
+    eha::fmi2::xml::check_start_values(&set.model().map_err(|e| vec![e])?).map_err(|e| vec![e])?;
     Ok(set)
 }
 
@@ -309,7 +392,7 @@ mod tests {
     fn err(text: &str) -> String {
         match parse::<Baked>(text, PRESET) {
             Ok(_) => panic!("accepted:\n{text}"),
-            Err(e) => e,
+            Err(e) => e.join("\n"),
         }
     }
 
@@ -385,6 +468,60 @@ mod tests {
             let e = err(text);
             assert!(e.contains(expected), "for\n{text}\nexpected '{expected}' in\n{e}");
         }
+    }
+
+    #[test]
+    fn every_mistake_of_a_set_file_is_reported_at_once() {
+        let text = "model_name = \"X\"\npreset = \"paper\"\nmodel_identifer = \"Y\"\n\
+                    [parameters]\nk_11 = 75.5\nu_max = 1e6\n";
+        let errors = match parse::<Baked>(text, PRESET) {
+            Ok(_) => panic!("accepted:\n{text}"),
+            Err(e) => e,
+        };
+        assert_eq!(errors.len(), 3, "{errors:#?}");
+        assert!(
+            errors[0]
+                .starts_with("model_identifer: unknown key (did you mean 'model_identifier'?)"),
+            "{}",
+            errors[0]
+        );
+        assert!(
+            errors[1].starts_with(
+                "parameters.k_11: 'k_11' is not a variable of EhaController (did you mean 'k11'?)"
+            ),
+            "{}",
+            errors[1]
+        );
+        assert!(
+            errors[2].starts_with("parameters.u_max: value 1000000 V"),
+            "{}",
+            errors[2]
+        );
+        // A key whose value is wrong is not checked further: no second message for the model
+        // identifier a wrong model name would have stood in for.
+        assert_eq!(err("model_name = \" A\"\npreset = 3\n").lines().count(), 2);
+        // Through `load`, each line names the file.
+        let dir = std::env::temp_dir().join(format!("eha-bake-all-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("three.toml");
+        std::fs::write(&path, text).unwrap();
+        let e = load(&path).err().unwrap();
+        let prefix = format!("{}: ", path.display());
+        assert_eq!(e.lines().count(), 3, "{e}");
+        assert!(e.lines().all(|l| l.starts_with(&prefix)), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_nearest_name_is_suggested_only_when_it_is_near() {
+        assert_eq!(distance("kitten", "sitting"), 3);
+        assert_eq!(distance("", "ab"), 2);
+        assert_eq!(
+            did_you_mean("presett", ["preset", "parameters"]),
+            " (did you mean 'preset'?)"
+        );
+        assert_eq!(did_you_mean("gain", ["preset", "parameters"]), "");
+        assert_eq!(did_you_mean("preset", ["preset"]), "");
     }
 
     #[test]

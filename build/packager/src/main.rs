@@ -440,10 +440,19 @@ fn package(o: &Options) -> Result<(), String> {
     } else {
         vec![ws.join(bake::EXAMPLE)]
     };
-    let sets = set_files
+    // Every mistake of every set file at once (one line each).
+    let (sets, errors): (Vec<_>, Vec<_>) = set_files
         .iter()
         .map(|p| bake::load(p))
-        .collect::<Result<Vec<_>, _>>()?;
+        .partition(Result::is_ok);
+    if !errors.is_empty() {
+        return Err(errors
+            .into_iter()
+            .filter_map(Result::err)
+            .collect::<Vec<_>>()
+            .join("\n"));
+    }
+    let sets: Vec<bake::BakeFile> = sets.into_iter().filter_map(Result::ok).collect();
     if let Some(i) = (1..sets.len()).find(|&i| {
         sets[..i]
             .iter()
@@ -504,7 +513,9 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("eha-packager: error: {e}");
+            for line in e.lines() {
+                eprintln!("eha-packager: error: {line}");
+            }
             ExitCode::FAILURE
         }
     }
