@@ -148,6 +148,7 @@ fn metrics_window_and_noise_are_deterministic() {
     cfg.record_every = 10;
     let a = sim::run(&cfg).unwrap();
     let b = sim::run(&cfg).unwrap();
+    // Exact: the same binary on the same inputs, and the noise comes from our own generator.
     assert_eq!(a, b, "same seed, same run");
     // Samples at t = 0.5, 0.5001, …, 1.4999 s.
     assert_eq!(a.samples, 10_000);

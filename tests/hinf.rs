@@ -125,6 +125,7 @@ fn rediscretises_when_dt_changes() {
     for _ in 0..500 {
         let ua = a.step(1e-4, &m, &d);
         let ub = b.step(1e-4, &m, &d);
+        // Exact: both discretise the same coefficients at the same period with the same code.
         assert_eq!(ua.voltage, ub.voltage);
         assert_eq!(ua.disturbance_estimate, Vec2::zeros());
     }

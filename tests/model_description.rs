@@ -131,6 +131,8 @@ fn check_xml<M: Model>() {
         std::fs::write(&path, &xml).unwrap();
     }
     let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    // Exact on every platform: the start values are literals or IEEE-rounded +, −, ×, ÷ and sqrt
+    // of literals (to_radians is a product); none goes through libm (sin, exp, …).
     assert!(
         committed == xml,
         "{} differs from the XML generated from the variable table; regenerate it with\n    EHA_REGENERATE=1 cargo test --test model_description",

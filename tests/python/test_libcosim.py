@@ -14,6 +14,8 @@ import ssp_engines
 from conftest import packaged_fmu_dir
 
 STOP, STEP = 1.5, 1e-4
+#: libcosim against fmpy's Jacobi loop, relative to each signal's range (see the test).
+RELATIVE_TOLERANCE = 1e-8
 #: After the start-up ramp-in (the bench preset's `startup_ramp_time`, 1 s), e = y - y_ref is tracking.
 TRACKING_FROM = 1.1
 
@@ -42,7 +44,11 @@ def test_libcosim_is_the_jacobi_loop_to_rounding(runs):
     assert np.count_nonzero(np.isfinite(cosim[:, 1])) == len(cosim) - 1  # all but t = 0
     worst = {name: _rel(cosim[:, j], jacobi[:, j]) for j, name in enumerate(ssp_engines.COLUMNS) if j}
     print("libcosim vs fmpy Jacobi, max |difference| / range:", {k: f"{v:.1e}" for k, v in worst.items()})
-    assert all(v <= 1e-9 for v in worst.values()), worst
+    # Not bit for bit: the same binaries, but the masters' time arithmetic differs (libcosim counts
+    # integer nanoseconds, fmpy k·h), so the FMUs see times a last bit apart and the loop carries
+    # that on, most into the high-gain voltage (measured: u1 1e-11, y 7e-14 of range). 1e-8 keeps
+    # 10³ above that and 10² below one step of delay (a few 1e-6 of y's range, the next test).
+    assert all(v <= RELATIVE_TOLERANCE for v in worst.values()), worst
 
 
 def test_libcosim_differs_from_the_convention_by_one_step_of_delay(runs):

@@ -27,6 +27,9 @@ def test_sine_cases_match_the_paper_and_their_derivatives():
     t = np.linspace(0.0, 10.0, 100001)
     for case, (w1, w2) in ((1, (0.5 * math.pi, math.pi)), (2, (1.6 * math.pi, 2 * math.pi))):
         d = SineCase(case).sample(t)
+        # SineCase calls the C library's scalar sin, np.sin NumPy's own (dispatched by CPU: SVML,
+        # SIMD routines or libm, each within a few ulp): a few ulp of 1 × 0.029 m ≲ 1e-16 m,
+        # inside 1e-15 m.
         assert np.allclose(d[:, 0], 0.5 * L_MAX * np.sin(w1 * t), rtol=0, atol=1e-15)
         assert np.allclose(d[:, 1], 0.5 * L_MAX * np.sin(w2 * t), rtol=0, atol=1e-15)
         assert abs(np.max(np.abs(d[:, :2])) - 0.029) < 1e-6
@@ -138,6 +141,7 @@ def test_native_comparisons(tmp_path):
 
     write(tmp_path / "same.csv", 0)
     same = native.compare_trajectories(r.t, r.rec, tmp_path / "same.csv", 1e-4)
+    # Exact: the same doubles, printed with repr (shortest round trip) and read back.
     assert same.ok and same.max_rel == 0.0 and same.samples == len(k)
     write(tmp_path / "late.csv", 1)
     late = native.compare_trajectories(r.t, r.rec, tmp_path / "late.csv", 1e-4)
@@ -272,7 +276,8 @@ def test_realistic_sensing_adds_noise_quantises_positions_and_hides_the_velocity
     assert np.std(p - true[:, 4:6]) == pytest.approx(0.05e5, rel=0.03)
     assert np.array_equal(cin[:, 6:8], true[:, 6:8])  # spool positions unchanged
     assert np.array_equal(cin[:, 8:], r.rec[:, COL["y1_ref"] : COL["y1_ref"] + 6])  # the demand follows
-    # The same seed gives the same noise; another seed another.
+    # The same seed gives the same noise, bit for bit (one process, one NumPy, the same generator
+    # stream); another seed another.
     sense2, cin2 = cosim._sensor(cfg, r.rec)
     sense3, cin3 = cosim._sensor(cfg.with_(sensing_seed=8), r.rec)
     for k in range(len(r.t)):

@@ -153,6 +153,8 @@ def test_demand_fmu_gives_the_paper_cases_and_its_table(tmp_path):
         for t, row in zip(times, _demand_run(unzip, source, times)):
             expect = [a * math.sin(w1 * t), a * math.sin(w2 * t), a * w1 * math.cos(w1 * t),
                       a * w2 * math.cos(w2 * t), -a * w1 * w1 * math.sin(w1 * t), -a * w2 * w2 * math.sin(w2 * t)]
+            # Rust's and Python's expressions of the same formulas (the same C library's sin and
+            # cos on one machine, other operation orders): a few ulp of values ≤ 1.2, far inside 1e-12.
             assert np.allclose(row, expect, rtol=0, atol=1e-12), (source, t)
     lines = [ln for ln in (unzip / "resources" / "demand.csv").read_text().splitlines() if not ln.startswith("#")]
     assert lines[0].split(",") == ["time", "y1_ref", "y2_ref"]
@@ -160,6 +162,8 @@ def test_demand_fmu_gives_the_paper_cases_and_its_table(tmp_path):
     table = {"time": data[:, 0], "y1_ref": data[:, 1], "y2_ref": data[:, 2]}
     times = [0.0, 1.234, 3.0, 100.0]
     for t, row in zip(times, _demand_run(unzip, 3, times)):
+        # The FMU's linear interpolation against np.interp's (another operation order): a few
+        # ulp of positions ≤ 0.029 m (ulp 3.5e-18 m), inside 1e-15 m.
         assert row[0] == pytest.approx(np.interp(t, table["time"], table["y1_ref"]), abs=1e-15)
         assert row[1] == pytest.approx(np.interp(t, table["time"], table["y2_ref"]), abs=1e-15)
         assert row[4:] == [0.0, 0.0]

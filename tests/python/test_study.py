@@ -232,6 +232,7 @@ def test_a_worker_reuses_its_instances_and_a_reset_run_equals_a_fresh_one(mds):
     first, _ = worker.run_row(spec, 0, 0, blobs)
     worker.run_row(spec, 1, 3, blobs)  # another controller and plant in between
     again, _ = worker.run_row(spec, 0, 0, blobs)
+    # Exact: one process, the same binaries on the same inputs (a reset pair is a fresh one).
     assert first == again and first["status"] == "ok"
     # The same run through a fresh pair of instances.
     cfg = worker.run_config(spec, spec.combos[0], 0, sampling.draw(spec, 0), spec.demand(spec.combos[0]))
@@ -407,6 +408,9 @@ def test_a_resumed_study_equals_the_uninterrupted_one(small_study, cluster, tmp_
     (out / spec.name / "results.csv").write_text("".join(lines[:4]) + lines[4][: len(lines[4]) // 2])
     resumed = study.run_study(spec, out, packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
     assert resumed.ran == 9
+    # Exact: a row is a function of (study, sample, combination) computed whole by one worker
+    # process (same binaries, NumPy and machine: a LocalCluster), nothing is summed across rows,
+    # and the table is sorted, not in the order the rows arrive.
     assert (out / spec.name / "results.csv").read_text() == whole
     assert _table(out / spec.name / "results.parquet") == _table(result.folder / "results.parquet")
     # Nothing left to run: no cluster is started, the table is the same.
@@ -528,4 +532,5 @@ def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_st
     timing = {t["row_id"]: t for t in retried.timing}
     assert timing[row_id]["worker"] != f"{socket.gethostname()}:{pid}"
     assert "lost" not in {r["status"] for r in retried.rows}
+    # Exact, as for a resumed study: whichever worker process computes a row, it is the same row.
     assert journal.read_text() == (result.folder / "results.csv").read_text()

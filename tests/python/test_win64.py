@@ -5,10 +5,10 @@ A small C master (tests/host/eha_closed_loop_host.c) is built twice from the one
 mingw-w64 for Windows, run under wine on the two DLLs taken from the packaged FMUs, and with the
 host's C compiler on the two linux64 libraries. Both run the closed loop of the paper's demand
 case 1 for 1 s at 10 kHz (Gauss-Seidel, controller first, every parameter at its start value) and
-print every sample with 17 significant digits. The two trajectories agree to 1e-9 of each
-signal's range: the Rust code is the same, the remaining difference comes from the C math
-libraries the binaries call (sin, cos, exp, hypot ... from glibc's libm on Linux, from msvcrt
-under wine), which round differently in the last bit.
+print every sample with 17 significant digits. The two trajectories agree to 1e-8 of each
+signal's range (:data:`RELATIVE_TOLERANCE`): the Rust code is the same, the remaining difference
+comes from the compilers and C math libraries of the two binaries (sin, cos, exp, hypot ... from
+glibc's libm on Linux, from msvcrt under wine), which round differently in the last bit.
 
 wine and the mingw-w64 compiler are installed by build/test.sh (build/env.sh: ensure_wine,
 ensure_packaging_tools); without them the test fails with the command that installs them.
@@ -37,7 +37,12 @@ HOST_SOURCE = REPO_ROOT / "tests" / "host" / "eha_closed_loop_host.c"
 BAKED_EXAMPLE = REPO_ROOT / "build" / "fmus" / "customer-example.toml"
 STOP_TIME, STEP = 1.0, 1e-4
 #: Agreement required between the linux64 and the win64 run, relative to each signal's range.
-RELATIVE_TOLERANCE = 1e-9
+#: Not bit for bit: two libms (glibc, wine's msvcrt) round some calls differently in the last bit,
+#: and the loop carries that on, most into the high-gain voltage (measured: u1 5e-12, u2 2e-13,
+#: y and e ≤ 4e-15). No library bounds how many calls differ (another glibc or wine version
+#: changes that), so 1e-8 keeps 10³ above the measured spread and stays 10² below the smallest
+#: real difference (one step of delay: a few 1e-6 of y's range, test_libcosim.py).
+RELATIVE_TOLERANCE = 1e-8
 
 CONTROLLER_OUT = ["u1", "u2", "e1", "e2"]
 PLANT_IN = DEMAND + ["u1", "u2"]
