@@ -170,6 +170,12 @@ def test_every_mistake_of_a_study_file_is_reported_at_once(tmp_path, mds):
     assert [m.split(": ")[1] for m in exc.value.messages] == [
         "study.stop_time", "study.redraw_unbuildable", "study.preset_if_missing",
     ], exc.value.messages
+    # A misspelt required key is reported once, as misspelt, not also as missing.
+    with pytest.raises(StudyError) as exc:
+        parse('[study]\nnme = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]', mds)
+    assert [m.split(": ", 2)[1:] for m in exc.value.messages] == [
+        ["study.nme", "unknown key; did you mean name? known: " + ", ".join(study.spec._STUDY_KEYS)]
+    ]
 
 
 def test_the_default_study_names_the_envelope_the_fmus_declare():

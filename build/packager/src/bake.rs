@@ -142,15 +142,21 @@ fn distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-/// " (did you mean 'x'?)" for the candidate nearest `name`, when it is near (at most a third
-/// of the name's characters differ), or nothing.
-fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+/// The candidate nearest `name`, when it is near (at most a third of the name's characters
+/// differ).
+fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     candidates
         .into_iter()
         .map(|c| (distance(name, c), c))
         .filter(|&(d, _)| d > 0 && d <= name.chars().count().div_ceil(3))
         .min()
-        .map(|(_, c)| format!(" (did you mean '{c}'?)"))
+        .map(|(_, c)| c)
+}
+
+/// " (did you mean 'x'?)" for the [`nearest`] candidate, or nothing.
+fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    nearest(name, candidates)
+        .map(|c| format!(" (did you mean '{c}'?)"))
         .unwrap_or_default()
 }
 
@@ -187,7 +193,10 @@ pub fn parse<M: Model>(text: &str, selector: &str) -> Result<BakedSet<M>, Vec<St
         .map_err(|e: toml::de::Error| vec![e.to_string()])?;
     let mut errors = Vec::new();
     let allowed = ["model_name", "model_identifier", selector, "parameters"];
+    // A misspelt key's message names the key it was meant to be: that one is not also "missing".
+    let mut meant = Vec::new();
     for k in t.keys().filter(|k| !allowed.contains(&k.as_str())) {
+        meant.extend(nearest(k, allowed));
         errors.push(format!(
             "{k}: unknown key{} (the file holds {}; parameters go under [parameters])",
             did_you_mean(k, allowed),
@@ -203,7 +212,9 @@ pub fn parse<M: Model>(text: &str, selector: &str) -> Result<BakedSet<M>, Vec<St
             }
         },
         Ok(None) => {
-            errors.push("model_name: missing (the modelName of the baked FMU)".to_owned());
+            if !meant.contains(&"model_name") {
+                errors.push("model_name: missing (the modelName of the baked FMU)".to_owned());
+            }
             None
         }
         Err(e) => {
@@ -239,6 +250,7 @@ pub fn parse<M: Model>(text: &str, selector: &str) -> Result<BakedSet<M>, Vec<St
             Ok(a) => assignments.push(a),
             Err(e) => errors.push(format!("{selector}: {e}")),
         },
+        None if meant.contains(&selector) => {}
         None => {
             let items: Vec<&str> = M::variables()
                 .by_name(selector)
@@ -498,8 +510,16 @@ mod tests {
             errors[2]
         );
         // A key whose value is wrong is not checked further: no second message for the model
-        // identifier a wrong model name would have stood in for.
+        // identifier a wrong model name would have stood in for; a misspelt key is not also
+        // missing.
         assert_eq!(err("model_name = \" A\"\npreset = 3\n").lines().count(), 2);
+        let e = err("model_nme = \"X\"\npresett = \"paper\"\n");
+        assert_eq!(e.lines().count(), 2, "{e}");
+        assert!(
+            e.contains("model_nme: unknown key (did you mean 'model_name'?)")
+                && e.contains("presett: unknown key (did you mean 'preset'?)"),
+            "{e}"
+        );
         // Through `load`, each line names the file.
         let dir = std::env::temp_dir().join(format!("eha-bake-all-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

@@ -249,9 +249,11 @@ def parse(raw: dict, controller_md, plant_md, source: str = "<study>", base_dir:
         errors.append(str(err("[study]", "missing table")))
         st = {}
     good = {}
+    meant = set()  #: keys a misspelt key's message names: not also "required"
     for k, v in st.items():
         if k not in _STUDY_KEYS:
             near = difflib.get_close_matches(k, _STUDY_KEYS, 1)
+            meant.update(near)
             hint = f"did you mean {near[0]}? " if near else ""
             errors.append(str(err(f"study.{k}", f"unknown key; {hint}known: {', '.join(_STUDY_KEYS)}")))
             continue
@@ -263,7 +265,7 @@ def parse(raw: dict, controller_md, plant_md, source: str = "<study>", base_dir:
             continue
         good[k] = v
     for k in _REQUIRED:
-        if k not in st:
+        if k not in st and k not in meant:
             errors.append(str(err(f"study.{k}", "required")))
     bad = set(st) - set(good)  #: keys already reported: not checked further
     st = good
