@@ -133,9 +133,49 @@ def test_bad_files_and_the_command_line_error(tmp_path, mds, capsys):
         study.spec.load(write(tmp_path, "[study\nname = 1"), *mds)
     with pytest.raises(StudyError, match="no such study file"):
         study.spec.load(tmp_path / "missing.toml", *mds)
-    bad = write(tmp_path, HEAD + "[plant.bulk_modulus3]\ndistribution = 'uniform'\nrange = [1e8, 1e9]")
+    bad = write(tmp_path, THREE_MISTAKES)
     assert cli.main(["study", str(bad), "--fmu-dir", str(packaged_fmu_dir())]) == 2
-    assert "no variable 'bulk_modulus3'" in capsys.readouterr().err
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 3 and all(line.startswith(f"error: {bad}: ") for line in err), err
+    assert "no variable 'bulk_modulus3'" in err[2]
+
+
+#: A study file with three mistakes in three places: a misspelt key, a value out of range, an
+#: unknown parameter.
+THREE_MISTAKES = HEAD + """seeds = 4
+stop_time = -1.0
+
+[plant.bulk_modulus3]
+distribution = 'uniform'
+range = [1e8, 1e9]
+"""
+
+
+def test_every_mistake_of_a_study_file_is_reported_at_once(tmp_path, mds):
+    with pytest.raises(StudyError) as exc:
+        study.spec.load(write(tmp_path, THREE_MISTAKES), *mds)
+    f = tmp_path / "study.toml"
+    assert exc.value.messages == [
+        f"{f}: study.seeds: unknown key; did you mean seed? known: " + ", ".join(study.spec._STUDY_KEYS),
+        f"{f}: study.stop_time: must be > 0, got -1.0",
+        f"{f}: plant.bulk_modulus3: EhaArmPlant has no variable 'bulk_modulus3' (did you mean bulk_modulus2, "
+        "bulk_modulus1?)",
+    ]
+    assert str(exc.value) == "\n".join(exc.value.messages)
+    # A key already reported is not checked further, nor what depends on it (no second message
+    # for the rates or the window of a wrong stop_time, none for max_draws of a wrong switch).
+    with pytest.raises(StudyError) as exc:
+        parse(HEAD + "stop_time = 'long'\ncontrol_rates = [3]\nmetric_window = [0.5, 20.0]\n"
+              "redraw_unbuildable = 'yes'\nmax_draws = 3\npresets = ['bench', 'fast']\npreset_if_missing = 4", mds)
+    assert [m.split(": ")[1] for m in exc.value.messages] == [
+        "study.stop_time", "study.redraw_unbuildable", "study.preset_if_missing",
+    ], exc.value.messages
+    # A misspelt required key is reported once, as misspelt, not also as missing.
+    with pytest.raises(StudyError) as exc:
+        parse('[study]\nnme = "x"\nn = 2\ncontrollers = ["cdob_backstepping"]', mds)
+    assert [m.split(": ", 2)[1:] for m in exc.value.messages] == [
+        ["study.nme", "unknown key; did you mean name? known: " + ", ".join(study.spec._STUDY_KEYS)]
+    ]
 
 
 def test_the_default_study_names_the_envelope_the_fmus_declare():
@@ -198,6 +238,7 @@ def test_a_worker_reuses_its_instances_and_a_reset_run_equals_a_fresh_one(mds):
     first, _ = worker.run_row(spec, 0, 0, blobs)
     worker.run_row(spec, 1, 3, blobs)  # another controller and plant in between
     again, _ = worker.run_row(spec, 0, 0, blobs)
+    # Exact: one process, the same binaries on the same inputs (a reset pair is a fresh one).
     assert first == again and first["status"] == "ok"
     # The same run through a fresh pair of instances.
     cfg = worker.run_config(spec, spec.combos[0], 0, sampling.draw(spec, 0), spec.demand(spec.combos[0]))
@@ -373,6 +414,9 @@ def test_a_resumed_study_equals_the_uninterrupted_one(small_study, cluster, tmp_
     (out / spec.name / "results.csv").write_text("".join(lines[:4]) + lines[4][: len(lines[4]) // 2])
     resumed = study.run_study(spec, out, packaged_fmu_dir(), scheduler=cluster.scheduler_address, progress=False)
     assert resumed.ran == 9
+    # Exact: a row is a function of (study, sample, combination) computed whole by one worker
+    # process (same binaries, NumPy and machine: a LocalCluster), nothing is summed across rows,
+    # and the table is sorted, not in the order the rows arrive.
     assert (out / spec.name / "results.csv").read_text() == whole
     assert _table(out / spec.name / "results.parquet") == _table(result.folder / "results.parquet")
     # Nothing left to run: no cluster is started, the table is the same.
@@ -426,6 +470,32 @@ def test_a_study_runs_on_a_tls_scheduler(tmp_path, mds):
     assert any("Dask's profiler is on" in n and "MALLOC_TRIM_THRESHOLD_=65536" in n for n in result.worker_notes)
 
 
+def test_a_tls_scheduler_without_certificates_is_a_one_line_usage_error(tmp_path):
+    import os
+    import sys
+
+    from distributed import Security
+    from eha_validation.study.run import tls_problem
+
+    # A fresh user's command: no --tls-* options and no TLS in Dask's configuration (the variables
+    # override any config file of the machine). Refused before the study or the FMUs are read.
+    env = dict(os.environ)
+    for k in ("CA_FILE", "CLIENT__CERT", "CLIENT__KEY"):
+        env[f"DASK_DISTRIBUTED__COMM__TLS__{k}"] = "None"
+    r = subprocess.run(
+        [sys.executable, "-m", "eha_validation", "study", str(write(tmp_path, SMALL)), "--scheduler", "tls://127.0.0.1:1"],
+        capture_output=True, text=True, env=env, timeout=120,
+    )
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr and r.stderr.count("\n") == 1, r.stderr
+    assert r.stderr.startswith("error: the tls:// scheduler tls://127.0.0.1:1 needs certificates"), r.stderr
+    assert "--tls-ca-file, --tls-cert and --tls-key" in r.stderr and "Dask's security configuration" in r.stderr
+    # A partial set names what is missing; a tcp:// scheduler or a complete set is no problem.
+    assert "(a CA file missing)" in tls_problem("tls://h:1", Security(tls_client_cert="c.pem"))
+    assert tls_problem("tls://h:1", Security(tls_ca_file="ca.pem", tls_client_cert="c.pem")) is None
+    assert tls_problem("tcp://h:1") is None and tls_problem(None) is None
+
+
 def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_study, cluster, tmp_path):
     import os
     import signal
@@ -468,4 +538,5 @@ def test_runs_of_a_killed_worker_are_retried_and_the_table_is_unchanged(small_st
     timing = {t["row_id"]: t for t in retried.timing}
     assert timing[row_id]["worker"] != f"{socket.gethostname()}:{pid}"
     assert "lost" not in {r["status"] for r in retried.rows}
+    # Exact, as for a resumed study: whichever worker process computes a row, it is the same row.
     assert journal.read_text() == (result.folder / "results.csv").read_text()
