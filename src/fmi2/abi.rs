@@ -13,10 +13,10 @@
 //! environment passes can make these functions misbehave.
 
 use super::baked::{self, BakedSet};
-use super::instance::{
-    check_boolean, check_integer, check_real, check_settable, fresh_model, lookup, magic_of,
-    real_in_range, settable, Core, Instance, Snapshot,
+use super::check::{
+    check_boolean, check_integer, check_real, check_settable, lookup, real_in_range, settable,
 };
+use super::instance::{fresh_model, magic_of, Core, Instance, Snapshot};
 use super::log::{Category, LogMask, Logger};
 use super::model::{BaseType, Causality, Model, VarType, Variable};
 use super::resource;

@@ -32,8 +32,8 @@
 //! Values are written as the modelDescription's start attributes are (Reals in the shortest
 //! text that round-trips, `true`/`false`), except Enumerations, which are written by item name.
 
+use super::check::{check_integer, check_real};
 use super::hash::fnv1a_128;
-use super::instance::{check_integer, check_real};
 use super::model::{Causality, Model, VarType, Variability, Variable};
 use super::xml::{self, fmt_real};
 use std::fmt::Write as _;

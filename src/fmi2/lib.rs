@@ -8,9 +8,15 @@
 //!   [`export_fmi2!`] macro that exports them for one model as one-line `#[no_mangle]` shims.
 //!   All argument checks, the state machine ([`state`]), logging ([`log`]) and FMU states
 //!   ([`serialize`]) live here, so a model never sees a pointer or the FMI handle.
+//! * [`serialize`] — FMU states as bytes (fmi2SerializeFMUstate and back).
+//! * [`instance`] — one instance: the model, the layer's own state, the logger, the FMU
+//!   states it owns.
 //! * [`baked`] — a parameter set baked into an FMU's resources: start values of its own under
 //!   a new model name, modelIdentifier and GUID, applied at instantiation and reset.
-//! * [`instance`] — one instance: the model, the layer's own state, the per-value checks.
+//! * [`check`] — the per-value checks of fmi2Set/Get and of a baked set: lookup, settability
+//!   by state, each value against its variable.
+//! * [`state`] — the FMI 2.0 state machine; [`log`] — the logger and its categories;
+//!   [`resource`] — the resources folder from fmuResourceLocation.
 //! * [`xml`] — the modelDescription.xml generated from the table (with its
 //!   UnitDefinitions from [`units`]), and the GUID derived from it.
 //! * [`model`] — what a model provides: the [`Model`] trait, a static [`VariableTable`] (each
@@ -30,6 +36,7 @@
 
 pub mod abi;
 pub mod baked;
+pub mod check;
 pub mod hash;
 pub mod instance;
 pub mod log;

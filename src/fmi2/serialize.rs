@@ -19,8 +19,9 @@
 //! instance can only be reset or restored to another state, and GetReal answers the held
 //! outputs of the last successful step (which are checked).
 
+use super::check::{check_boolean, check_integer, check_real};
 use super::hash::fnv1a_64;
-use super::instance::{check_boolean, check_integer, check_real, Core, Snapshot};
+use super::instance::{Core, Snapshot};
 use super::model::StateVisitor;
 use super::model::{BaseType, Causality, Model};
 use super::state::State;
