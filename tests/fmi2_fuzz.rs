@@ -35,6 +35,7 @@
 // The standard's C names (fmi2OK, ...) are matched as constants.
 #![allow(non_upper_case_globals)]
 
+#[path = "../src/fmi2/tests/common/mod.rs"]
 mod fmi2_common;
 mod fmi2_packaged;
 

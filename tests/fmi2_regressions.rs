@@ -1,7 +1,8 @@
 //! Issue 9's defects, one test each, reproducing the issue's repro through the generic ABI
-//! functions (the fuzzer, `tests/fmi2_fuzz.rs`, looks for more of their kind in the packaged
+//! functions (the fuzzer, `tests/fmi2_fuzz/`, looks for more of their kind in the packaged
 //! libraries).
 
+#[path = "../src/fmi2/tests/common/mod.rs"]
 mod fmi2_common;
 
 use eha::fmi2::types::*;

@@ -6,6 +6,7 @@
 //! serialize a state → free → dlclose cycles, the library must really be unmapped by dlclose, and
 //! the process's heap in use (glibc's mallinfo2) must not grow with the number of cycles.
 
+#[path = "../src/fmi2/tests/common/mod.rs"]
 mod fmi2_common;
 mod fmi2_packaged;
 

@@ -1,7 +1,7 @@
 //! The packaged FMUs, loaded as a simulation tool loads them: the linux64 binary taken out of
 //! the `.fmu` and its exported fmi2 functions looked up with dlsym (for the fuzzer and the unload
-//! test; kept out of `fmi2_common`, which the importer crate shares, so that only these tests
-//! need `zip` and `libc`).
+//! test; kept out of the layer's `src/fmi2/tests/common`, which the importer crate shares, so
+//! that only these tests need `zip` and `libc`).
 #![allow(dead_code)]
 
 #[path = "../support/packaged_fmus.rs"]

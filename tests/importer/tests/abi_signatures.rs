@@ -3,7 +3,7 @@
 //! (a mismatch in any argument or return type fails to compile), and the callback struct, the
 //! enum constants and the platform strings agree.
 
-#[path = "../../fmi2_common/mod.rs"]
+#[path = "../../../src/fmi2/tests/common/mod.rs"]
 mod fmi2_common;
 
 use eha::fmi2::abi as a;

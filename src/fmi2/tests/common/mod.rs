@@ -1,12 +1,12 @@
 //! Shared by the FMI-layer tests: a toy model that exercises every feature of the layer, and a
-//! small harness that drives any model through the generic `eha::fmi2::abi` functions with a
-//! logger that records every message.
+//! small harness that drives any model through the generic `eha_fmi2::abi` functions with a
+//! logger that records every message. The product's FMU tests (root `tests/`) and the importer
+//! tests include this file by path, for the harness and the generic suite.
 #![allow(dead_code)]
 
-use eha::fmi2::abi;
-use eha::fmi2::types::*;
-use eha::fmi2::*;
-use eha::types::StateVisitor;
+use eha_fmi2::abi;
+use eha_fmi2::types::*;
+use eha_fmi2::*;
 use std::cell::RefCell;
 use std::ffi::{c_char, CStr, CString};
 
@@ -352,7 +352,7 @@ pub fn recording_logger() -> fmi2CallbackLogger {
     type Fixed =
         extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
     let f: Fixed = record;
-    Some(unsafe { std::mem::transmute::<Fixed, eha::fmi2::log::LoggerFn>(f) })
+    Some(unsafe { std::mem::transmute::<Fixed, eha_fmi2::log::LoggerFn>(f) })
 }
 
 /// An instance driven through the generic ABI functions.
@@ -373,7 +373,7 @@ pub fn vr_of<M: Model>(name: &str) -> u32 {
 }
 
 pub fn guid_c<M: Model>() -> CString {
-    CString::new(eha::fmi2::guid::<M>().unwrap()).unwrap()
+    CString::new(eha_fmi2::guid::<M>().unwrap()).unwrap()
 }
 
 impl<M: Model> Fmu<M> {
@@ -711,7 +711,7 @@ pub fn boundary_suite<M: Model>(d: &Drive) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Serialized FMU states, taken apart (the layout documented in eha::fmi2::serialize), for tests
+// Serialized FMU states, taken apart (the layout documented in eha_fmi2::serialize), for tests
 // that craft states the FMU must refuse.
 // ---------------------------------------------------------------------------------------------
 
@@ -745,7 +745,7 @@ pub mod serialized {
         if b.len() >= HEADER {
             let len = (b.len() - HEADER) as u64;
             b[20..28].copy_from_slice(&len.to_le_bytes());
-            let sum = eha::fmi2::hash::fnv1a_64(&b[HEADER..]);
+            let sum = eha_fmi2::hash::fnv1a_64(&b[HEADER..]);
             b[28..36].copy_from_slice(&sum.to_le_bytes());
         }
     }
