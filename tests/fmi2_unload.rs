@@ -12,7 +12,7 @@ mod fmi2_packaged;
 
 use eha::fmi2::types::*;
 use eha::fmi2::Model;
-use fmi2_common::{recording_logger, Sink};
+use fmi2_common::{recording_callbacks, Sink};
 use fmi2_packaged::{packaged_library, Api};
 use std::ffi::CString;
 use std::path::Path;
@@ -33,13 +33,7 @@ fn cycle<M: Model>(lib_path: &Path) -> bool {
         assert!(!lib.is_null(), "dlopen {}", lib_path.display());
         let api = Api::load(lib);
         let sink = Box::new(Sink::default());
-        let callbacks = fmi2CallbackFunctions {
-            logger: recording_logger(),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &*sink as *const Sink as fmi2ComponentEnvironment,
-        };
+        let callbacks = recording_callbacks(&sink);
         let guid = CString::new(eha::fmi2::guid::<M>().unwrap()).unwrap();
         let c = (api.instantiate)(
             c"unload".as_ptr(),

@@ -3,7 +3,7 @@
 //! shared harness knows the layout).
 
 use crate::calls::{Base, Call, Guid, Mutation, Name, Rec, StateRef, Time, NULL_COMPONENT_CALLS};
-use crate::fmi2_common::{recording_logger, serialized, Sink};
+use crate::fmi2_common::{recording_callbacks, serialized, Sink};
 use crate::oracle::{fail, Fail, Rule};
 use crate::target::Target;
 use crate::MAXV;
@@ -79,13 +79,7 @@ impl<'t> Exec<'t> {
         null_callbacks: bool,
     ) -> Option<Instance> {
         let sink = Box::new(Sink::default());
-        let callbacks = Box::new(fmi2CallbackFunctions {
-            logger: recording_logger(),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &*sink as *const Sink as fmi2ComponentEnvironment,
-        });
+        let callbacks = Box::new(recording_callbacks(&sink));
         let name = name.text().map(|s| CString::new(s).unwrap());
         let wrong = CString::new("{00000000-0000-0000-0000-000000000000}").unwrap();
         let guid_p = match guid {

@@ -99,13 +99,7 @@ fn instantiate_rejects_wrong_arguments_with_a_logged_reason() {
     assert!(f.logged(fmi2Error, &["instanceName"]));
 
     let sink = Box::new(Sink::default());
-    let cb = fmi2CallbackFunctions {
-        logger: recording_logger(),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: &*sink as *const Sink as *mut std::ffi::c_void,
-    };
+    let cb = recording_callbacks(&sink);
     let g = guid_c::<Toy>();
     unsafe {
         // NULL instance name, NULL GUID.

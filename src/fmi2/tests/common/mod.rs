@@ -355,6 +355,18 @@ pub fn recording_logger() -> fmi2CallbackLogger {
     Some(unsafe { std::mem::transmute::<Fixed, eha_fmi2::log::LoggerFn>(f) })
 }
 
+/// The callbacks of an instance whose messages `sink` records (its componentEnvironment); no
+/// memory or step-finished callbacks.
+pub fn recording_callbacks(sink: &Sink) -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: recording_logger(),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: sink as *const Sink as fmi2ComponentEnvironment,
+    }
+}
+
 /// An instance driven through the generic ABI functions.
 pub struct Fmu<M: Model> {
     pub c: fmi2Component,
@@ -398,13 +410,7 @@ impl<M: Model> Fmu<M> {
         resources: Option<&CStr>,
     ) -> Self {
         let sink = Box::new(Sink::default());
-        let callbacks = Box::new(fmi2CallbackFunctions {
-            logger: recording_logger(),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: &*sink as *const Sink as fmi2ComponentEnvironment,
-        });
+        let callbacks = Box::new(recording_callbacks(&sink));
         let name = CString::new(name).unwrap();
         let c = unsafe {
             abi::instantiate::<M>(
