@@ -25,6 +25,10 @@
 //! * [`types`] — the C types of the standard's headers, on `libc`'s C types (no bindgen);
 //!   [`units`] — unit strings → SI base-unit exponents; [`hash`] — FNV-1a.
 //!
+//! The crate's tests (`src/fmi2/tests/`) hold the layer to the standard on a toy model; the
+//! product's FMU tests (`tests/fmi2_*` of the root crate) include their harness for the real
+//! models.
+//!
 //! # A new FMU
 //! Implement [`Model`] for a struct (its table as three `static`s, see [`VariableTable`]) and
 //! export it from a `cdylib` crate with `eha_fmi2::export_fmi2!(MyModel);`.
