@@ -8,9 +8,15 @@
 //!   [`export_fmi2!`] macro that exports them for one model as one-line `#[no_mangle]` shims.
 //!   All argument checks, the state machine ([`state`]), logging ([`log`]) and FMU states
 //!   ([`serialize`]) live here, so a model never sees a pointer or the FMI handle.
+//! * [`serialize`] — FMU states as bytes (fmi2SerializeFMUstate and back).
+//! * [`instance`] — one instance: the model, the layer's own state, the logger, the FMU
+//!   states it owns.
 //! * [`baked`] — a parameter set baked into an FMU's resources: start values of its own under
 //!   a new model name, modelIdentifier and GUID, applied at instantiation and reset.
-//! * [`instance`] — one instance: the model, the layer's own state, the per-value checks.
+//! * [`check`] — the per-value checks of fmi2Set/Get and of a baked set: lookup, settability
+//!   by state, each value against its variable.
+//! * [`state`] — the FMI 2.0 state machine; [`log`] — the logger and its categories;
+//!   [`resource`] — the resources folder from fmuResourceLocation.
 //! * [`xml`] — the modelDescription.xml generated from the table (with its
 //!   UnitDefinitions from [`units`]), and the GUID derived from it.
 //! * [`model`] — what a model provides: the [`Model`] trait, a static [`VariableTable`] (each
@@ -18,6 +24,10 @@
 //!   [`StateVisitor`] that saves and restores its dynamic state.
 //! * [`types`] — the C types of the standard's headers, on `libc`'s C types (no bindgen);
 //!   [`units`] — unit strings → SI base-unit exponents; [`hash`] — FNV-1a.
+//!
+//! The crate's tests (`src/fmi2/tests/`) hold the layer to the standard on a toy model; the
+//! product's FMU tests (`tests/fmi2_*` of the root crate) include their harness for the real
+//! models.
 //!
 //! # A new FMU
 //! Implement [`Model`] for a struct (its table as three `static`s, see [`VariableTable`]) and
@@ -49,6 +59,7 @@
 
 pub mod abi;
 pub mod baked;
+pub mod check;
 pub mod hash;
 pub mod instance;
 pub mod log;
