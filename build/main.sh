@@ -44,12 +44,12 @@ else
     "$root/target/venv/bin/eha-validation" "$@"
     if [ "$#" -eq 0 ]; then
         step "robustness envelope and Monte Carlo, native: eha-robustness (target/robustness)"
-        cargo run --quiet --release --locked --bin eha-robustness -- --out "$root/target/robustness"
+        cargo run --quiet --release --locked -p eha-lab --bin eha-robustness -- --out "$root/target/robustness"
         "$root/target/venv/bin/python" -m eha_validation.robustness_plot \
             --csv "$root/target/robustness/montecarlo.csv" \
             --out "$root/target/robustness/montecarlo_max_error.png"
         step "observer structures under realistic sensing, native: eha-observer (target/observer)"
-        cargo run --quiet --release --locked --bin eha-observer -- --out "$root/target/observer" >/dev/null
+        cargo run --quiet --release --locked -p eha-lab --bin eha-observer -- --out "$root/target/observer" >/dev/null
         step "robustness study tests/python/studies/default.toml (target/study/default)"
         "$root/target/venv/bin/eha-validation" study tests/python/studies/default.toml --restart
         step "second engine: the SSP (target/ssp/EhaArmClosedLoop.ssp) in libcosim beside fmpy"

@@ -18,7 +18,6 @@
 //! * [`control`] — the four controllers behind one [`control::Controller`] trait. They see only
 //!   measurements, demands and *nominal* parameters, never the plant's true loads, and never
 //!   import the plant.
-//! * [`sim`] — the native closed loop (no FMI): demand cases, metrics, the results table.
 //! * [`fmi2`] — the model-agnostic FMI 2.0 Co-Simulation layer (ABI types, state machine,
 //!   argument checks, logging, FMU state, modelDescription generation): the workspace crate
 //!   `eha-fmi2` (`src/fmi2/`), which cannot see this crate. It lends the models its
@@ -26,6 +25,12 @@
 //! * [`fmu`] — the two FMU models (`EhaController`, `EhaArmPlant`): variable tables mapping value
 //!   references onto the library above. The shared libraries themselves are thin crates under
 //!   `build/fmus/` that only instantiate the export macro.
+//!
+//! What measures the product is not part of it: the native closed loop (demand cases, metrics,
+//! the results table), the robustness envelope and Monte Carlo, the observer study and the
+//! analysis binaries (`eha-closed-loop`, `eha-robustness`, `eha-observer`, `eha-linearise`) are
+//! the workspace crate `eha-lab` (`tests/lab/`), which sits on top of this crate; nothing here
+//! imports it, so the FMU libraries link only the product.
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
@@ -37,10 +42,7 @@ pub use eha_fmi2 as fmi2;
 /// Exports one model's fmi2 symbols (see [`eha_fmi2::export_fmi2!`]).
 pub use eha_fmi2::export_fmi2;
 pub mod fmu;
-pub mod observer_study;
 pub mod params;
 pub mod plant;
 pub mod rng;
-pub mod robustness;
-pub mod sim;
 pub mod types;

@@ -1,5 +1,6 @@
 //! The crate's one random generator: deterministic standard-normal samples for sensor noise (the
-//! closed loop in [`crate::sim`]) and for the tests of the estimators and filters.
+//! lab's native closed loop, `eha_lab::sim` in `tests/lab`) and for the tests of the estimators and
+//! filters.
 
 /// A deterministic normal generator: xoshiro256++ seeded by splitmix64, Box–Muller transform.
 /// Own implementation so that results are reproducible bit for bit across platforms and crate

@@ -45,7 +45,7 @@
 //! `x⁺ = x + P·x + Q·(e⁻ + e)`, `P = h·(I − hA/2)⁻¹A`, `Q = (h/2)·(I − hA/2)⁻¹B`,
 //! so the identity part of the transition matrix is never rounded into the small increment.
 //! `tests/hinf.rs` checks the discrete frequency response and step response against the
-//! continuous ones at 1 kHz and 10 kHz.
+//! continuous ones at 1 kHz and 10 kHz; `tests/lab/tests/hinf_closed_loop.rs` its closed loops.
 
 use nalgebra::{Complex, DMatrix, SMatrix, SVector};
 

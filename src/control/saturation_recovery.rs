@@ -4,7 +4,7 @@
 //! # Why
 //!
 //! Where the plant needs more than the valve's voltage (`eha::plant::inverse`), any controller
-//! falls behind (the capacity bound of `eha::robustness`). The backstepping law then sees the
+//! falls behind (the capacity bound of the lab's `eha_lab::robustness`). The backstepping law then sees the
 //! whole lag as tracking error: α_i1 = ẏ_d − k_i1·z_i1 asks for the lag back at k_i1 = 80 1/s on
 //! top of the demand's velocity, the rail builds that velocity, and at the next turn of the
 //! demand the valve has no authority left to brake it: on the Monte Carlo plant mc33 (case 2) the

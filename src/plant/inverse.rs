@@ -241,7 +241,7 @@ impl InversePlant {
     /// instant lie between those of the two rails, so as long as more flow means more progress
     /// at every later instant (exactly so for the linearised actuator, whose position response
     /// to the voltage is non-negative; for this nonlinear coupled plant an assumption, checked
-    /// against the closed loop in `tests/robustness.rs` and by `eha-robustness --sensing exact`)
+    /// against the closed loop in `tests/lab/tests/robustness.rs` and by `eha-robustness --sensing exact`)
     /// a controller on the demand at t_a is at least the lag behind, and one on the demand at a
     /// later instant (less head start) further. Not covered: a controller with preview, which
     /// can push earlier than `head_start`; one already behind does worse. Err if the plant

@@ -33,7 +33,7 @@
 //! Integration: classical RK4 with equal substeps of at most [`PlantConfig::internal_step`]
 //! inside each [`Plant::step`], the last landing exactly on t + h.
 //!
-//! Public API (used by `sim`, `fmu` and the benches):
+//! Public API (used by `fmu`, the lab's `eha_lab::sim` and the benches):
 //!
 //! ```text
 //! pub enum LoadModel { Coupled = 1, Paper = 2 }            // + from_i32, name

@@ -96,7 +96,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "--native",
         choices=["auto", "off"],
         default="auto",
-        help="run the native closed loop (cargo run --release --bin eha-closed-loop, from the working directory) for comparison",
+        help="run the native closed loop (cargo run --release -p eha-lab --bin eha-closed-loop, from the working directory) for comparison",
     )
     return ap.parse_args(argv)
 
@@ -203,7 +203,7 @@ def validate(argv: list[str]) -> int:
         try:
             natives, native_us = native.prepare(configs, out / "native", jobs)
             native_note = (
-                f"native closed loop: `cargo run --release --bin {native.BIN}` (output in {out / 'native'}), "
+                f"native closed loop: `cargo run --release -p {native.PACKAGE} --bin {native.BIN}` (output in {out / 'native'}), "
                 f"{len(natives)} of {len(configs)} runs have a native counterpart"
             )
         except native.NativeUnavailable as exc:

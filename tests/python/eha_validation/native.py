@@ -1,6 +1,6 @@
 """The native (non-FMI) closed loop of the core library, beside the FMU co-simulation.
 
-``cargo run --release --bin eha-closed-loop -- --rate R --cases 1,2 --out DIR --series`` runs
+``cargo run --release -p eha-lab --bin eha-closed-loop -- --rate R --cases 1,2 --out DIR --series`` runs
 every controller × case × load model × preset in Rust (the same plant and controllers, without the
 FMI layer) and writes ``results.csv`` (metrics, printed to a fixed number of decimals) and one
 ``series_*.csv`` per run (every signal at 1 kHz, printed exactly: Rust's shortest round-trip
@@ -38,6 +38,7 @@ import numpy as np
 
 from .cosim import COL
 
+PACKAGE = "eha-lab"  #: the workspace crate of the lab (tests/lab), which holds the binary.
 BIN = "eha-closed-loop"
 TRAJ_TOL = 1e-9
 METRIC_REL_TOL = 1e-9
@@ -123,13 +124,13 @@ class NativeUnavailable(RuntimeError):
 def build(cargo_dir: Path | None = None) -> Path:
     """Build the native binary (release) in the cargo workspace at or above `cargo_dir` (default:
     the working directory) and return its path."""
-    cmd = ["cargo", "build", "--release", "--bin", BIN, "--message-format=json-render-diagnostics"]
+    cmd = ["cargo", "build", "--release", "-p", PACKAGE, "--bin", BIN, "--message-format=json-render-diagnostics"]
     try:
         p = subprocess.run(cmd, cwd=cargo_dir, capture_output=True, text=True, check=False)
     except FileNotFoundError as exc:
         raise NativeUnavailable(f"cargo not found ({exc})") from None
     if p.returncode != 0:
-        raise NativeUnavailable(f"`{' '.join(cmd[:5])}` failed:\n{p.stderr[-2000:]}")
+        raise NativeUnavailable(f"`{' '.join(cmd[:7])}` failed:\n{p.stderr[-2000:]}")
     for line in p.stdout.splitlines():
         try:
             msg = json.loads(line)

@@ -1,6 +1,6 @@
 //! The coupled observer under noise-limited bandwidth (issue 8, item 4): HDOB, CDOB and both on
 //! the full 2×2 inertia, swept over the observer gain, on the native closed loop (see
-//! `eha::observer_study`).
+//! `eha_lab::observer_study`).
 //!
 //! ```text
 //! eha-observer [--kd 30,60,100,200,300] [--cases 1,2] [--rates 10000,1000] [--duration S]
@@ -16,10 +16,10 @@
 
 mod args;
 
-use eha::observer_study::{self as study, ObserverVariant, Sensing};
-use eha::robustness::{self as rb, Perturbation};
-use eha::sim::{self, RunResult};
 use eha::types::DemandCase;
+use eha_lab::observer_study::{self as study, ObserverVariant, Sensing};
+use eha_lab::robustness::{self as rb, Perturbation};
+use eha_lab::sim::{self, RunResult};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 

@@ -1,5 +1,5 @@
 //! Native closed loop: cases 1 and 2 × every controller × both load models × both presets, and
-//! the results table (metrics over t ∈ [1, 10] s; see `eha::sim`).
+//! the results table (metrics over t ∈ [1, 10] s; see `eha_lab::sim`).
 //!
 //! ```text
 //! eha-closed-loop [--rate 10000|1000] [--duration S] [--cases 1,2] [--noise]
@@ -17,8 +17,8 @@ mod args;
 
 use eha::control::{ControllerConfig, ControllerKind, DerivativeMethod, Preset, VelocitySource};
 use eha::plant::LoadModel;
-use eha::sim::{self, ClosedLoopConfig, RunLabel, SensorNoise, TableEntry};
 use eha::types::DemandCase;
+use eha_lab::sim::{self, ClosedLoopConfig, RunLabel, SensorNoise, TableEntry};
 use std::path::PathBuf;
 use std::time::Instant;
 

@@ -1,5 +1,5 @@
 //! The robustness envelope and Monte Carlo of issue 8 in the native closed loop (see
-//! `eha::robustness`): CDOB, HDOB and flatness + PIDOB with the `bench` preset on the coupled
+//! `eha_lab::robustness`): CDOB, HDOB and flatness + PIDOB with the `bench` preset on the coupled
 //! plant, realistic sensing (1 µm / 0.05 bar RMS noise, 1 µm position quantum, velocity
 //! estimated), 10 s per run, metrics on t ∈ [1, 10] s.
 //!
@@ -30,9 +30,9 @@
 mod args;
 
 use eha::control::ControllerKind;
-use eha::robustness::{self as rb, targets, Job, Run};
-use eha::sim;
 use eha::types::DemandCase;
+use eha_lab::robustness::{self as rb, targets, Job, Run};
+use eha_lab::sim;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;

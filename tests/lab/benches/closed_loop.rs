@@ -1,18 +1,21 @@
 //! Benchmark 4: a native closed loop of 10 s (no FMI) for each controller, through the
-//! closed-loop runner `eha::sim::run`: 100 000 samples at 10 kHz, each measuring the plant,
+//! closed-loop runner `eha_lab::sim::run`: 100 000 samples at 10 kHz, each measuring the plant,
 //! stepping the controller and holding its voltage over a plant step of 1e-4 s (the plant's
 //! default 50 µs RK4 substeps), coupled load model, demand case 1, the metrics accumulated as
 //! the `closed-loop` binary does. One iteration is the whole run, building the plant and the
 //! controller included.
 
+// The benchmarks' shared settings (period, controller list, criterion settings) are the root
+// crate's, `tests/benches/common`, so that every figure is measured alike.
+#[path = "../../benches/common/mod.rs"]
 mod common;
 
 use common::*;
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use eha::control::{ControllerConfig, Preset};
 use eha::plant::LoadModel;
-use eha::sim::{run, ClosedLoopConfig};
 use eha::types::DemandCase;
+use eha_lab::sim::{run, ClosedLoopConfig};
 use std::hint::black_box;
 
 fn closed_loop(c: &mut Criterion) {

@@ -5,9 +5,9 @@
 
 use eha::control::theorem2;
 use eha::control::{AnyController, ControllerConfig, ControllerKind, Preset, VelocitySource};
-use eha::robustness::{self as rb, targets};
-use eha::sim;
 use eha::types::DemandCase;
+use eha_lab::robustness::{self as rb, targets};
+use eha_lab::sim;
 
 const SHORT: f64 = 3.0;
 

@@ -19,10 +19,10 @@
 //!   on A_p, ×1/m_i), no observer state, and it sets a floor of about A_p·σ_p/m_i = 0.73 / 1.64 m/s²
 //!   that no observer moves (see the README, "The coupled observer, once more").
 
-use crate::control::{ControllerConfig, ControllerKind};
 use crate::robustness::{self, Perturbation};
 use crate::sim::ClosedLoopConfig;
-use crate::types::DemandCase;
+use eha::control::{ControllerConfig, ControllerKind};
+use eha::types::DemandCase;
 use nalgebra::Matrix2;
 
 /// The observer's structure.
@@ -111,7 +111,7 @@ impl ObserverVariant {
 
     /// The bench preset's controller with this observer at gain `kd` (1/s).
     pub fn controller(self, kd: f64) -> ControllerConfig {
-        let mut c = ControllerConfig::new(self.kind(), crate::control::Preset::Bench);
+        let mut c = ControllerConfig::new(self.kind(), eha::control::Preset::Bench);
         c.backstepping.kd = Matrix2::new(kd, 0.1 * kd, -0.1 * kd, kd);
         c.mass_model.observer_coupling = if self.full_inertia() { 1.0 } else { 0.0 };
         c.mass_model.observer_bias = if matches!(self, Self::HdobArm | Self::CdobArm) {
@@ -156,7 +156,7 @@ pub fn config(
     cfg.controller = variant.controller(kd);
     if sensing == Sensing::Ideal {
         cfg.noise = None;
-        cfg.controller.velocity_source = crate::control::VelocitySource::Measured;
+        cfg.controller.velocity_source = eha::control::VelocitySource::Measured;
     }
     Ok(cfg)
 }

@@ -18,7 +18,7 @@
 //!
 //! Whether a plant *can* follow a demand at all is a property of the plant, not of a
 //! controller: [`feasibility`] runs the true (perturbed) plant's equations backwards
-//! ([`crate::plant::inverse`]) and gives the valve voltage it needs to follow the demand
+//! ([`eha::plant::inverse`]) and gives the valve voltage it needs to follow the demand
 //! exactly, its peak and the share of the metrics window above the 10 V limit. A plant whose
 //! required voltage exceeds the limit cannot be tracked by any controller; one within
 //! [`FEASIBLE_MARGIN_V`] leaves a controller a margin for its own corrections (noise, model
@@ -45,12 +45,12 @@
 //! fault, not the valve's). *End stop*: any sample in end-stop contact over the whole run,
 //! start-up included.
 
-use crate::control::{ControllerConfig, ControllerKind, Preset, VelocitySource};
-use crate::plant::inverse::{CapacityBound, Feasibility, InversePlant};
-use crate::plant::{LoadModel, PlantConfig};
-use crate::rng::NormalRng;
 use crate::sim::{self, ClosedLoopConfig, RunResult, SensorNoise, SimError};
-use crate::types::DemandCase;
+use eha::control::{ControllerConfig, ControllerKind, Preset, VelocitySource};
+use eha::plant::inverse::{CapacityBound, Feasibility, InversePlant};
+use eha::plant::{LoadModel, PlantConfig};
+use eha::rng::NormalRng;
+use eha::types::DemandCase;
 use std::fmt::Write as _;
 
 /// How an envelope entry changes its plant variable.
@@ -258,7 +258,7 @@ pub const FEASIBLE_MARGIN_V: f64 = 9.5;
 pub const FEASIBILITY_STEP: f64 = 1e-4;
 
 /// What the plant perturbed by `p` needs to follow `case` exactly over [`metrics_start`,
-/// `end`] (s): the inverse dynamics of [`crate::plant::inverse`] on the coupled plant the study
+/// `end`] (s): the inverse dynamics of [`eha::plant::inverse`] on the coupled plant the study
 /// runs ([`config`]). Err if the perturbed plant is not a valid one.
 pub fn feasibility(
     case: DemandCase,
@@ -738,7 +738,7 @@ fn feasibility_cells(r: &Run) -> String {
             f.peak_voltage[1],
             f.over_limit_pct[0],
             f.over_limit_pct[1],
-            r.feasible(crate::params::table1::U_MAX),
+            r.feasible(eha::params::table1::U_MAX),
             r.feasible(FEASIBLE_MARGIN_V)
         ),
         None => ",,,,false,false".into(),
@@ -904,7 +904,7 @@ mod tests {
     /// saturation are counted there only.
     #[test]
     fn recovery_counts_only_the_settled_samples() {
-        use crate::types::Vec2;
+        use eha::types::Vec2;
         let rate = 100.0; // 10 ms samples: RECOVERY_TIME = 25 samples
         let n = 300;
         let mut s = sim::TimeSeries::default();

@@ -1,9 +1,9 @@
-//! Closed-loop tests of the controllers on the plant, through the native loop [`eha::sim`] (short
+//! Closed-loop tests of the controllers on the plant, through the native loop [`eha_lab::sim`] (short
 //! horizons). The full 10 s results table is the closed-loop binary's job:
-//! `cargo run --release --bin eha-closed-loop` (add `--noise --velocity estimated --derivative dsc`
-//! for the rows with the bench's sensors, `--rate 1000` for 1 kHz).
+//! `cargo run --release -p eha-lab --bin eha-closed-loop` (add `--noise --velocity estimated
+//! --derivative dsc` for the rows with the bench's sensors, `--rate 1000` for 1 kHz).
 //!
-//! Metrics are `eha::sim`'s: over t ∈ [1 s, T], the controller sampled at the stated rate and its
+//! Metrics are `eha_lab::sim`'s: over t ∈ [1 s, T], the controller sampled at the stated rate and its
 //! output held over each period (the plant steps after the controller).
 
 use eha::control::flatness::FlatnessGains;
@@ -13,8 +13,8 @@ use eha::control::{
     VelocitySource,
 };
 use eha::plant::LoadModel;
-use eha::sim::{self, ClosedLoopConfig, RunResult, SensorNoise, SimError};
 use eha::types::DemandCase;
+use eha_lab::sim::{self, ClosedLoopConfig, RunResult, SensorNoise, SimError};
 
 /// `cfg` on the plant with `load`, `case` at `rate` (Hz) for `t_end` (s), with the bench's sensor
 /// noise ([`SensorNoise::default`]) if `noisy`.

@@ -11,13 +11,13 @@
 //! (m/s²) of the plant's disturbance d_i = F_L,i/m_i, the RMS observer error d̂ − d (m/s²), max|p_L|
 //! (bar), and the percentage of samples in end-stop contact.
 
-use crate::control::{
+use eha::control::{
     AnyController, Controller, ControllerConfig, ControllerKind, DerivativeMethod, Preset,
     VelocitySource,
 };
-use crate::plant::{LoadModel, Plant, PlantConfig, PlantError};
-use crate::rng::NormalRng;
-use crate::types::{Demand, DemandCase, Measurement, Vec2};
+use eha::plant::{LoadModel, Plant, PlantConfig, PlantError};
+use eha::rng::NormalRng;
+use eha::types::{Demand, DemandCase, Measurement, Vec2};
 use std::fmt::Write as _;
 
 /// Where the position demand comes from.
@@ -34,7 +34,7 @@ impl DemandSource {
     /// The demand at `t` (s).
     pub fn at(&self, t: f64) -> Demand {
         match self {
-            Self::Case(c) => c.demand(t, crate::params::table1::STROKE),
+            Self::Case(c) => c.demand(t, eha::params::table1::STROKE),
             Self::Function(f) => f(t),
         }
     }
@@ -270,7 +270,7 @@ struct Accumulator {
 /// its load force and acceleration as F_L,i + m_i·a_i with m_i = `lumped` (kg), the plant's link
 /// mass. A `model_mass` that is not positive (no design mass) is taken as m_i, so δ_i = d_i.
 pub fn model_residual(
-    out: &crate::plant::PlantOutputs,
+    out: &eha::plant::PlantOutputs,
     lumped: f64,
     model_mass: f64,
     i: usize,

@@ -1,7 +1,7 @@
 //! The sampled closed loop linearised along a noise-free run: which mode limit-cycles, and where.
 //!
 //! ```text
-//! cargo run --release --bin eha-linearise -- [LABEL] [--rate HZ] [--measured] [NAME=VALUE ...]
+//! cargo run --release -p eha-lab --bin eha-linearise -- [LABEL] [--rate HZ] [--measured] [NAME=VALUE ...]
 //! ```
 //!
 //! LABEL is a plant of the robustness study (`nominal`, a corner such as `rated_flow_low`, or
@@ -22,9 +22,9 @@ mod args;
 
 use eha::control::{AnyController, Controller, ControllerConfig, ControllerKind, VelocitySource};
 use eha::plant::Plant;
-use eha::robustness as rb;
-use eha::robustness::Perturbation;
 use eha::types::{restore_state, save_state, DemandCase};
+use eha_lab::robustness as rb;
+use eha_lab::robustness::Perturbation;
 use nalgebra::DMatrix;
 
 /// Relative size of each state's perturbation (and its scale, floored at 1e-4 times it).

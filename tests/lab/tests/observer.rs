@@ -11,11 +11,11 @@
 //! tracks at least as well; and in the plant's convention d = F_L/m_i the error stays at the
 //! pressure-noise floor A_p·σ_p/m_i whatever the observer.
 
-use eha::observer_study::{self as study, ObserverVariant, Sensing};
 use eha::params::{ArmParams, HydraulicParams};
-use eha::robustness as rb;
-use eha::sim::{self, RunResult};
 use eha::types::DemandCase;
+use eha_lab::observer_study::{self as study, ObserverVariant, Sensing};
+use eha_lab::robustness as rb;
+use eha_lab::sim::{self, RunResult};
 
 const SHORT: f64 = 3.0;
 

@@ -3,8 +3,8 @@
 
 use eha::control::{ControllerConfig, ControllerKind, Preset, VelocitySource};
 use eha::plant::LoadModel;
-use eha::sim::{self, ClosedLoopConfig, RunResult, SensorNoise};
 use eha::types::DemandCase;
+use eha_lab::sim::{self, ClosedLoopConfig, RunResult, SensorNoise};
 
 const KINDS: [ControllerKind; 4] = [
     ControllerKind::CdobBackstepping,
