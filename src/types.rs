@@ -203,22 +203,39 @@ impl<C> Clone for ParamSpec<C> {
 }
 impl<C> Copy for ParamSpec<C> {}
 
-/// Joins two parameter tables at compile time (`N` must be `A + B`): tables built from shared
-/// catalogues (e.g. [`crate::params::hydraulic_ranges`]) are assembled from arrays.
-pub const fn concat_params<C, const A: usize, const B: usize, const N: usize>(
-    a: [ParamSpec<C>; A],
-    b: [ParamSpec<C>; B],
-) -> [ParamSpec<C>; N] {
-    assert!(A + B == N && A > 0);
-    let mut out = [a[0]; N];
-    let mut i = 0;
-    while i < A {
-        out[i] = a[i];
-        i += 1;
+/// Number of parameters in `groups`, the length of [`flatten_params`]'s table: a catalogue is
+/// written as groups (rows of its own, shared catalogues such as
+/// [`crate::params::hydraulic_parameters`]) and no count is kept by hand.
+pub const fn params_len<C>(groups: &[&[ParamSpec<C>]]) -> usize {
+    let mut n = 0;
+    let mut g = 0;
+    while g < groups.len() {
+        n += groups[g].len();
+        g += 1;
     }
-    while i < N {
-        out[i] = b[i - A];
-        i += 1;
+    n
+}
+
+/// The parameters of `groups` in order, as one table (`N` must be [`params_len`]`(groups)`).
+pub const fn flatten_params<C, const N: usize>(groups: &[&[ParamSpec<C>]]) -> [ParamSpec<C>; N] {
+    assert!(
+        N == params_len(groups) && N > 0,
+        "N must be params_len(groups)"
+    );
+    let mut first = 0;
+    while groups[first].is_empty() {
+        first += 1;
+    }
+    let mut out = [groups[first][0]; N];
+    let (mut i, mut g) = (0, 0);
+    while g < groups.len() {
+        let mut j = 0;
+        while j < groups[g].len() {
+            out[i] = groups[g][j];
+            i += 1;
+            j += 1;
+        }
+        g += 1;
     }
     out
 }

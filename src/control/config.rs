@@ -31,7 +31,7 @@ use super::{ControllerKind, DerivativeMethod, Preset, ReferenceSource, VelocityS
 use crate::arm_model::geometry::mount_parameter;
 use crate::params::table1;
 use crate::params::{arm_parameter, hydraulic_parameters, rod_mass_parameter};
-use crate::types::{concat_params, ParamSpec};
+use crate::types::{flatten_params, params_len, ParamSpec};
 
 /// Every setting of the controllers (SI units unless stated).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -175,7 +175,7 @@ impl ControllerConfig {
 
     /// Every Real parameter: FMU name, SI unit, meaning, legal range, accessors.
     pub const fn parameters() -> &'static [ParamSpec<ControllerConfig>] {
-        PARAMETERS
+        &PARAMETERS
     }
 
     /// Looks a parameter up by its FMU name.
@@ -189,7 +189,7 @@ impl ControllerConfig {
     /// `reference_source` are left alone.
     pub fn apply_preset(&mut self, preset: Preset, keep: &dyn Fn(&str) -> bool) {
         let fresh = Self::new(self.kind, preset);
-        for p in PARAMETERS {
+        for p in &PARAMETERS {
             if !keep(p.name) {
                 (p.set)(self, (p.get)(&fresh));
             }
@@ -214,7 +214,7 @@ impl ControllerConfig {
 
     /// `Err`: unusable configuration. `Ok(warnings)`: usable, e.g. Theorem 2 not satisfied.
     pub fn validate(&self) -> Result<Vec<String>, String> {
-        for p in PARAMETERS {
+        for p in &PARAMETERS {
             let x = (p.get)(self);
             if !x.is_finite() || x < p.min || x > p.max {
                 return Err(format!(
@@ -317,154 +317,165 @@ macro_rules! p {
     };
 }
 
-const GENERAL: [ParamSpec<ControllerConfig>; 30] = [
-    p!("u_max", "V", "Valve voltage saturation u_max (Table 1: 10 V)", 1e-3, 1e3, u_max),
-    p!("k11", "1/s", "Backstepping gain k_11 of actuator 1, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[0][0]),
-    p!("k12", "1/s", "Backstepping gain k_12 of actuator 1, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[0][1]),
-    p!("k13", "1/s", "Backstepping gain k_13 of actuator 1, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[0][2]),
-    p!("k14", "1/s", "Backstepping gain k_14 of actuator 1, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[0][3]),
-    p!("k21", "1/s", "Backstepping gain k_21 of actuator 2, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[1][0]),
-    p!("k22", "1/s", "Backstepping gain k_22 of actuator 2, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[1][1]),
-    p!("k23", "1/s", "Backstepping gain k_23 of actuator 2, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[1][2]),
-    p!("k24", "1/s", "Backstepping gain k_24 of actuator 2, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[1][3]),
-    p!("Kd11", "1/s", "Disturbance-observer gain Kd_11, eq. (46)", -1e6, 1e6, backstepping.kd[(0, 0)]),
-    p!("Kd12", "1/s", "Disturbance-observer cross gain Kd_12, eq. (46) (ignored by hdob_backstepping)", -1e6, 1e6, backstepping.kd[(0, 1)]),
-    p!("Kd21", "1/s", "Disturbance-observer cross gain Kd_21, eq. (46) (ignored by hdob_backstepping)", -1e6, 1e6, backstepping.kd[(1, 0)]),
-    p!("Kd22", "1/s", "Disturbance-observer gain Kd_22, eq. (46)", -1e6, 1e6, backstepping.kd[(1, 1)]),
-    p!("tanh_k", "1/V", "k of tanh(k*x_i4) replacing sgn(x_i4) in g_i2, Remark 3 (spool in volt-equivalent units)", 1e-3, 1e6, backstepping.tanh_k),
-    p!("dsc_time_constant", "s", "Time constant of the dynamic-surface filters on alpha_i2, alpha_i3 (derivative_method = dsc), Remark 4", 1e-7, 1.0, backstepping.dsc_time_constant),
-    p!("bs_position_scale", "m", "Position unit of the backstepping design coordinates (eq. 17 is unit-dependent)", 1e-6, 1e3, backstepping.position_scale),
-    p!("bs_pressure_scale", "Pa", "Pressure unit of the backstepping design coordinates (eq. 17 is unit-dependent)", 1.0, 1e9, backstepping.pressure_scale),
-    p!("m1", "kg", "Lumped mass m_1 of eq. (2) (Table 2: 3.347 kg); the unit of d1_hat = FL1/m1 and the design mass when arm_inertia_fraction = 0", 1e-3, 1e5, nominal[0].mass),
-    p!("m2", "kg", "Lumped mass m_2 of eq. (2) (Table 2: 1.498 kg); the unit of d2_hat = FL2/m2 and the design mass when arm_inertia_fraction = 0", 1e-3, 1e5, nominal[1].mass),
-    p!("arm_inertia_fraction", "1", "Weight w of the equivalent mass m_rod,i + [R^-1 M R^-1]_ii in the design mass (0: lumped m_i as in the paper, 1: equivalent mass)", 0.0, 1.0, mass_model.arm_inertia_fraction),
-    p!("coupling_feedforward", "1", "Weight of the inertia coupling feed-forward [R^-1 M R^-1]_12 * y_ref_der2 of the other actuator in the backstepping model and observer (0: left to the observer)", 0.0, 1.0, mass_model.coupling_feedforward),
-    rod_mass_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", mass_model.rod_mass[0]),
-    rod_mass_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", mass_model.rod_mass[1]),
-    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_mass, mass_model.arm),
-    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", disc_mass, mass_model.arm),
-    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", upper_arm_inertia, mass_model.arm),
-    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_inertia, mass_model.arm),
-    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_with_load_inertia, mass_model.arm),
-    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", upper_arm_length, mass_model.arm),
-    arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_centroid, mass_model.arm),
+const GROUPS: &[&[ParamSpec<ControllerConfig>]] = &[
+    // The valve command.
+    &[
+        p!("u_max", "V", "Valve voltage saturation u_max (Table 1: 10 V)", 1e-3, 1e3, u_max),
+    ],
+    // Backstepping and its observers, eq. (17), (46).
+    &[
+        p!("k11", "1/s", "Backstepping gain k_11 of actuator 1, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[0][0]),
+        p!("k12", "1/s", "Backstepping gain k_12 of actuator 1, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[0][1]),
+        p!("k13", "1/s", "Backstepping gain k_13 of actuator 1, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[0][2]),
+        p!("k14", "1/s", "Backstepping gain k_14 of actuator 1, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[0][3]),
+        p!("k21", "1/s", "Backstepping gain k_21 of actuator 2, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[1][0]),
+        p!("k22", "1/s", "Backstepping gain k_22 of actuator 2, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[1][1]),
+        p!("k23", "1/s", "Backstepping gain k_23 of actuator 2, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[1][2]),
+        p!("k24", "1/s", "Backstepping gain k_24 of actuator 2, eq. (17) (scaled coordinates)", 1e-9, 1e7, backstepping.k[1][3]),
+        p!("Kd11", "1/s", "Disturbance-observer gain Kd_11, eq. (46)", -1e6, 1e6, backstepping.kd[(0, 0)]),
+        p!("Kd12", "1/s", "Disturbance-observer cross gain Kd_12, eq. (46) (ignored by hdob_backstepping)", -1e6, 1e6, backstepping.kd[(0, 1)]),
+        p!("Kd21", "1/s", "Disturbance-observer cross gain Kd_21, eq. (46) (ignored by hdob_backstepping)", -1e6, 1e6, backstepping.kd[(1, 0)]),
+        p!("Kd22", "1/s", "Disturbance-observer gain Kd_22, eq. (46)", -1e6, 1e6, backstepping.kd[(1, 1)]),
+        p!("tanh_k", "1/V", "k of tanh(k*x_i4) replacing sgn(x_i4) in g_i2, Remark 3 (spool in volt-equivalent units)", 1e-3, 1e6, backstepping.tanh_k),
+        p!("dsc_time_constant", "s", "Time constant of the dynamic-surface filters on alpha_i2, alpha_i3 (derivative_method = dsc), Remark 4", 1e-7, 1.0, backstepping.dsc_time_constant),
+        p!("dsc_min_periods", "1", "Smallest time constant of the backstepping DSC filters in sampling periods: tau_eff = max(dsc_time_constant, n*h) (0: dsc_time_constant alone; bench: 2)", 0.0, 1e6, backstepping.dsc_min_periods),
+        p!("spool_gain_min_periods", "1", "Smallest time constant 1/k_i4 of the backstepping law's spool loop in sampling periods n: it uses min(k_i4, 1/(n*h)) (0: k_i4 at every rate; bench: 2, i.e. k_14 = 900 at 10 kHz, 500 at 1 kHz)", 0.0, 1e6, backstepping.spool_gain_min_periods),
+        p!("bs_position_scale", "m", "Position unit of the backstepping design coordinates (eq. 17 is unit-dependent)", 1e-6, 1e3, backstepping.position_scale),
+        p!("bs_pressure_scale", "Pa", "Pressure unit of the backstepping design coordinates (eq. 17 is unit-dependent)", 1.0, 1e9, backstepping.pressure_scale),
+        p!("pressure_observer_gain", "1/s", "Gain L_p of the backstepping law's pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 200)", 0.0, 1e6, backstepping.pressure_observer_gain),
+        p!("spool_observer_gain", "1/s", "Gain L_s of the backstepping law's spool-stage observer of the model error in the servo-valve equation (0: off, as in the paper)", 0.0, 1e6, backstepping.spool_observer_gain),
+    ],
+    // The design-mass model and the observer's model of the arm.
+    &[
+        p!("m1", "kg", "Lumped mass m_1 of eq. (2) (Table 2: 3.347 kg); the unit of d1_hat = FL1/m1 and the design mass when arm_inertia_fraction = 0", 1e-3, 1e5, nominal[0].mass),
+        p!("m2", "kg", "Lumped mass m_2 of eq. (2) (Table 2: 1.498 kg); the unit of d2_hat = FL2/m2 and the design mass when arm_inertia_fraction = 0", 1e-3, 1e5, nominal[1].mass),
+        p!("arm_inertia_fraction", "1", "Weight w of the equivalent mass m_rod,i + [R^-1 M R^-1]_ii in the design mass (0: lumped m_i as in the paper, 1: equivalent mass)", 0.0, 1.0, mass_model.arm_inertia_fraction),
+        p!("coupling_feedforward", "1", "Weight of the inertia coupling feed-forward [R^-1 M R^-1]_12 * y_ref_der2 of the other actuator in the backstepping model and observer (0: left to the observer)", 0.0, 1.0, mass_model.coupling_feedforward),
+        p!("observer_coupling", "1", "Weight w_o of the off-diagonal reflected inertia [R^-1 M R^-1]_12 in the disturbance observer's model (eq. 47 on the 2x2 inertia [m_1, w_o*N_12; w_o*N_12, m_2]): the coupling N_12 times the other actuator's estimated acceleration is modelled instead of left to the observer (0: diagonal model; excludes coupling_feedforward)", 0.0, 1.0, mass_model.observer_coupling),
+        p!("observer_bias", "1", "Weight w_b of the nominal arm's bias forces R^-1 (C dtheta + G - M R^-1 dR dtheta) (gravity, Coriolis, centrifugal; at the measured positions and the velocity in use) in the disturbance observer's model (0: left to the observer)", 0.0, 1.0, mass_model.observer_bias),
+        p!("observer_coupling_bandwidth", "rad/s", "Bandwidth of the low-pass on the observer's known coupling term (from the measured forces, observer_coupling > 0), which keeps the other actuator's pressure noise out of the pressure demand (0: unfiltered)", 0.0, 1e7, mass_model.observer_coupling_bandwidth),
+        rod_mass_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", mass_model.rod_mass[0]),
+        rod_mass_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", mass_model.rod_mass[1]),
+        arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_mass, mass_model.arm),
+        arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", disc_mass, mass_model.arm),
+        arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", upper_arm_inertia, mass_model.arm),
+        arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_inertia, mass_model.arm),
+        arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_with_load_inertia, mass_model.arm),
+        arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", upper_arm_length, mass_model.arm),
+        arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_centroid, mass_model.arm),
+        mount_parameter!(
+            ControllerConfig,
+            "1",
+            "; nominal value of the equivalent-mass model",
+            rod_pin_radius,
+            mass_model.geometry.mounts[0]
+        ),
+        mount_parameter!(
+            ControllerConfig,
+            "1",
+            "; nominal value of the equivalent-mass model",
+            barrel_pin_radius,
+            mass_model.geometry.mounts[0]
+        ),
+        mount_parameter!(
+            ControllerConfig,
+            "1",
+            "; nominal value of the equivalent-mass model",
+            mid_length,
+            mass_model.geometry.mounts[0]
+        ),
+        mount_parameter!(
+            ControllerConfig,
+            "1",
+            "; nominal value of the equivalent-mass model",
+            mid_angle,
+            mass_model.geometry.mounts[0]
+        ),
+        mount_parameter!(
+            ControllerConfig,
+            "2",
+            "; nominal value of the equivalent-mass model",
+            rod_pin_radius,
+            mass_model.geometry.mounts[1]
+        ),
+        mount_parameter!(
+            ControllerConfig,
+            "2",
+            "; nominal value of the equivalent-mass model",
+            barrel_pin_radius,
+            mass_model.geometry.mounts[1]
+        ),
+        mount_parameter!(
+            ControllerConfig,
+            "2",
+            "; nominal value of the equivalent-mass model",
+            mid_length,
+            mass_model.geometry.mounts[1]
+        ),
+        mount_parameter!(
+            ControllerConfig,
+            "2",
+            "; nominal value of the equivalent-mass model",
+            mid_angle,
+            mass_model.geometry.mounts[1]
+        ),
+    ],
+    // The nominal hydraulics: the catalogue shared with the plant (names, units, ranges).
+    &hydraulic_parameters!(
+        ControllerConfig,
+        "1",
+        "; nominal value used by the controller, eq. (15), (16)",
+        nominal[0].hydraulics
+    ),
+    &hydraulic_parameters!(
+        ControllerConfig,
+        "2",
+        "; nominal value used by the controller, eq. (15), (16)",
+        nominal[1].hydraulics
+    ),
+    // Flatness + PIDOB, eq. (51)-(54).
+    &[
+        p!("kp", "1/s", "PIDOB proportional gain k_p, eq. (51) (paper: 30)", -1e9, 1e9, flatness.kp),
+        p!("ki", "1/s2", "PIDOB integral gain k_i, eq. (51) (paper: 300)", -1e9, 1e9, flatness.ki),
+        p!("k0", "1/s3", "Flatness integral tracking gain k0, eq. (53) (paper: 100)", -1e12, 1e12, flatness.k0),
+        p!("k1", "1/s2", "Flatness position gain k1, eq. (53) (paper: 5000)", -1e12, 1e12, flatness.k1),
+        p!("k2", "1/s", "Flatness velocity-error gain k2, eq. (53) (paper: 500)", -1e9, 1e9, flatness.k2),
+        p!("k3", "1/s", "Flatness pressure-error gain k3, eq. (53) (paper: 50; bench: 1200)", -1e9, 1e9, flatness.k3),
+        p!("k1v", "1/s", "Flatness velocity virtual-control gain k1v, eq. (53) (paper: 100)", -1e9, 1e9, flatness.k1v),
+        p!("flatness_dsc_time_constant", "s", "Time constant of the flatness controller's dynamic-surface filters on x*_i3, x*_i4 (derivative_method = dsc), Remark 4", 1e-7, 1.0, flatness.dsc_time_constant),
+        p!("flatness_sign_spool_scale", "m", "Spool scale of the tanh replacing sgn(x_v) in the flatness law's orifice radicand, eq. (53)", 1e-9, 1e-1, flatness.sign_spool_scale),
+        p!("flatness_min_pressure_drop_fraction", "1", "Lower bound of p_s - sgn(x_v)*p_L in eq. (53), as a fraction of p_s", 1e-6, 1.0, flatness.min_pressure_drop_fraction),
+    ],
+    // Robust H-infinity, eq. (50).
+    &[
+        p!("hinf_n0", "", "H-infinity numerator coefficient n0 of eq. (50) (paper: 3.5; multiplies s^4 in the adopted ascending reading)", -1e9, 1e9, hinf.n0),
+        p!("hinf_n1", "", "H-infinity numerator coefficient n1 of eq. (50) (paper: 3145.2)", -1e9, 1e9, hinf.n1),
+        p!("hinf_n2", "", "H-infinity numerator coefficient n2 of eq. (50) (paper: 112.4)", -1e9, 1e9, hinf.n2),
+        p!("hinf_n3", "", "H-infinity numerator coefficient n3 of eq. (50) (paper: 1.0)", -1e9, 1e9, hinf.n3),
+        p!("hinf_n4", "", "H-infinity numerator coefficient n4 of eq. (50) (paper: 0.032; multiplies s^0 in the adopted reading)", -1e9, 1e9, hinf.n4),
+        p!("hinf_d0", "", "H-infinity denominator coefficient d0 of eq. (50) (paper: 37.8; multiplies s^4 in the adopted reading)", -1e9, 1e9, hinf.d0),
+        p!("hinf_d1", "", "H-infinity denominator coefficient d1 of eq. (50) (paper: 2427.5)", -1e9, 1e9, hinf.d1),
+        p!("hinf_d2", "", "H-infinity denominator coefficient d2 of eq. (50) (paper: 823.6)", -1e9, 1e9, hinf.d2),
+        p!("hinf_d3", "", "H-infinity denominator coefficient d3 of eq. (50) (paper: 53.7)", -1e9, 1e9, hinf.d3),
+        p!("hinf_d4", "", "H-infinity denominator coefficient d4 of eq. (50) (paper: 1; multiplies s^0 in the adopted reading)", -1e9, 1e9, hinf.d4),
+        p!("hinf_error_unit", "m", "Unit of the tracking error fed to the H-infinity transfer function of eq. (50) (1e-3: millimetres)", 1e-9, 1e3, hinf.error_unit),
+    ],
+    // Where the demand's derivatives and the velocity come from.
+    &[
+        p!("command_filter_bandwidth", "rad/s", "Bandwidth of the command filter deriving y_ref_der, y_ref_der2 from y_ref (reference_source = filtered)", 1e-3, 1e7, command_filter.bandwidth),
+        p!("velocity_estimator_bandwidth", "rad/s", "Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated; bench: 400 with the backstepping laws, 150 with flatness)", 1e-3, 1e7, velocity_estimator.bandwidth),
+        p!("velocity_estimator_min_periods", "1", "Smallest pole time constant of the velocity estimator in sampling periods n: it runs at min(velocity_estimator_bandwidth, 1/(n*h)) (0: the bandwidth at every rate; bench: 5, i.e. 200 rad/s at 1 kHz)", 0.0, 1e6, velocity_estimator.min_periods),
+        p!("velocity_estimator_model_weight", "1", "Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator, which then assumes the mass m/w: 0 kinematic from position only, 1 the design mass, above 1 a lighter mass (bench: 1.6 with the backstepping laws, 1 with flatness)", 0.0, 4.0, velocity_estimator_model_weight),
+    ],
+    // Start-up and saturation recovery.
+    &[
+        p!("startup_ramp_time", "s", "Start-up ramp-in T_r: over the first T_r the demand is blended from the position measured at the first sample by a quintic smoothstep (0: none; bench: 1 s)", 0.0, 1e3, startup_ramp_time),
+        p!("saturation_recovery_bandwidth", "rad/s", "Bandwidth omega of the saturation-recovery reference governor: after the valve command has been on the rail towards the demand for saturation_recovery_delay, the law tracks the plant's own position (with the demand's velocity and acceleration), and once off the rail the offset xi returns to 0 as xi'' = -omega^2 xi - 2 omega xi' without crossing it (0: off; bench: 20 for CDOB/HDOB, 0 for the other laws)", 0.0, 1e6, saturation_recovery.bandwidth),
+        p!("saturation_recovery_delay", "s", "Time the valve command must stay on the rail before the saturation-recovery governor captures the reference (shorter rail touches, e.g. from sensor noise, change nothing)", 0.0, 1e3, saturation_recovery.delay),
+        p!("saturation_recovery_max_period", "s", "Longest sampling period at which the saturation-recovery governor works; at longer periods the demand passes through (0: every period; bench: 1e-3, i.e. 10 kHz and 1 kHz; a loop that limit-cycles puts the valve on the rail in stints the governor cannot tell from a stretch the valve cannot follow)", 0.0, 1e3, saturation_recovery.max_period),
+    ],
 ];
-
-const GEOMETRY: [ParamSpec<ControllerConfig>; 8] = [
-    mount_parameter!(
-        ControllerConfig,
-        "1",
-        "; nominal value of the equivalent-mass model",
-        rod_pin_radius,
-        mass_model.geometry.mounts[0]
-    ),
-    mount_parameter!(
-        ControllerConfig,
-        "1",
-        "; nominal value of the equivalent-mass model",
-        barrel_pin_radius,
-        mass_model.geometry.mounts[0]
-    ),
-    mount_parameter!(
-        ControllerConfig,
-        "1",
-        "; nominal value of the equivalent-mass model",
-        mid_length,
-        mass_model.geometry.mounts[0]
-    ),
-    mount_parameter!(
-        ControllerConfig,
-        "1",
-        "; nominal value of the equivalent-mass model",
-        mid_angle,
-        mass_model.geometry.mounts[0]
-    ),
-    mount_parameter!(
-        ControllerConfig,
-        "2",
-        "; nominal value of the equivalent-mass model",
-        rod_pin_radius,
-        mass_model.geometry.mounts[1]
-    ),
-    mount_parameter!(
-        ControllerConfig,
-        "2",
-        "; nominal value of the equivalent-mass model",
-        barrel_pin_radius,
-        mass_model.geometry.mounts[1]
-    ),
-    mount_parameter!(
-        ControllerConfig,
-        "2",
-        "; nominal value of the equivalent-mass model",
-        mid_length,
-        mass_model.geometry.mounts[1]
-    ),
-    mount_parameter!(
-        ControllerConfig,
-        "2",
-        "; nominal value of the equivalent-mass model",
-        mid_angle,
-        mass_model.geometry.mounts[1]
-    ),
-];
-
-const OTHERS: [ParamSpec<ControllerConfig>; 36] = [
-    p!("kp", "1/s", "PIDOB proportional gain k_p, eq. (51) (paper: 30)", -1e9, 1e9, flatness.kp),
-    p!("ki", "1/s2", "PIDOB integral gain k_i, eq. (51) (paper: 300)", -1e9, 1e9, flatness.ki),
-    p!("k0", "1/s3", "Flatness integral tracking gain k0, eq. (53) (paper: 100)", -1e12, 1e12, flatness.k0),
-    p!("k1", "1/s2", "Flatness position gain k1, eq. (53) (paper: 5000)", -1e12, 1e12, flatness.k1),
-    p!("k2", "1/s", "Flatness velocity-error gain k2, eq. (53) (paper: 500)", -1e9, 1e9, flatness.k2),
-    p!("k3", "1/s", "Flatness pressure-error gain k3, eq. (53) (paper: 50; bench: 1200)", -1e9, 1e9, flatness.k3),
-    p!("k1v", "1/s", "Flatness velocity virtual-control gain k1v, eq. (53) (paper: 100)", -1e9, 1e9, flatness.k1v),
-    p!("flatness_dsc_time_constant", "s", "Time constant of the flatness controller's dynamic-surface filters on x*_i3, x*_i4 (derivative_method = dsc), Remark 4", 1e-7, 1.0, flatness.dsc_time_constant),
-    p!("flatness_sign_spool_scale", "m", "Spool scale of the tanh replacing sgn(x_v) in the flatness law's orifice radicand, eq. (53)", 1e-9, 1e-1, flatness.sign_spool_scale),
-    p!("flatness_min_pressure_drop_fraction", "1", "Lower bound of p_s - sgn(x_v)*p_L in eq. (53), as a fraction of p_s", 1e-6, 1.0, flatness.min_pressure_drop_fraction),
-    p!("hinf_n0", "", "H-infinity numerator coefficient n0 of eq. (50) (paper: 3.5; multiplies s^4 in the adopted ascending reading)", -1e9, 1e9, hinf.n0),
-    p!("hinf_n1", "", "H-infinity numerator coefficient n1 of eq. (50) (paper: 3145.2)", -1e9, 1e9, hinf.n1),
-    p!("hinf_n2", "", "H-infinity numerator coefficient n2 of eq. (50) (paper: 112.4)", -1e9, 1e9, hinf.n2),
-    p!("hinf_n3", "", "H-infinity numerator coefficient n3 of eq. (50) (paper: 1.0)", -1e9, 1e9, hinf.n3),
-    p!("hinf_n4", "", "H-infinity numerator coefficient n4 of eq. (50) (paper: 0.032; multiplies s^0 in the adopted reading)", -1e9, 1e9, hinf.n4),
-    p!("hinf_d0", "", "H-infinity denominator coefficient d0 of eq. (50) (paper: 37.8; multiplies s^4 in the adopted reading)", -1e9, 1e9, hinf.d0),
-    p!("hinf_d1", "", "H-infinity denominator coefficient d1 of eq. (50) (paper: 2427.5)", -1e9, 1e9, hinf.d1),
-    p!("hinf_d2", "", "H-infinity denominator coefficient d2 of eq. (50) (paper: 823.6)", -1e9, 1e9, hinf.d2),
-    p!("hinf_d3", "", "H-infinity denominator coefficient d3 of eq. (50) (paper: 53.7)", -1e9, 1e9, hinf.d3),
-    p!("hinf_d4", "", "H-infinity denominator coefficient d4 of eq. (50) (paper: 1; multiplies s^0 in the adopted reading)", -1e9, 1e9, hinf.d4),
-    p!("hinf_error_unit", "m", "Unit of the tracking error fed to the H-infinity transfer function of eq. (50) (1e-3: millimetres)", 1e-9, 1e3, hinf.error_unit),
-    p!("command_filter_bandwidth", "rad/s", "Bandwidth of the command filter deriving y_ref_der, y_ref_der2 from y_ref (reference_source = filtered)", 1e-3, 1e7, command_filter.bandwidth),
-    p!("velocity_estimator_bandwidth", "rad/s", "Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated; bench: 400 with the backstepping laws, 150 with flatness)", 1e-3, 1e7, velocity_estimator.bandwidth),
-    p!("velocity_estimator_model_weight", "1", "Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator, which then assumes the mass m/w: 0 kinematic from position only, 1 the design mass, above 1 a lighter mass (bench: 1.6 with the backstepping laws, 1 with flatness)", 0.0, 4.0, velocity_estimator_model_weight),
-    p!("startup_ramp_time", "s", "Start-up ramp-in T_r: over the first T_r the demand is blended from the position measured at the first sample by a quintic smoothstep (0: none; bench: 1 s)", 0.0, 1e3, startup_ramp_time),
-    p!("dsc_min_periods", "1", "Smallest time constant of the backstepping DSC filters in sampling periods: tau_eff = max(dsc_time_constant, n*h) (0: dsc_time_constant alone; bench: 2)", 0.0, 1e6, backstepping.dsc_min_periods),
-    p!("pressure_observer_gain", "1/s", "Gain L_p of the backstepping law's pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 200)", 0.0, 1e6, backstepping.pressure_observer_gain),
-    p!("spool_observer_gain", "1/s", "Gain L_s of the backstepping law's spool-stage observer of the model error in the servo-valve equation (0: off, as in the paper)", 0.0, 1e6, backstepping.spool_observer_gain),
-    p!("velocity_estimator_min_periods", "1", "Smallest pole time constant of the velocity estimator in sampling periods n: it runs at min(velocity_estimator_bandwidth, 1/(n*h)) (0: the bandwidth at every rate; bench: 5, i.e. 200 rad/s at 1 kHz)", 0.0, 1e6, velocity_estimator.min_periods),
-    p!("spool_gain_min_periods", "1", "Smallest time constant 1/k_i4 of the backstepping law's spool loop in sampling periods n: it uses min(k_i4, 1/(n*h)) (0: k_i4 at every rate; bench: 2, i.e. k_14 = 900 at 10 kHz, 500 at 1 kHz)", 0.0, 1e6, backstepping.spool_gain_min_periods),
-    p!("observer_coupling", "1", "Weight w_o of the off-diagonal reflected inertia [R^-1 M R^-1]_12 in the disturbance observer's model (eq. 47 on the 2x2 inertia [m_1, w_o*N_12; w_o*N_12, m_2]): the coupling N_12 times the other actuator's estimated acceleration is modelled instead of left to the observer (0: diagonal model; excludes coupling_feedforward)", 0.0, 1.0, mass_model.observer_coupling),
-    p!("observer_bias", "1", "Weight w_b of the nominal arm's bias forces R^-1 (C dtheta + G - M R^-1 dR dtheta) (gravity, Coriolis, centrifugal; at the measured positions and the velocity in use) in the disturbance observer's model (0: left to the observer)", 0.0, 1.0, mass_model.observer_bias),
-    p!("observer_coupling_bandwidth", "rad/s", "Bandwidth of the low-pass on the observer's known coupling term (from the measured forces, observer_coupling > 0), which keeps the other actuator's pressure noise out of the pressure demand (0: unfiltered)", 0.0, 1e7, mass_model.observer_coupling_bandwidth),
-    p!("saturation_recovery_bandwidth", "rad/s", "Bandwidth omega of the saturation-recovery reference governor: after the valve command has been on the rail towards the demand for saturation_recovery_delay, the law tracks the plant's own position (with the demand's velocity and acceleration), and once off the rail the offset xi returns to 0 as xi'' = -omega^2 xi - 2 omega xi' without crossing it (0: off; bench: 20 for CDOB/HDOB, 0 for the other laws)", 0.0, 1e6, saturation_recovery.bandwidth),
-    p!("saturation_recovery_delay", "s", "Time the valve command must stay on the rail before the saturation-recovery governor captures the reference (shorter rail touches, e.g. from sensor noise, change nothing)", 0.0, 1e3, saturation_recovery.delay),
-    p!("saturation_recovery_max_period", "s", "Longest sampling period at which the saturation-recovery governor works; at longer periods the demand passes through (0: every period; bench: 1e-3, i.e. 10 kHz and 1 kHz; a loop that limit-cycles puts the valve on the rail in stints the governor cannot tell from a stretch the valve cannot follow)", 0.0, 1e3, saturation_recovery.max_period),
-];
-
-// The nominal hydraulics: the catalogue shared with the plant (names, units, ranges).
-const HYD1: [ParamSpec<ControllerConfig>; 12] = hydraulic_parameters!(
-    ControllerConfig,
-    "1",
-    "; nominal value used by the controller, eq. (15), (16)",
-    nominal[0].hydraulics
-);
-const HYD2: [ParamSpec<ControllerConfig>; 12] = hydraulic_parameters!(
-    ControllerConfig,
-    "2",
-    "; nominal value used by the controller, eq. (15), (16)",
-    nominal[1].hydraulics
-);
-const MINE_A: [ParamSpec<ControllerConfig>; 38] = concat_params(GENERAL, GEOMETRY);
-const MINE_B: [ParamSpec<ControllerConfig>; 24] = concat_params(HYD1, HYD2);
-const MINE: [ParamSpec<ControllerConfig>; 62] = concat_params(MINE_A, MINE_B);
-static PARAMETERS: &[ParamSpec<ControllerConfig>] = &concat_params::<_, 62, 36, 98>(MINE, OTHERS);
+static PARAMETERS: [ParamSpec<ControllerConfig>; params_len(GROUPS)] = flatten_params(GROUPS);
 
 #[cfg(test)]
 mod tests {

@@ -16,7 +16,10 @@
 //! Gains that violate Theorem 2's sufficient conditions are reported as fmi2Warning (logged) by
 //! fmi2ExitInitializationMode; an unusable configuration is an fmi2Error.
 
-use super::table::{enumeration, input, model_info, output, with_catalogue, with_real_types};
+use super::table::{
+    enumeration, input, model_info, output, parse_registry, registry_len, with_catalogue,
+    with_real_types, Registry,
+};
 use crate::control::{
     config, AnyController, ControlOutput, Controller, ControllerConfig, ControllerKind,
     DerivativeMethod, Preset, ReferenceSource, VelocitySource,
@@ -125,11 +128,16 @@ const OWN: [Variable<EhaController>; 29] = [
 /// Number of Real parameters (the `ControllerConfig::parameters()` catalogue).
 const N_PARAMETERS: usize = ControllerConfig::parameters().len();
 
+/// The value-reference registry, a public contract: the parameters' value references by name.
+const REGISTRY: &Registry = &parse_registry::<{ registry_len(VRS) }>(VRS);
+const VRS: &str = include_str!("../../modelDescription/EhaController.vrs");
+
 /// Every variable: the own ones, then the catalogue's Real parameters. Setting one of those
 /// marks it explicit, so the preset no longer overwrites it.
 static VARIABLES: [Variable<EhaController>; OWN.len() + N_PARAMETERS] = with_catalogue(
     OWN,
     ControllerConfig::parameters(),
+    REGISTRY,
     |m, i| (ControllerConfig::parameters()[i].get)(&m.cfg),
     |m, i, x| {
         (ControllerConfig::parameters()[i].set)(&mut m.cfg, x);
@@ -298,6 +306,18 @@ impl Model for EhaController {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A new parameter is appended to the registry by
+    /// `EHA_REGENERATE=1 cargo test --test model_description`.
+    #[test]
+    fn every_parameter_is_recorded_in_the_registry() {
+        let unrecorded: Vec<_> = ControllerConfig::parameters()
+            .iter()
+            .filter(|p| super::super::table::recorded_vr(REGISTRY, p.name).is_none())
+            .map(|p| p.name)
+            .collect();
+        assert!(unrecorded.is_empty(), "not in the registry: {unrecorded:?}");
+    }
 
     #[test]
     fn the_table_is_valid() {

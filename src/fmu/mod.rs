@@ -9,14 +9,15 @@
 //!
 //! Value references are a public contract and never change: an FMU's own variables carry
 //! explicit ones below [`table::PARAMETER_VR_BASE`]; the Real parameters of a library
-//! `ParamSpec` catalogue take the base + their position, so a catalogue only grows at its end.
-//! `modelDescription/<modelIdentifier>.vrs` records every name with its value reference, and
-//! `tests/model_description.rs` fails if one changes.
+//! `ParamSpec` catalogue take the ones `modelDescription/<modelIdentifier>.vrs` records under
+//! their names (compiled in), so a catalogue is ordered by meaning. The registry records every
+//! name with its value reference, append-only, and `tests/model_description.rs` fails if one
+//! changes or a variable is not recorded.
 //!
 //! # Adding a variable
-//! Add one line to the FMU's `OWN` table (the next free value reference) or one entry at the end
-//! of its `ParamSpec` catalogue, then regenerate the committed files:
-//! `EHA_REGENERATE=1 cargo test --test model_description`.
+//! Add one line to the FMU's `OWN` table (the next free value reference) or a row anywhere in
+//! its `ParamSpec` catalogue (it takes the next free value reference), then regenerate the
+//! committed files: `EHA_REGENERATE=1 cargo test --test model_description`.
 //!
 //! # Adding an FMU
 //! 1. A model file here: a struct implementing [`crate::fmi2::Model`], with its `OWN` table built

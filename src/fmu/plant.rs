@@ -8,7 +8,10 @@
 //! first and the plant second without an algebraic loop. Before the first step the outputs show
 //! the start equilibrium (at rest at `y1_start`, `y2_start`, the pressures holding gravity).
 
-use super::table::{enumeration, input, model_info, output, with_catalogue, with_real_types};
+use super::table::{
+    enumeration, input, model_info, output, parse_registry, registry_len, with_catalogue,
+    with_real_types, Registry,
+};
 use crate::fmi2::{
     positions, positions_len, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
     Variability, Variable, VariableTable,
@@ -77,11 +80,16 @@ const OWN: [Variable<EhaArmPlant>; 25] = [
         }),
 ];
 
+/// The value-reference registry, a public contract: the parameters' value references by name.
+const REGISTRY: &Registry = &parse_registry::<{ registry_len(VRS) }>(VRS);
+const VRS: &str = include_str!("../../modelDescription/EhaArmPlant.vrs");
+
 /// Every variable: the own ones, then the `PlantConfig::parameters()` catalogue.
 static VARIABLES: [Variable<EhaArmPlant>; OWN.len() + PlantConfig::parameters().len()] =
     with_catalogue(
         OWN,
         PlantConfig::parameters(),
+        REGISTRY,
         |m, i| (PlantConfig::parameters()[i].get)(&m.cfg),
         |m, i, x| {
             (PlantConfig::parameters()[i].set)(&mut m.cfg, x);
@@ -195,6 +203,18 @@ impl Model for EhaArmPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A new parameter is appended to the registry by
+    /// `EHA_REGENERATE=1 cargo test --test model_description`.
+    #[test]
+    fn every_parameter_is_recorded_in_the_registry() {
+        let unrecorded: Vec<_> = PlantConfig::parameters()
+            .iter()
+            .filter(|p| super::super::table::recorded_vr(REGISTRY, p.name).is_none())
+            .map(|p| p.name)
+            .collect();
+        assert!(unrecorded.is_empty(), "not in the registry: {unrecorded:?}");
+    }
 
     #[test]
     fn the_table_is_valid() {

@@ -8,10 +8,95 @@ use crate::fmi2::{
 };
 use crate::types::ParamSpec;
 
-/// Value reference of a catalogue's first parameter; entry `i` of the catalogue has
-/// `PARAMETER_VR_BASE + i`. An FMU's own variables (inputs, outputs, enumerations) take explicit
-/// value references below it, so neither kind can renumber the other.
+/// Lowest value reference of a catalogue parameter. An FMU's own variables (inputs, outputs,
+/// enumerations) take explicit value references below it; a catalogue parameter takes the one
+/// its registry records under its name (see [`with_catalogue`]).
 pub const PARAMETER_VR_BASE: u32 = 100;
+
+/// A model's value-reference registry, `modelDescription/<modelIdentifier>.vrs` (`<vr> <name>`
+/// a line, `#` comments), parsed at compile time by [`parse_registry`]: `(vr, name)` per entry.
+pub type Registry = [(u32, &'static str)];
+
+const fn is_space(b: u8) -> bool {
+    b == b' ' || b == b'\t' || b == b'\r'
+}
+
+/// Number of entries of the registry `text` (the length [`parse_registry`] needs).
+pub const fn registry_len(text: &str) -> usize {
+    let b = text.as_bytes();
+    let (mut n, mut i) = (0, 0);
+    while i < b.len() {
+        while i < b.len() && is_space(b[i]) {
+            i += 1;
+        }
+        if i < b.len() && b[i] != b'#' && b[i] != b'\n' {
+            n += 1;
+        }
+        while i < b.len() && b[i] != b'\n' {
+            i += 1;
+        }
+        i += 1;
+    }
+    n
+}
+
+/// The entries of the registry `text` (`N` must be [`registry_len`]); a malformed line is a
+/// compile-time error (the model_description test reports which line).
+pub const fn parse_registry<const N: usize>(text: &'static str) -> [(u32, &'static str); N] {
+    assert!(N == registry_len(text), "N must be registry_len(text)");
+    let b = text.as_bytes();
+    let mut out = [(0, ""); N];
+    let (mut n, mut i) = (0, 0);
+    while i < b.len() {
+        while i < b.len() && is_space(b[i]) {
+            i += 1;
+        }
+        if i < b.len() && b[i] != b'#' && b[i] != b'\n' {
+            let mut vr: u32 = 0;
+            let start = i;
+            while i < b.len() && b[i].is_ascii_digit() {
+                vr = vr * 10 + (b[i] - b'0') as u32;
+                i += 1;
+            }
+            assert!(
+                i > start && i < b.len() && is_space(b[i]),
+                "malformed registry line"
+            );
+            while i < b.len() && is_space(b[i]) {
+                i += 1;
+            }
+            let name_start = i;
+            while i < b.len() && !is_space(b[i]) && b[i] != b'\n' {
+                i += 1;
+            }
+            assert!(i > name_start, "registry line without a name");
+            let (_, rest) = b.split_at(name_start);
+            let (name, _) = rest.split_at(i - name_start);
+            let Ok(name) = std::str::from_utf8(name) else {
+                panic!("registry name is not UTF-8");
+            };
+            out[n] = (vr, name);
+            n += 1;
+        }
+        while i < b.len() && b[i] != b'\n' {
+            i += 1;
+        }
+        i += 1;
+    }
+    out
+}
+
+/// The value reference `registry` records for `name`.
+pub const fn recorded_vr(registry: &Registry, name: &str) -> Option<u32> {
+    let mut i = 0;
+    while i < registry.len() {
+        if same(registry[i].1, name) {
+            return Some(registry[i].0);
+        }
+        i += 1;
+    }
+    None
+}
 
 /// The identity block of one of this project's FMUs: `model_identifier` (also the model name),
 /// its one-line `description`, and the authorship, version and licence they all share.
@@ -174,13 +259,18 @@ pub const fn enumeration<M>(
 }
 
 /// The whole table: the FMU's `own` variables, then one fixed Real parameter per entry of
-/// `catalogue` (name, unit, range and description from the catalogue, value reference
-/// [`PARAMETER_VR_BASE`] + position), read and written through `get`/`set` with the position.
-/// `N` must be `K + catalogue.len()`; an own value reference at or above the base is a
-/// compile-time error.
+/// `catalogue` (name, unit, range and description from the catalogue), read and written through
+/// `get`/`set` with the catalogue position. A parameter's value reference is the one `registry`
+/// records under its name, so a catalogue is ordered by meaning and a row can move; one not
+/// recorded yet takes the next free number above every recorded one, in catalogue order (the
+/// model_description test then asks to append it to the registry). The parameters follow the
+/// own variables in value-reference order, so the modelDescription lists them as the registry
+/// does, new ones last. `N` must be `K + catalogue.len()`; an own value reference at or above
+/// [`PARAMETER_VR_BASE`], or a catalogue name recorded below it, is a compile-time error.
 pub const fn with_catalogue<M, C, const K: usize, const N: usize>(
     own: [Variable<M>; K],
     catalogue: &'static [ParamSpec<C>],
+    registry: &Registry,
     get: fn(&M, usize) -> f64,
     set: fn(&mut M, usize, f64),
 ) -> [Variable<M>; N] {
@@ -195,11 +285,50 @@ pub const fn with_catalogue<M, C, const K: usize, const N: usize>(
         out[i] = own[i];
         i += 1;
     }
+    let mut next = PARAMETER_VR_BASE;
+    i = 0;
+    while i < registry.len() {
+        if registry[i].0 >= next {
+            next = registry[i].0 + 1;
+        }
+        i += 1;
+    }
+    // Value references by catalogue position (the first `catalogue.len()` entries).
+    let mut vrs = [0u32; N];
     let mut j = 0;
     while j < catalogue.len() {
+        vrs[j] = match recorded_vr(registry, catalogue[j].name) {
+            Some(vr) => {
+                assert!(
+                    vr >= PARAMETER_VR_BASE,
+                    "a catalogue parameter is recorded below PARAMETER_VR_BASE"
+                );
+                vr
+            }
+            None => {
+                next += 1;
+                next - 1
+            }
+        };
+        j += 1;
+    }
+    j = 0;
+    while j < catalogue.len() {
+        let mut rank = 0;
+        let mut k = 0;
+        while k < catalogue.len() {
+            assert!(
+                k == j || vrs[k] != vrs[j],
+                "two catalogue parameters share a value reference"
+            );
+            if vrs[k] < vrs[j] {
+                rank += 1;
+            }
+            k += 1;
+        }
         let p = &catalogue[j];
-        out[K + j] = Variable::parameter(
-            PARAMETER_VR_BASE + j as u32,
+        out[K + rank] = Variable::parameter(
+            vrs[j],
             p.name,
             VarType::real_in(p.unit, p.min, p.max),
             p.description,
@@ -212,4 +341,67 @@ pub const fn with_catalogue<M, C, const K: usize, const N: usize>(
         j += 1;
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Model;
+
+    const TEXT: &str = "# header\n0 u\n101 a\n\n  100\tb \n105 retired\n";
+    const REGISTRY: &Registry = &parse_registry::<{ registry_len(TEXT) }>(TEXT);
+
+    const fn spec(name: &'static str) -> ParamSpec<f64> {
+        ParamSpec {
+            name,
+            unit: "",
+            description: "",
+            min: 0.0,
+            max: 1.0,
+            get: |c| *c,
+            set: |c, v| *c = v,
+        }
+    }
+    static CATALOGUE: [ParamSpec<f64>; 4] = [spec("b"), spec("new"), spec("a"), spec("newer")];
+    static VARIABLES: [Variable<Model>; 5] = with_catalogue(
+        [input(0, "u", "m", "", |_| 0.0, |_, _| {})],
+        &CATALOGUE,
+        REGISTRY,
+        |_, _| 0.0,
+        |_, _, _| {},
+    );
+
+    #[test]
+    fn the_registry_is_parsed_at_compile_time() {
+        assert_eq!(
+            REGISTRY,
+            [(0, "u"), (101, "a"), (100, "b"), (105, "retired")]
+        );
+        assert_eq!(recorded_vr(REGISTRY, "b"), Some(100));
+        assert_eq!(recorded_vr(REGISTRY, "c"), None);
+    }
+
+    /// Recorded names keep their numbers wherever their rows are, new ones take the next free
+    /// numbers in catalogue order (never a retired one), and the table lists them by number.
+    #[test]
+    fn catalogue_parameters_take_their_recorded_value_references() {
+        let listed: Vec<_> = VARIABLES.iter().map(|v| (v.vr, v.name)).collect();
+        assert_eq!(
+            listed,
+            [
+                (0, "u"),
+                (100, "b"),
+                (101, "a"),
+                (106, "new"),
+                (107, "newer")
+            ]
+        );
+        let index = |v: &Variable<Model>| match v.access {
+            Access::RealAt { index, .. } => Some(index),
+            _ => None,
+        };
+        let indices: Vec<_> = VARIABLES.iter().map(index).collect();
+        assert_eq!(indices, [None, Some(0), Some(2), Some(1), Some(3)]);
+    }
 }

@@ -7,7 +7,7 @@ use crate::params::{
     arm_parameter, hydraulic_parameters, rod_mass_parameter, table1, ArmParams, HydraulicParams,
     ROD_MASS,
 };
-use crate::types::{concat_params, ParamSpec, Vec2};
+use crate::types::{flatten_params, params_len, ParamSpec, Vec2};
 
 /// Which load acts on the cylinders (FMU parameter `load_model`, an Enumeration).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -133,48 +133,45 @@ macro_rules! p {
     };
 }
 
-const HYD1: [ParamSpec<PlantConfig>; 12] =
-    hydraulic_parameters!(PlantConfig, "1", "", hydraulics[0]);
-const HYD2: [ParamSpec<PlantConfig>; 12] =
-    hydraulic_parameters!(PlantConfig, "2", "", hydraulics[1]);
-
-const OTHERS: [ParamSpec<PlantConfig>; 32] = [
-    arm_parameter!(PlantConfig, "; also the paper's lumped mass of actuator 1 in eq. (2)", upper_arm_mass, arm),
-    arm_parameter!(PlantConfig, "; also the paper's lumped mass of actuator 2 in eq. (2)", forearm_mass, arm),
-    arm_parameter!(PlantConfig, "", disc_mass, arm),
-    arm_parameter!(PlantConfig, "", upper_arm_inertia, arm),
-    arm_parameter!(PlantConfig, "", forearm_inertia, arm),
-    arm_parameter!(PlantConfig, "", forearm_with_load_inertia, arm),
-    arm_parameter!(PlantConfig, "", upper_arm_length, arm),
-    arm_parameter!(PlantConfig, "", upper_arm_centroid, arm),
-    arm_parameter!(PlantConfig, "", forearm_centroid, arm),
-    arm_parameter!(PlantConfig, "", upper_arm_centroid_angle, arm),
-    arm_parameter!(PlantConfig, "", gravity, arm),
-    mount_parameter!(PlantConfig, "1", "", rod_pin_radius, geometry.mounts[0]),
-    mount_parameter!(PlantConfig, "1", "", barrel_pin_radius, geometry.mounts[0]),
-    mount_parameter!(PlantConfig, "1", "", mid_length, geometry.mounts[0]),
-    mount_parameter!(PlantConfig, "1", "", mid_angle, geometry.mounts[0]),
-    p!("end_stop1", "m", "End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 1)", 0.001, 1.0, end_stops[0].limit),
-    p!("end_stop_stiffness1", "N/m", "End-stop contact stiffness (actuator 1)", 1000.0, 10000000000.0, end_stops[0].stiffness),
-    p!("end_stop_damping1", "N.s/m", "End-stop contact damping (ramped in over the first 0.1 mm) (actuator 1)", 0.0, 10000000.0, end_stops[0].damping),
-    rod_mass_parameter!(PlantConfig, "1", "", rod_mass[0]),
-    mount_parameter!(PlantConfig, "2", "", rod_pin_radius, geometry.mounts[1]),
-    mount_parameter!(PlantConfig, "2", "", barrel_pin_radius, geometry.mounts[1]),
-    mount_parameter!(PlantConfig, "2", "", mid_length, geometry.mounts[1]),
-    mount_parameter!(PlantConfig, "2", "", mid_angle, geometry.mounts[1]),
-    p!("end_stop2", "m", "End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 2)", 0.001, 1.0, end_stops[1].limit),
-    p!("end_stop_stiffness2", "N/m", "End-stop contact stiffness (actuator 2)", 1000.0, 10000000000.0, end_stops[1].stiffness),
-    p!("end_stop_damping2", "N.s/m", "End-stop contact damping (ramped in over the first 0.1 mm) (actuator 2)", 0.0, 10000000.0, end_stops[1].damping),
-    rod_mass_parameter!(PlantConfig, "2", "", rod_mass[1]),
-    p!("y1_start", "m", "Initial position of cylinder 1 from mid-stroke (starts at rest, pressure holding gravity)", -1.0, 1.0, start_position[0]),
-    p!("y2_start", "m", "Initial position of cylinder 2 from mid-stroke (starts at rest, pressure holding gravity)", -1.0, 1.0, start_position[1]),
-    p!("internal_step", "s", "Largest RK4 substep inside one plant step (the step is split into equal substeps)", 1e-7, 1e-3, internal_step),
-    p!("valve_transition_pressure", "Pa", "Pressure drop below which the orifice root is replaced by its C1 linearised core", 1.0, 1e7, valve_transition_pressure),
-    p!("voltage_limit", "V", "Servo amplifier input limit: the valve voltages are clipped at +-voltage_limit", 0.1, 1000.0, voltage_limit),
+const GROUPS: &[&[ParamSpec<PlantConfig>]] = &[
+    &hydraulic_parameters!(PlantConfig, "1", "", hydraulics[0]),
+    &hydraulic_parameters!(PlantConfig, "2", "", hydraulics[1]),
+    &[
+        arm_parameter!(PlantConfig, "; also the paper's lumped mass of actuator 1 in eq. (2)", upper_arm_mass, arm),
+        arm_parameter!(PlantConfig, "; also the paper's lumped mass of actuator 2 in eq. (2)", forearm_mass, arm),
+        arm_parameter!(PlantConfig, "", disc_mass, arm),
+        arm_parameter!(PlantConfig, "", upper_arm_inertia, arm),
+        arm_parameter!(PlantConfig, "", forearm_inertia, arm),
+        arm_parameter!(PlantConfig, "", forearm_with_load_inertia, arm),
+        arm_parameter!(PlantConfig, "", upper_arm_length, arm),
+        arm_parameter!(PlantConfig, "", upper_arm_centroid, arm),
+        arm_parameter!(PlantConfig, "", forearm_centroid, arm),
+        arm_parameter!(PlantConfig, "", upper_arm_centroid_angle, arm),
+        arm_parameter!(PlantConfig, "", gravity, arm),
+        mount_parameter!(PlantConfig, "1", "", rod_pin_radius, geometry.mounts[0]),
+        mount_parameter!(PlantConfig, "1", "", barrel_pin_radius, geometry.mounts[0]),
+        mount_parameter!(PlantConfig, "1", "", mid_length, geometry.mounts[0]),
+        mount_parameter!(PlantConfig, "1", "", mid_angle, geometry.mounts[0]),
+        p!("end_stop1", "m", "End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 1)", 0.001, 1.0, end_stops[0].limit),
+        p!("end_stop_stiffness1", "N/m", "End-stop contact stiffness (actuator 1)", 1000.0, 10000000000.0, end_stops[0].stiffness),
+        p!("end_stop_damping1", "N.s/m", "End-stop contact damping (ramped in over the first 0.1 mm) (actuator 1)", 0.0, 10000000.0, end_stops[0].damping),
+        rod_mass_parameter!(PlantConfig, "1", "", rod_mass[0]),
+        mount_parameter!(PlantConfig, "2", "", rod_pin_radius, geometry.mounts[1]),
+        mount_parameter!(PlantConfig, "2", "", barrel_pin_radius, geometry.mounts[1]),
+        mount_parameter!(PlantConfig, "2", "", mid_length, geometry.mounts[1]),
+        mount_parameter!(PlantConfig, "2", "", mid_angle, geometry.mounts[1]),
+        p!("end_stop2", "m", "End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 2)", 0.001, 1.0, end_stops[1].limit),
+        p!("end_stop_stiffness2", "N/m", "End-stop contact stiffness (actuator 2)", 1000.0, 10000000000.0, end_stops[1].stiffness),
+        p!("end_stop_damping2", "N.s/m", "End-stop contact damping (ramped in over the first 0.1 mm) (actuator 2)", 0.0, 10000000.0, end_stops[1].damping),
+        rod_mass_parameter!(PlantConfig, "2", "", rod_mass[1]),
+        p!("y1_start", "m", "Initial position of cylinder 1 from mid-stroke (starts at rest, pressure holding gravity)", -1.0, 1.0, start_position[0]),
+        p!("y2_start", "m", "Initial position of cylinder 2 from mid-stroke (starts at rest, pressure holding gravity)", -1.0, 1.0, start_position[1]),
+        p!("internal_step", "s", "Largest RK4 substep inside one plant step (the step is split into equal substeps)", 1e-7, 1e-3, internal_step),
+        p!("valve_transition_pressure", "Pa", "Pressure drop below which the orifice root is replaced by its C1 linearised core", 1.0, 1e7, valve_transition_pressure),
+        p!("voltage_limit", "V", "Servo amplifier input limit: the valve voltages are clipped at +-voltage_limit", 0.1, 1000.0, voltage_limit),
+    ],
 ];
-
-const HYDRAULICS: [ParamSpec<PlantConfig>; 24] = concat_params(HYD1, HYD2);
-static PARAMETERS: [ParamSpec<PlantConfig>; 56] = concat_params(HYDRAULICS, OTHERS);
+static PARAMETERS: [ParamSpec<PlantConfig>; params_len(GROUPS)] = flatten_params(GROUPS);
 
 impl PlantConfig {
     /// Every scalar parameter with its FMU name, SI unit, description and legal range.
