@@ -151,7 +151,17 @@ impl AnyController {
     /// Builds the controller of `cfg.kind`. `Err` if `cfg` does not validate; the Theorem 2
     /// warnings of a usable configuration are kept in [`Self::warnings`].
     pub fn new(cfg: &ControllerConfig) -> Result<Self, String> {
-        let warnings = cfg.validate()?;
+        Self::with_warnings(cfg, cfg.validate()?)
+    }
+
+    /// [`Self::new`] for a configuration whose Real parameters are known to lie within their
+    /// ranges (the FMU layer checked every value set; a preset's are in range by test), so only
+    /// the checks beyond the ranges run ([`ControllerConfig::validate_in_range`]).
+    pub fn from_in_range(cfg: &ControllerConfig) -> Result<Self, String> {
+        Self::with_warnings(cfg, cfg.validate_in_range()?)
+    }
+
+    fn with_warnings(cfg: &ControllerConfig, warnings: Vec<String>) -> Result<Self, String> {
         let law = match cfg.kind {
             ControllerKind::CdobBackstepping | ControllerKind::HdobBackstepping => {
                 let mut gains = cfg.backstepping;

@@ -3,10 +3,10 @@
 //!
 //! # Presets and explicitly set values
 //!
-//! A preset is a complete set of values for every Real parameter. [`ControllerConfig::apply_preset`]
-//! overwrites every parameter except those the caller wants to keep; the controller FMU keeps the
-//! ones the user set explicitly, so **a value the user sets overrides the preset's value**, whatever
-//! the order in which `preset` and the value were set.
+//! A preset is a complete set of values for every Real parameter ([`ControllerConfig::new`]);
+//! the controller FMU lays the values the user set explicitly over it once, at
+//! fmi2ExitInitializationMode, so **a value the user sets overrides the preset's value**,
+//! whatever the order in which `preset` and the value were set.
 //!
 //! # Validation
 //!
@@ -92,7 +92,7 @@ impl ControllerConfig {
     /// The configuration of `preset` for controller `kind`, with the demand's derivatives taken
     /// from the inputs. `paper` and `coupled_arm` take the velocity from its input and α̇ by
     /// backward differences; `bench` estimates the velocity and uses dynamic surface control
-    /// (each preset's defaults of the two Enumerations, see [`Self::apply_preset`]).
+    /// (each preset's defaults of the two Enumerations).
     pub fn new(kind: ControllerKind, preset: Preset) -> Self {
         let nominal = [NominalActuator::paper(0), NominalActuator::paper(1)];
         let (backstepping, flatness, hinf, mass_model) = match preset {
@@ -183,26 +183,6 @@ impl ControllerConfig {
         PARAMETERS.iter().find(|p| p.name == name)
     }
 
-    /// Re-applies `preset`, overwriting every Real parameter whose name `keep` rejects (the FMU keeps
-    /// the ones the user set explicitly), and likewise the preset's defaults of the Enumerations
-    /// `derivative_method` and `velocity_source` (asked by those names). `controller` and
-    /// `reference_source` are left alone.
-    pub fn apply_preset(&mut self, preset: Preset, keep: &dyn Fn(&str) -> bool) {
-        let fresh = Self::new(self.kind, preset);
-        for p in &PARAMETERS {
-            if !keep(p.name) {
-                (p.set)(self, (p.get)(&fresh));
-            }
-        }
-        if !keep(DERIVATIVE_METHOD) {
-            self.derivative_method = fresh.derivative_method;
-        }
-        if !keep(VELOCITY_SOURCE) {
-            self.velocity_source = fresh.velocity_source;
-        }
-        self.preset = preset;
-    }
-
     /// The observer gain matrix actually used by `kind`: the HDOB drops the cross gains.
     pub fn effective_observer_gain(&self) -> Matrix2<f64> {
         let kd = self.backstepping.kd;
@@ -223,6 +203,12 @@ impl ControllerConfig {
                 ));
             }
         }
+        self.validate_in_range()
+    }
+
+    /// [`Self::validate`] without the range check of each Real parameter, for a configuration
+    /// whose values are known to be in range (checked where they were set).
+    pub fn validate_in_range(&self) -> Result<Vec<String>, String> {
         for (i, n) in self.nominal.iter().enumerate() {
             let h = &n.hydraulics;
             if h.rated_voltage > 0.0 && h.rated_pressure_drop > 0.0 && h.valve_gain > 0.0 {
@@ -248,11 +234,6 @@ impl ControllerConfig {
         Ok(warnings)
     }
 }
-
-/// FMU name of the Enumeration whose default [`ControllerConfig::apply_preset`] sets.
-pub const DERIVATIVE_METHOD: &str = "derivative_method";
-/// FMU name of the Enumeration whose default [`ControllerConfig::apply_preset`] sets.
-pub const VELOCITY_SOURCE: &str = "velocity_source";
 
 /// Bandwidth of the (model-aided) velocity estimator in the `coupled_arm` preset (rad/s). With
 /// 1 µm / 0.05 bar sensor noise at 10 kHz, 1000 rad/s gave 0.008 / 0.033 mm (case 1) against
@@ -494,9 +475,18 @@ mod tests {
                 p.name
             );
         }
+        // The controller FMU relies on it: a value it did not check itself is a preset's.
         for preset in [Preset::Paper, Preset::CoupledArm, Preset::Bench] {
             let c = ControllerConfig::new(ControllerKind::CdobBackstepping, preset);
             assert_eq!(c.validate().map(|w| w.is_empty()), Ok(true), "{preset:?}");
+            for kind in [
+                ControllerKind::HdobBackstepping,
+                ControllerKind::FlatnessPidob,
+                ControllerKind::RobustHinf,
+            ] {
+                let c = ControllerConfig::new(kind, preset);
+                assert!(c.validate().is_ok(), "{kind:?} {preset:?}");
+            }
         }
     }
 
@@ -519,17 +509,32 @@ mod tests {
         }
     }
 
+    /// Presets and laws differ only in the Real parameters and the two Enumerations a preset
+    /// sets: the controller FMU, which shows and overrides only those, holds every preset.
     #[test]
-    fn preset_keeps_explicit_values() {
-        let mut c = ControllerConfig::new(ControllerKind::CdobBackstepping, Preset::CoupledArm);
-        (ControllerConfig::parameter("k11").unwrap().set)(&mut c, 1234.0);
-        (ControllerConfig::parameter("k12").unwrap().set)(&mut c, 4321.0);
-        c.apply_preset(Preset::Paper, &|n| n == "k11");
-        assert_eq!(c.backstepping.k[0][0], 1234.0);
-        assert_eq!(c.backstepping.k[0][1], 500.0);
-        assert_eq!(c.nominal[0].mass, 3.347);
-        assert_eq!(c.mass_model.arm_inertia_fraction, 0.0);
-        assert_eq!(c.preset, Preset::Paper);
+    fn presets_differ_only_in_their_parameters() {
+        let base = ControllerConfig::default();
+        for preset in [Preset::Paper, Preset::CoupledArm, Preset::Bench] {
+            for kind in [
+                ControllerKind::CdobBackstepping,
+                ControllerKind::HdobBackstepping,
+                ControllerKind::FlatnessPidob,
+                ControllerKind::RobustHinf,
+            ] {
+                let target = ControllerConfig::new(kind, preset);
+                let mut c = ControllerConfig {
+                    kind,
+                    preset,
+                    derivative_method: target.derivative_method,
+                    velocity_source: target.velocity_source,
+                    ..base
+                };
+                for p in ControllerConfig::parameters() {
+                    (p.set)(&mut c, (p.get)(&target));
+                }
+                assert_eq!(c, target, "{kind:?} {preset:?}");
+            }
+        }
     }
 
     #[test]

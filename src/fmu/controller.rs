@@ -9,10 +9,13 @@
 //! d_hat = 0, and e = y − y_ref of the current inputs.
 //!
 //! Presets and explicitly set values: every Real parameter shows the value of the selected
-//! `preset` until the user sets it; a value set explicitly (fmi2SetReal) overrides the preset's,
-//! whatever the order in which `preset` and the value are set; the same holds for the preset's
-//! defaults of `derivative_method` and `velocity_source`. The preset is re-applied, keeping
-//! the explicit values, whenever an Enumeration changes and at fmi2ExitInitializationMode.
+//! `preset` (for the selected `controller`) until the user sets it; a value set explicitly
+//! (fmi2SetReal) overrides the preset's, whatever the order in which `preset` and the value are
+//! set; the same holds for the preset's defaults of `derivative_method` and `velocity_source`.
+//! The configuration the law is built from is resolved once, at fmi2ExitInitializationMode:
+//! the preset's values with the explicit ones laid over them. Every value was checked by the
+//! layer when it was set (a preset's values are in range by test), so only the checks beyond
+//! the ranges run then.
 //! Gains that violate Theorem 2's sufficient conditions are reported as fmi2Warning (logged) by
 //! fmi2ExitInitializationMode; an unusable configuration is an fmi2Error.
 
@@ -21,11 +24,11 @@ use super::table::{
     with_real_types, Registry,
 };
 use crate::control::{
-    config, AnyController, ControlOutput, Controller, ControllerConfig, ControllerKind,
-    DerivativeMethod, Preset, ReferenceSource, VelocitySource,
+    AnyController, ControlOutput, Controller, ControllerConfig, ControllerKind, DerivativeMethod,
+    Preset, ReferenceSource, VelocitySource,
 };
 use crate::fmi2::{
-    positions, positions_len, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
+    positions, positions_len, Access, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
     Variability, Variable, VariableTable,
 };
 use crate::types::{state_is_finite, Demand, Measurement, StateVisitor, Vec2, VisitState};
@@ -110,15 +113,15 @@ const OWN: [Variable<EhaController>; 29] = [
     output(18, "e1", "m", D, "Tracking error y1 - y1_ref at the last sample (m)", Dependencies::Only(&["y1", "y1_ref"]), |m| m.error[0]),
     output(19, "e2", "m", D, "Tracking error y2 - y2_ref at the last sample (m)", Dependencies::Only(&["y2", "y2_ref"]), |m| m.error[1]),
     enumeration(20, "controller", "ControllerKind", "Control law: 1 cdob_backstepping, 2 hdob_backstepping, 3 flatness_pidob, 4 robust_hinf",
-        |m| m.cfg.kind as i32, |m, x| m.set_enumeration(ControllerKind::from_i32(x), |c, k| c.kind = k)),
+        |m| m.defaults.kind as i32, |m, x| m.select(ControllerKind::from_i32(x).map(|k| (k, m.defaults.preset)))),
     enumeration(21, "preset", "Preset", "Gain set: 1 coupled_arm, 2 paper, 3 bench (default); explicitly set gains, derivative_method and velocity_source override the preset's values",
-        |m| m.cfg.preset as i32, |m, x| m.set_enumeration(Preset::from_i32(x), |c, p| c.preset = p)),
+        |m| m.defaults.preset as i32, |m, x| m.select(Preset::from_i32(x).map(|p| (m.defaults.kind, p)))),
     enumeration(22, "reference_source", "ReferenceSource", "Demand derivatives: 1 inputs, 2 filtered from y_ref",
-        |m| m.cfg.reference_source as i32, |m, x| m.set_enumeration(ReferenceSource::from_i32(x), |c, r| c.reference_source = r)),
+        |m| m.defaults.reference_source as i32, |m, x| item(ReferenceSource::from_i32(x)).map(|r| m.defaults.reference_source = r)),
     enumeration(23, "derivative_method", "DerivativeMethod", "Virtual-control derivatives: 1 difference, 2 dsc (default: the preset's, dsc for bench)",
-        |m| m.cfg.derivative_method as i32, |m, x| m.set_explicit_enumeration(0, DerivativeMethod::from_i32(x), |c, d| c.derivative_method = d)),
+        |m| m.derivative_method.unwrap_or(m.defaults.derivative_method) as i32, |m, x| item(DerivativeMethod::from_i32(x)).map(|d| m.derivative_method = Some(d))),
     enumeration(24, "velocity_source", "VelocitySource", "Velocity: 1 measured (v1 v2 inputs), 2 estimated from the positions and load pressures (default: the preset's, estimated for bench)",
-        |m| m.cfg.velocity_source as i32, |m, x| m.set_explicit_enumeration(1, VelocitySource::from_i32(x), |c, v| c.velocity_source = v)),
+        |m| m.velocity_source.unwrap_or(m.defaults.velocity_source) as i32, |m, x| item(VelocitySource::from_i32(x)).map(|v| m.velocity_source = Some(v))),
     output(25, "d1_hat_model", "m/s2", D, "The observer's own estimate of actuator 1's residual per design mass, F1/m1_model - a1 with F1 = A_p*pL1 - K*y1 - b*v1, modelled coupling included (what the law compensates, eq. 46-48), at the last sample (m/s2); zero for robust_hinf", ALL, |m| m.out.model_disturbance_estimate[0]),
     output(26, "d2_hat_model", "m/s2", D, "The observer's own estimate of actuator 2's residual per design mass, F2/m2_model - a2, at the last sample (m/s2); zero for robust_hinf", ALL, |m| m.out.model_disturbance_estimate[1]),
     output(27, "m1_model", "kg", D, "Design mass m1_model of actuator 1 at the last sample (kg): m1, or the equivalent mass from the measured positions (arm_inertia_fraction); zero for robust_hinf", ALL, |m| m.out.model_mass[0]),
@@ -132,17 +135,14 @@ const N_PARAMETERS: usize = ControllerConfig::parameters().len();
 const REGISTRY: &Registry = &parse_registry::<{ registry_len(VRS) }>(VRS);
 const VRS: &str = include_str!("../../modelDescription/EhaController.vrs");
 
-/// Every variable: the own ones, then the catalogue's Real parameters. Setting one of those
-/// marks it explicit, so the preset no longer overwrites it.
+/// Every variable: the own ones, then the catalogue's Real parameters. A value set is explicit:
+/// it overrides the preset's.
 static VARIABLES: [Variable<EhaController>; OWN.len() + N_PARAMETERS] = with_catalogue(
     OWN,
     ControllerConfig::parameters(),
     REGISTRY,
-    |m, i| (ControllerConfig::parameters()[i].get)(&m.cfg),
-    |m, i, x| {
-        (ControllerConfig::parameters()[i].set)(&mut m.cfg, x);
-        m.explicit[i] = true;
-    },
+    |m, i| m.parameter(i),
+    |m, i, x| m.overrides[i] = Some(x),
 );
 static POSITIONS: [u16; positions_len(&VARIABLES)] = positions(&VARIABLES);
 static TABLE: VariableTable<EhaController> = VariableTable::new(&VARIABLES, &POSITIONS);
@@ -150,11 +150,16 @@ static TABLE: VariableTable<EhaController> = VariableTable::new(&VARIABLES, &POS
 /// The controller FMU model. See the module docs.
 #[derive(Clone, Debug)]
 pub struct EhaController {
+    /// The selected law's values of the selected preset ([`ControllerConfig::new`]), with the
+    /// selected `reference_source`: what a parameter not set explicitly shows.
+    defaults: ControllerConfig,
+    /// The Real parameters set explicitly (indexed like `ControllerConfig::parameters()`).
+    overrides: [Option<f64>; N_PARAMETERS],
+    /// `derivative_method` and `velocity_source` if set explicitly (else the preset's).
+    derivative_method: Option<DerivativeMethod>,
+    velocity_source: Option<VelocitySource>,
+    /// The configuration the law runs with: [`Self::resolve`]d at fmi2ExitInitializationMode.
     cfg: ControllerConfig,
-    /// Real parameters the user set explicitly (indexed like `ControllerConfig::parameters()`).
-    explicit: [bool; N_PARAMETERS],
-    /// Whether `derivative_method` and `velocity_source` were set explicitly (else the preset's).
-    explicit_enums: [bool; 2],
     /// Built at fmi2ExitInitializationMode.
     controller: Option<AnyController>,
     meas: Measurement,
@@ -163,48 +168,45 @@ pub struct EhaController {
     error: Vec2,
 }
 
+/// An Enumeration value the layer has checked to be one of its items.
+fn item<T>(value: Option<T>) -> Result<T, String> {
+    value.ok_or_else(|| "not an item of the enumeration".into())
+}
+
 impl EhaController {
-    fn apply_preset(&mut self) {
-        let explicit = &self.explicit;
-        let [derivative, velocity] = self.explicit_enums;
-        let names = ControllerConfig::parameters();
-        let keep = |name: &str| {
-            (derivative && name == config::DERIVATIVE_METHOD)
-                || (velocity && name == config::VELOCITY_SOURCE)
-                || names
-                    .iter()
-                    .zip(explicit)
-                    .any(|(p, &e)| e && p.name == name)
+    /// Real parameter `i`: the explicit value, else the preset's.
+    fn parameter(&self, i: usize) -> f64 {
+        self.overrides[i].unwrap_or_else(|| (ControllerConfig::parameters()[i].get)(&self.defaults))
+    }
+
+    /// Selects the law and the preset (`controller`, `preset`): their defaults, with the
+    /// selected `reference_source` (not a preset's).
+    fn select(&mut self, choice: Option<(ControllerKind, Preset)>) -> Result<(), String> {
+        let (kind, preset) = item(choice)?;
+        self.defaults = ControllerConfig {
+            reference_source: self.defaults.reference_source,
+            ..ControllerConfig::new(kind, preset)
         };
-        self.cfg.apply_preset(self.cfg.preset, &keep);
-    }
-
-    /// Like [`Self::set_enumeration`] for `derivative_method` (`slot` 0) and `velocity_source`
-    /// (1), whose defaults come with the preset: a value set here is explicit and survives it.
-    fn set_explicit_enumeration<T>(
-        &mut self,
-        slot: usize,
-        value: Option<T>,
-        store: fn(&mut ControllerConfig, T),
-    ) -> Result<(), String> {
-        let value = value.ok_or("not an item of the enumeration")?;
-        store(&mut self.cfg, value);
-        self.explicit_enums[slot] = true;
-        self.apply_preset();
         Ok(())
     }
 
-    /// Stores an Enumeration parameter (already checked to be one of its items) and re-applies
-    /// the preset: its values may depend on the law; explicit values survive.
-    fn set_enumeration<T>(
-        &mut self,
-        value: Option<T>,
-        store: fn(&mut ControllerConfig, T),
-    ) -> Result<(), String> {
-        let value = value.ok_or("not an item of the enumeration")?;
-        store(&mut self.cfg, value);
-        self.apply_preset();
-        Ok(())
+    /// The preset's values with the explicit ones laid over them.
+    fn resolve(&self) -> ControllerConfig {
+        let mut cfg = self.defaults;
+        for (p, x) in ControllerConfig::parameters().iter().zip(&self.overrides) {
+            if let Some(x) = *x {
+                (p.set)(&mut cfg, x);
+            }
+        }
+        cfg.derivative_method = self.derivative_method.unwrap_or(cfg.derivative_method);
+        cfg.velocity_source = self.velocity_source.unwrap_or(cfg.velocity_source);
+        cfg
+    }
+
+    /// Resolves the configuration and builds the law from it.
+    fn build(&mut self) -> Result<AnyController, String> {
+        self.cfg = self.resolve();
+        AnyController::from_in_range(&self.cfg)
     }
 }
 
@@ -226,9 +228,11 @@ impl Model for EhaController {
 
     fn new() -> Self {
         EhaController {
+            defaults: ControllerConfig::default(),
+            overrides: [None; N_PARAMETERS],
+            derivative_method: None,
+            velocity_source: None,
             cfg: ControllerConfig::default(),
-            explicit: [false; N_PARAMETERS],
-            explicit_enums: [false; 2],
             controller: None,
             meas: Measurement::default(),
             demand: Demand::default(),
@@ -244,8 +248,7 @@ impl Model for EhaController {
     }
 
     fn exit_initialization(&mut self, _start_time: f64) -> Result<Vec<String>, String> {
-        self.apply_preset();
-        let c = AnyController::new(&self.cfg)?;
+        let c = self.build()?;
         let warnings = c.warnings().to_vec();
         self.controller = Some(c);
         self.update_initial_outputs()?;
@@ -270,7 +273,7 @@ impl Model for EhaController {
 
     fn rebuild(&mut self, initialized: bool) -> Result<(), String> {
         self.controller = if initialized {
-            Some(AnyController::new(&self.cfg)?)
+            Some(self.build()?)
         } else {
             None
         };
@@ -278,15 +281,16 @@ impl Model for EhaController {
     }
 
     fn visit_state(&mut self, v: &mut dyn StateVisitor) {
-        for e in self
-            .explicit
-            .iter_mut()
-            .chain(self.explicit_enums.iter_mut())
-        {
-            let mut x = if *e { 1.0 } else { 0.0 };
-            v.real(&mut x);
-            *e = x != 0.0;
+        // Which values are explicit, in value-reference order. Restoring a state sets every
+        // parameter first (explicitly, to the value it showed), so a restored "not explicit"
+        // drops the override and the parameter again follows the preset.
+        for var in &VARIABLES[OWN.len()..] {
+            if let Access::RealAt { index, .. } = var.access {
+                visit_explicit(&mut self.overrides[index], v);
+            }
         }
+        visit_explicit(&mut self.derivative_method, v);
+        visit_explicit(&mut self.velocity_source, v);
         self.out.voltage.visit_state(v);
         self.out.disturbance_estimate.visit_state(v);
         self.out.model_disturbance_estimate.visit_state(v);
@@ -300,6 +304,16 @@ impl Model for EhaController {
         if let Some(c) = self.controller.as_mut() {
             c.visit_state(v);
         }
+    }
+}
+
+/// Visits whether `value` is explicit as one Real, 0 or 1 (like a flag of the dynamic state);
+/// a restored 0 drops it.
+fn visit_explicit<T>(value: &mut Option<T>, v: &mut dyn StateVisitor) {
+    let mut x = if value.is_some() { 1.0 } else { 0.0 };
+    v.real(&mut x);
+    if x == 0.0 {
+        *value = None;
     }
 }
 
@@ -376,6 +390,51 @@ mod tests {
             "{implied} vs {}",
             get("d1_hat")
         );
+    }
+
+    /// Explicit values override the preset whatever the order; the others show the selected
+    /// preset's at once, and the law is built from exactly that configuration.
+    #[test]
+    fn explicit_values_are_laid_over_the_preset_once() {
+        let vars = EhaController::variables();
+        let set_real = |m: &mut EhaController, name: &str, x: f64| {
+            vars.by_name(name).unwrap().set_real(m, x).unwrap();
+        };
+        let set_int = |m: &mut EhaController, name: &str, x: i32| {
+            vars.by_name(name).unwrap().set_integer(m, x).unwrap();
+        };
+        let mut m = EhaController::new();
+        set_real(&mut m, "k11", 1234.0);
+        set_int(&mut m, "preset", Preset::Paper as i32);
+        set_int(&mut m, "velocity_source", VelocitySource::Estimated as i32);
+        set_int(
+            &mut m,
+            "controller",
+            ControllerKind::HdobBackstepping as i32,
+        );
+        set_real(&mut m, "k12", 4321.0);
+        set_int(&mut m, "reference_source", ReferenceSource::Filtered as i32);
+        let get = |m: &EhaController, name: &str| vars.by_name(name).unwrap().get_real(m);
+        let paper = ControllerConfig::new(ControllerKind::HdobBackstepping, Preset::Paper);
+        assert_eq!(get(&m, "k11"), 1234.0);
+        assert_eq!(get(&m, "k12"), 4321.0);
+        assert_eq!(get(&m, "k13"), paper.backstepping.k[0][2]);
+        assert_eq!(get(&m, "m1"), 3.347);
+        let derivative = vars.by_name("derivative_method").unwrap();
+        assert_eq!(
+            derivative.get_integer(&m),
+            DerivativeMethod::Difference as i32
+        );
+        m.exit_initialization(0.0).unwrap();
+        let mut expected = paper;
+        expected.backstepping.k[0][0] = 1234.0;
+        expected.backstepping.k[0][1] = 4321.0;
+        expected.velocity_source = VelocitySource::Estimated;
+        expected.reference_source = ReferenceSource::Filtered;
+        assert_eq!(m.cfg, expected);
+        for (i, p) in ControllerConfig::parameters().iter().enumerate() {
+            assert_eq!(m.parameter(i), (p.get)(&m.cfg), "{}", p.name);
+        }
     }
 
     #[test]
