@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="EhaController"
-  guid="{0bc61524-bb69-1d0d-0a05-7281dc9ed459}"
+  guid="{2b75364d-ad90-fb9b-3ac5-89096f210f77}"
   description="Position controllers for a 2-DOF electro-hydraulic arm (Guo et al., ISA Transactions 2017): CDOB/HDOB backstepping, flatness + PIDOB, robust H-infinity; sampled in fmi2DoStep, output held over the step"
   author="eha contributors"
   version="0.1.0"
@@ -1144,7 +1144,7 @@
     <ScalarVariable
       name="hinf_n3"
       valueReference="175"
-      description="H-infinity numerator coefficient n3 of eq. (50) (paper: 1.0)"
+      description="H-infinity numerator coefficient n3 of eq. (50) (paper: 1)"
       causality="parameter"
       variability="fixed"
       initial="exact">

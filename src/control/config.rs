@@ -183,6 +183,47 @@ impl ControllerConfig {
         PARAMETERS.iter().find(|p| p.name == name)
     }
 
+    /// The description of `p` with its preset placeholders rendered from the presets, so that a
+    /// preset value the text quotes is the code's: `{PRESET}` is `p`'s value in preset `PRESET`
+    /// (an item name of `preset`) for `cdob_backstepping`, `{PRESET:LAW}` for the law `LAW` (an
+    /// item name of `controller`), `{PRESET:NAME}` the value of parameter `NAME`. Panics on
+    /// another placeholder (every description is rendered by a test).
+    pub fn describe(p: &ParamSpec<ControllerConfig>) -> String {
+        let mut out = String::with_capacity(p.description.len());
+        let mut rest = p.description;
+        while let Some(open) = rest.find('{') {
+            out.push_str(&rest[..open]);
+            let close = rest[open..]
+                .find('}')
+                .map(|c| open + c)
+                .unwrap_or_else(|| panic!("{}: unclosed placeholder", p.name));
+            let token = &rest[open + 1..close];
+            let (preset, what) = token.split_once(':').unwrap_or((token, ""));
+            let preset = match preset {
+                "coupled_arm" => Preset::CoupledArm,
+                "paper" => Preset::Paper,
+                "bench" => Preset::Bench,
+                _ => panic!("{}: unknown preset in {{{token}}}", p.name),
+            };
+            let (kind, spec) = match what {
+                "" => (ControllerKind::CdobBackstepping, p),
+                "cdob_backstepping" => (ControllerKind::CdobBackstepping, p),
+                "hdob_backstepping" => (ControllerKind::HdobBackstepping, p),
+                "flatness_pidob" => (ControllerKind::FlatnessPidob, p),
+                "robust_hinf" => (ControllerKind::RobustHinf, p),
+                name => (
+                    ControllerKind::CdobBackstepping,
+                    Self::parameter(name)
+                        .unwrap_or_else(|| panic!("{}: unknown name in {{{token}}}", p.name)),
+                ),
+            };
+            out.push_str(&quote((spec.get)(&Self::new(kind, preset))));
+            rest = &rest[close + 1..];
+        }
+        out.push_str(rest);
+        out
+    }
+
     /// The observer gain matrix actually used by `kind`: the HDOB drops the cross gains.
     pub fn effective_observer_gain(&self) -> Matrix2<f64> {
         let kd = self.backstepping.kd;
@@ -232,6 +273,15 @@ impl ControllerConfig {
             ControllerKind::RobustHinf => self.hinf.validate()?,
         }
         Ok(warnings)
+    }
+}
+
+/// A value as a description quotes it: shortest, in exponent form when small (`1e-3`).
+fn quote(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-2 {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
     }
 }
 
@@ -319,11 +369,11 @@ const GROUPS: &[&[ParamSpec<ControllerConfig>]] = &[
         p!("Kd22", "1/s", "Disturbance-observer gain Kd_22, eq. (46)", -1e6, 1e6, backstepping.kd[(1, 1)]),
         p!("tanh_k", "1/V", "k of tanh(k*x_i4) replacing sgn(x_i4) in g_i2, Remark 3 (spool in volt-equivalent units)", 1e-3, 1e6, backstepping.tanh_k),
         p!("dsc_time_constant", "s", "Time constant of the dynamic-surface filters on alpha_i2, alpha_i3 (derivative_method = dsc), Remark 4", 1e-7, 1.0, backstepping.dsc_time_constant),
-        p!("dsc_min_periods", "1", "Smallest time constant of the backstepping DSC filters in sampling periods: tau_eff = max(dsc_time_constant, n*h) (0: dsc_time_constant alone; bench: 2)", 0.0, 1e6, backstepping.dsc_min_periods),
-        p!("spool_gain_min_periods", "1", "Smallest time constant 1/k_i4 of the backstepping law's spool loop in sampling periods n: it uses min(k_i4, 1/(n*h)) (0: k_i4 at every rate; bench: 2, i.e. k_14 = 900 at 10 kHz, 500 at 1 kHz)", 0.0, 1e6, backstepping.spool_gain_min_periods),
+        p!("dsc_min_periods", "1", "Smallest time constant of the backstepping DSC filters in sampling periods: tau_eff = max(dsc_time_constant, n*h) (0: dsc_time_constant alone; bench: {bench})", 0.0, 1e6, backstepping.dsc_min_periods),
+        p!("spool_gain_min_periods", "1", "Smallest time constant 1/k_i4 of the backstepping law's spool loop in sampling periods n: it uses min(k_i4, 1/(n*h)) (0: k_i4 at every rate; bench: {bench}, i.e. k_14 = {bench:k14} at 10 kHz, 500 at 1 kHz)", 0.0, 1e6, backstepping.spool_gain_min_periods),
         p!("bs_position_scale", "m", "Position unit of the backstepping design coordinates (eq. 17 is unit-dependent)", 1e-6, 1e3, backstepping.position_scale),
         p!("bs_pressure_scale", "Pa", "Pressure unit of the backstepping design coordinates (eq. 17 is unit-dependent)", 1.0, 1e9, backstepping.pressure_scale),
-        p!("pressure_observer_gain", "1/s", "Gain L_p of the backstepping law's pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: 200)", 0.0, 1e6, backstepping.pressure_observer_gain),
+        p!("pressure_observer_gain", "1/s", "Gain L_p of the backstepping law's pressure-stage observer of the model error in the load-pressure equation (0: off, as in the paper; bench: {bench})", 0.0, 1e6, backstepping.pressure_observer_gain),
         p!("spool_observer_gain", "1/s", "Gain L_s of the backstepping law's spool-stage observer of the model error in the servo-valve equation (0: off, as in the paper)", 0.0, 1e6, backstepping.spool_observer_gain),
     ],
     // The design-mass model and the observer's model of the arm.
@@ -416,44 +466,44 @@ const GROUPS: &[&[ParamSpec<ControllerConfig>]] = &[
     ),
     // Flatness + PIDOB, eq. (51)-(54).
     &[
-        p!("kp", "1/s", "PIDOB proportional gain k_p, eq. (51) (paper: 30)", -1e9, 1e9, flatness.kp),
-        p!("ki", "1/s2", "PIDOB integral gain k_i, eq. (51) (paper: 300)", -1e9, 1e9, flatness.ki),
-        p!("k0", "1/s3", "Flatness integral tracking gain k0, eq. (53) (paper: 100)", -1e12, 1e12, flatness.k0),
-        p!("k1", "1/s2", "Flatness position gain k1, eq. (53) (paper: 5000)", -1e12, 1e12, flatness.k1),
-        p!("k2", "1/s", "Flatness velocity-error gain k2, eq. (53) (paper: 500)", -1e9, 1e9, flatness.k2),
-        p!("k3", "1/s", "Flatness pressure-error gain k3, eq. (53) (paper: 50; bench: 1200)", -1e9, 1e9, flatness.k3),
-        p!("k1v", "1/s", "Flatness velocity virtual-control gain k1v, eq. (53) (paper: 100)", -1e9, 1e9, flatness.k1v),
+        p!("kp", "1/s", "PIDOB proportional gain k_p, eq. (51) (paper: {paper})", -1e9, 1e9, flatness.kp),
+        p!("ki", "1/s2", "PIDOB integral gain k_i, eq. (51) (paper: {paper})", -1e9, 1e9, flatness.ki),
+        p!("k0", "1/s3", "Flatness integral tracking gain k0, eq. (53) (paper: {paper})", -1e12, 1e12, flatness.k0),
+        p!("k1", "1/s2", "Flatness position gain k1, eq. (53) (paper: {paper})", -1e12, 1e12, flatness.k1),
+        p!("k2", "1/s", "Flatness velocity-error gain k2, eq. (53) (paper: {paper})", -1e9, 1e9, flatness.k2),
+        p!("k3", "1/s", "Flatness pressure-error gain k3, eq. (53) (paper: {paper}; bench: {bench})", -1e9, 1e9, flatness.k3),
+        p!("k1v", "1/s", "Flatness velocity virtual-control gain k1v, eq. (53) (paper: {paper})", -1e9, 1e9, flatness.k1v),
         p!("flatness_dsc_time_constant", "s", "Time constant of the flatness controller's dynamic-surface filters on x*_i3, x*_i4 (derivative_method = dsc), Remark 4", 1e-7, 1.0, flatness.dsc_time_constant),
         p!("flatness_sign_spool_scale", "m", "Spool scale of the tanh replacing sgn(x_v) in the flatness law's orifice radicand, eq. (53)", 1e-9, 1e-1, flatness.sign_spool_scale),
         p!("flatness_min_pressure_drop_fraction", "1", "Lower bound of p_s - sgn(x_v)*p_L in eq. (53), as a fraction of p_s", 1e-6, 1.0, flatness.min_pressure_drop_fraction),
     ],
     // Robust H-infinity, eq. (50).
     &[
-        p!("hinf_n0", "", "H-infinity numerator coefficient n0 of eq. (50) (paper: 3.5; multiplies s^4 in the adopted ascending reading)", -1e9, 1e9, hinf.n0),
-        p!("hinf_n1", "", "H-infinity numerator coefficient n1 of eq. (50) (paper: 3145.2)", -1e9, 1e9, hinf.n1),
-        p!("hinf_n2", "", "H-infinity numerator coefficient n2 of eq. (50) (paper: 112.4)", -1e9, 1e9, hinf.n2),
-        p!("hinf_n3", "", "H-infinity numerator coefficient n3 of eq. (50) (paper: 1.0)", -1e9, 1e9, hinf.n3),
-        p!("hinf_n4", "", "H-infinity numerator coefficient n4 of eq. (50) (paper: 0.032; multiplies s^0 in the adopted reading)", -1e9, 1e9, hinf.n4),
-        p!("hinf_d0", "", "H-infinity denominator coefficient d0 of eq. (50) (paper: 37.8; multiplies s^4 in the adopted reading)", -1e9, 1e9, hinf.d0),
-        p!("hinf_d1", "", "H-infinity denominator coefficient d1 of eq. (50) (paper: 2427.5)", -1e9, 1e9, hinf.d1),
-        p!("hinf_d2", "", "H-infinity denominator coefficient d2 of eq. (50) (paper: 823.6)", -1e9, 1e9, hinf.d2),
-        p!("hinf_d3", "", "H-infinity denominator coefficient d3 of eq. (50) (paper: 53.7)", -1e9, 1e9, hinf.d3),
-        p!("hinf_d4", "", "H-infinity denominator coefficient d4 of eq. (50) (paper: 1; multiplies s^0 in the adopted reading)", -1e9, 1e9, hinf.d4),
+        p!("hinf_n0", "", "H-infinity numerator coefficient n0 of eq. (50) (paper: {paper}; multiplies s^4 in the adopted ascending reading)", -1e9, 1e9, hinf.n0),
+        p!("hinf_n1", "", "H-infinity numerator coefficient n1 of eq. (50) (paper: {paper})", -1e9, 1e9, hinf.n1),
+        p!("hinf_n2", "", "H-infinity numerator coefficient n2 of eq. (50) (paper: {paper})", -1e9, 1e9, hinf.n2),
+        p!("hinf_n3", "", "H-infinity numerator coefficient n3 of eq. (50) (paper: {paper})", -1e9, 1e9, hinf.n3),
+        p!("hinf_n4", "", "H-infinity numerator coefficient n4 of eq. (50) (paper: {paper}; multiplies s^0 in the adopted reading)", -1e9, 1e9, hinf.n4),
+        p!("hinf_d0", "", "H-infinity denominator coefficient d0 of eq. (50) (paper: {paper}; multiplies s^4 in the adopted reading)", -1e9, 1e9, hinf.d0),
+        p!("hinf_d1", "", "H-infinity denominator coefficient d1 of eq. (50) (paper: {paper})", -1e9, 1e9, hinf.d1),
+        p!("hinf_d2", "", "H-infinity denominator coefficient d2 of eq. (50) (paper: {paper})", -1e9, 1e9, hinf.d2),
+        p!("hinf_d3", "", "H-infinity denominator coefficient d3 of eq. (50) (paper: {paper})", -1e9, 1e9, hinf.d3),
+        p!("hinf_d4", "", "H-infinity denominator coefficient d4 of eq. (50) (paper: {paper}; multiplies s^0 in the adopted reading)", -1e9, 1e9, hinf.d4),
         p!("hinf_error_unit", "m", "Unit of the tracking error fed to the H-infinity transfer function of eq. (50) (1e-3: millimetres)", 1e-9, 1e3, hinf.error_unit),
     ],
     // Where the demand's derivatives and the velocity come from.
     &[
         p!("command_filter_bandwidth", "rad/s", "Bandwidth of the command filter deriving y_ref_der, y_ref_der2 from y_ref (reference_source = filtered)", 1e-3, 1e7, command_filter.bandwidth),
-        p!("velocity_estimator_bandwidth", "rad/s", "Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated; bench: 400 with the backstepping laws, 150 with flatness)", 1e-3, 1e7, velocity_estimator.bandwidth),
-        p!("velocity_estimator_min_periods", "1", "Smallest pole time constant of the velocity estimator in sampling periods n: it runs at min(velocity_estimator_bandwidth, 1/(n*h)) (0: the bandwidth at every rate; bench: 5, i.e. 200 rad/s at 1 kHz)", 0.0, 1e6, velocity_estimator.min_periods),
-        p!("velocity_estimator_model_weight", "1", "Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator, which then assumes the mass m/w: 0 kinematic from position only, 1 the design mass, above 1 a lighter mass (bench: 1.6 with the backstepping laws, 1 with flatness)", 0.0, 4.0, velocity_estimator_model_weight),
+        p!("velocity_estimator_bandwidth", "rad/s", "Bandwidth of the velocity estimator from the measured positions and load pressures (velocity_source = estimated; bench: {bench} with the backstepping laws, {bench:flatness_pidob} with flatness)", 1e-3, 1e7, velocity_estimator.bandwidth),
+        p!("velocity_estimator_min_periods", "1", "Smallest pole time constant of the velocity estimator in sampling periods n: it runs at min(velocity_estimator_bandwidth, 1/(n*h)) (0: the bandwidth at every rate; bench: {bench}, i.e. 200 rad/s at 1 kHz)", 0.0, 1e6, velocity_estimator.min_periods),
+        p!("velocity_estimator_model_weight", "1", "Weight of the model acceleration (A_p*p_L - K*y - b*v)/m (eq. 47) in the velocity estimator, which then assumes the mass m/w: 0 kinematic from position only, 1 the design mass, above 1 a lighter mass (bench: {bench} with the backstepping laws, {bench:flatness_pidob} with flatness)", 0.0, 4.0, velocity_estimator_model_weight),
     ],
     // Start-up and saturation recovery.
     &[
-        p!("startup_ramp_time", "s", "Start-up ramp-in T_r: over the first T_r the demand is blended from the position measured at the first sample by a quintic smoothstep (0: none; bench: 1 s)", 0.0, 1e3, startup_ramp_time),
-        p!("saturation_recovery_bandwidth", "rad/s", "Bandwidth omega of the saturation-recovery reference governor: after the valve command has been on the rail towards the demand for saturation_recovery_delay, the law tracks the plant's own position (with the demand's velocity and acceleration), and once off the rail the offset xi returns to 0 as xi'' = -omega^2 xi - 2 omega xi' without crossing it (0: off; bench: 20 for CDOB/HDOB, 0 for the other laws)", 0.0, 1e6, saturation_recovery.bandwidth),
+        p!("startup_ramp_time", "s", "Start-up ramp-in T_r: over the first T_r the demand is blended from the position measured at the first sample by a quintic smoothstep (0: none; bench: {bench} s)", 0.0, 1e3, startup_ramp_time),
+        p!("saturation_recovery_bandwidth", "rad/s", "Bandwidth omega of the saturation-recovery reference governor: after the valve command has been on the rail towards the demand for saturation_recovery_delay, the law tracks the plant's own position (with the demand's velocity and acceleration), and once off the rail the offset xi returns to 0 as xi'' = -omega^2 xi - 2 omega xi' without crossing it (0: off; bench: {bench} for CDOB/HDOB, {bench:flatness_pidob} for the other laws)", 0.0, 1e6, saturation_recovery.bandwidth),
         p!("saturation_recovery_delay", "s", "Time the valve command must stay on the rail before the saturation-recovery governor captures the reference (shorter rail touches, e.g. from sensor noise, change nothing)", 0.0, 1e3, saturation_recovery.delay),
-        p!("saturation_recovery_max_period", "s", "Longest sampling period at which the saturation-recovery governor works; at longer periods the demand passes through (0: every period; bench: 1e-3, i.e. 10 kHz and 1 kHz; a loop that limit-cycles puts the valve on the rail in stints the governor cannot tell from a stretch the valve cannot follow)", 0.0, 1e3, saturation_recovery.max_period),
+        p!("saturation_recovery_max_period", "s", "Longest sampling period at which the saturation-recovery governor works; at longer periods the demand passes through (0: every period; bench: {bench}, i.e. 10 kHz and 1 kHz; a loop that limit-cycles puts the valve on the rail in stints the governor cannot tell from a stretch the valve cannot follow)", 0.0, 1e3, saturation_recovery.max_period),
     ],
 ];
 static PARAMETERS: [ParamSpec<ControllerConfig>; params_len(GROUPS)] = flatten_params(GROUPS);
@@ -535,6 +585,28 @@ mod tests {
                 assert_eq!(c, target, "{kind:?} {preset:?}");
             }
         }
+    }
+
+    #[test]
+    fn descriptions_quote_the_presets() {
+        for p in ControllerConfig::parameters() {
+            let d = ControllerConfig::describe(p);
+            assert!(!d.contains(['{', '}']), "{}: {d}", p.name);
+        }
+        let k3 = ControllerConfig::parameter("k3").unwrap();
+        assert!(ControllerConfig::describe(k3).ends_with("(paper: 50; bench: 1200)"));
+        let weight = ControllerConfig::parameter("velocity_estimator_model_weight").unwrap();
+        assert!(ControllerConfig::describe(weight)
+            .ends_with("(bench: 1.6 with the backstepping laws, 1 with flatness)"));
+        let period = ControllerConfig::parameter("saturation_recovery_max_period").unwrap();
+        assert!(ControllerConfig::describe(period).contains("(0: every period; bench: 1e-3, i.e."));
+        // What the texts derive from the bench values, at 1 kHz and 10 kHz.
+        let bench = ControllerConfig::new(ControllerKind::CdobBackstepping, Preset::Bench);
+        assert_eq!(1.0 / (bench.velocity_estimator.min_periods * 1e-3), 200.0);
+        let n = bench.backstepping.spool_gain_min_periods;
+        assert_eq!(1.0 / (n * 1e-3), 500.0);
+        assert!(bench.backstepping.k[0][3] < 1.0 / (n * 1e-4));
+        assert_eq!(bench.saturation_recovery.max_period, 1e-3);
     }
 
     #[test]

@@ -678,6 +678,12 @@ pub trait Model: Clone + 'static {
     fn variables() -> &'static VariableTable<Self>;
     /// Real SimpleTypes and Enumerations referenced by the table.
     fn type_definitions() -> &'static [TypeDefinition];
+    /// The modelDescription's description of `v`: by default the table's. A model whose
+    /// descriptions quote values it computes (a preset's, say) renders them here, so that the
+    /// text cannot drift from the code.
+    fn variable_description(v: &Variable<Self>) -> std::borrow::Cow<'static, str> {
+        std::borrow::Cow::Borrowed(v.description)
+    }
     /// DefaultExperiment.
     fn default_experiment() -> DefaultExperiment {
         DefaultExperiment::default()

@@ -418,7 +418,7 @@ pub fn model_description_for<M: Model>(
             i + 1,
             e(v.name),
             v.vr,
-            e(v.description),
+            e(&M::variable_description(v)),
             v.causality.as_str(),
             v.variability.as_str()
         );

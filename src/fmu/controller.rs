@@ -31,6 +31,8 @@ use crate::fmi2::{
     positions, positions_len, Access, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
     Variability, Variable, VariableTable,
 };
+use std::borrow::Cow;
+
 use crate::types::{state_is_finite, Demand, Measurement, StateVisitor, Vec2, VisitState};
 
 macro_rules! items {
@@ -224,6 +226,15 @@ impl Model for EhaController {
 
     fn type_definitions() -> &'static [TypeDefinition] {
         &TYPES
+    }
+
+    fn variable_description(v: &Variable<Self>) -> Cow<'static, str> {
+        match v.access {
+            Access::RealAt { index, .. } => Cow::Owned(ControllerConfig::describe(
+                &ControllerConfig::parameters()[index],
+            )),
+            _ => Cow::Borrowed(v.description),
+        }
     }
 
     fn new() -> Self {

@@ -295,7 +295,7 @@ pub fn documentation_section(b: &BakeFile, commit: &str) -> String {
             val = esc(&a.text()),
             u = esc(unit),
             own_start = esc(&own_start),
-            d = esc(v.description),
+            d = esc(&Baked::variable_description(v)),
         );
     }
     s.push_str("</table>\n");

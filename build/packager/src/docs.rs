@@ -120,7 +120,7 @@ fn variable_table<M: Model>(out: &mut String, m: &M, title: &str, causality: Cau
             lo = esc(&lo),
             hi = esc(&hi),
             var = v.variability.as_str(),
-            d = esc(v.description),
+            d = esc(&M::variable_description(v)),
         );
     }
     out.push_str("</table>\n");
