@@ -333,7 +333,8 @@ fn coupled_arm_flatness_gains() -> FlatnessGains {
     FlatnessGains::paper()
 }
 
-/// One parameter: `p!(name, unit, description, min, max, field path after `c.`)`.
+/// One parameter: `p!(name, unit, description, min, max, field path after `c.`)`. A preset value
+/// the description quotes is a placeholder rendered from the presets ([`ControllerConfig::describe`]).
 macro_rules! p {
     ($name:expr, $unit:expr, $desc:expr, $min:expr, $max:expr, $($f:tt)+) => {
         ParamSpec::<ControllerConfig> {
@@ -348,6 +349,9 @@ macro_rules! p {
     };
 }
 
+/// Every Real parameter, grouped by meaning. The order is free: the controller FMU takes each
+/// parameter's value reference from its registry by name, and a new row is recorded there by
+/// `EHA_REGENERATE=1 cargo test --test model_description`.
 const GROUPS: &[&[ParamSpec<ControllerConfig>]] = &[
     // The valve command.
     &[

@@ -133,6 +133,8 @@ macro_rules! p {
     };
 }
 
+/// Every scalar parameter. The order is free: the plant FMU takes each parameter's value
+/// reference from its registry by name.
 const GROUPS: &[&[ParamSpec<PlantConfig>]] = &[
     &hydraulic_parameters!(PlantConfig, "1", "", hydraulics[0]),
     &hydraulic_parameters!(PlantConfig, "2", "", hydraulics[1]),
