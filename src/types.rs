@@ -205,7 +205,7 @@ impl<C> Copy for ParamSpec<C> {}
 
 /// Number of parameters in `groups`, the length of [`flatten_params`]'s table: a catalogue is
 /// written as groups (rows of its own, shared catalogues such as
-/// [`crate::params::hydraulic_parameters`]) and no count is kept by hand.
+/// `params::hydraulic_parameters!`) and no count is kept by hand.
 pub const fn params_len<C>(groups: &[&[ParamSpec<C>]]) -> usize {
     let mut n = 0;
     let mut g = 0;
