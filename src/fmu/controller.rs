@@ -19,6 +19,8 @@
 //! Gains that violate Theorem 2's sufficient conditions are reported as fmi2Warning (logged) by
 //! fmi2ExitInitializationMode; an unusable configuration is an fmi2Error.
 
+use std::borrow::Cow;
+
 use super::table::{
     enumeration, input, model_info, output, parse_registry, registry_len, with_catalogue,
     with_real_types, Registry,
@@ -31,8 +33,6 @@ use crate::fmi2::{
     positions, positions_len, Access, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
     Variability, Variable, VariableTable,
 };
-use std::borrow::Cow;
-
 use crate::types::{state_is_finite, Demand, Measurement, StateVisitor, Vec2, VisitState};
 
 macro_rules! items {
