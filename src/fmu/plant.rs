@@ -204,16 +204,10 @@ impl Model for EhaArmPlant {
 mod tests {
     use super::*;
 
-    /// A new parameter is appended to the registry by
-    /// `EHA_REGENERATE=1 cargo test --test model_description`.
     #[test]
     fn every_parameter_is_recorded_in_the_registry() {
-        let unrecorded: Vec<_> = PlantConfig::parameters()
-            .iter()
-            .filter(|p| super::super::table::recorded_vr(REGISTRY, p.name).is_none())
-            .map(|p| p.name)
-            .collect();
-        assert!(unrecorded.is_empty(), "not in the registry: {unrecorded:?}");
+        let missing = super::super::table::unrecorded(REGISTRY, PlantConfig::parameters());
+        assert!(missing.is_empty(), "not in the registry: {missing:?}");
     }
 
     #[test]

@@ -98,6 +98,17 @@ pub const fn recorded_vr(registry: &Registry, name: &str) -> Option<u32> {
     None
 }
 
+/// The catalogue parameters that `registry` does not record (a model's unit test asserts none:
+/// a new parameter is appended by `EHA_REGENERATE=1 cargo test --test model_description`).
+#[cfg(test)]
+pub(crate) fn unrecorded<C>(registry: &Registry, parameters: &[ParamSpec<C>]) -> Vec<&'static str> {
+    parameters
+        .iter()
+        .filter(|p| recorded_vr(registry, p.name).is_none())
+        .map(|p| p.name)
+        .collect()
+}
+
 /// The identity block of one of this project's FMUs: `model_identifier` (also the model name),
 /// its one-line `description`, and the authorship, version and licence they all share.
 pub const fn model_info(model_identifier: &'static str, description: &'static str) -> ModelInfo {
