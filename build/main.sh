@@ -3,7 +3,8 @@
 # fmpy (target/venv, pinned by build/requirements.txt), then co-simulates the controller FMU
 # against the plant FMU for every controller, demand case and load model, prints the results
 # table and writes it with the plots to target/validation/, then runs the native robustness
-# envelope and Monte Carlo (`eha-robustness`: target/robustness/report.md, corners.csv,
+# envelope (the one in tests/python/studies/default.toml) and Monte Carlo (`eha-robustness`:
+# target/robustness/report.md, corners.csv,
 # montecarlo.csv, montecarlo_max_error.png), the observer structures under realistic sensing
 # (`eha-observer`: target/observer/observer.md, observer.csv) and the small default robustness study
 # (tests/python/studies/default.toml, run afresh each time with the FMUs just built: results in
@@ -44,7 +45,8 @@ else
     "$root/target/venv/bin/eha-validation" "$@"
     if [ "$#" -eq 0 ]; then
         step "robustness envelope and Monte Carlo, native: eha-robustness (target/robustness)"
-        cargo run --quiet --release --locked -p eha-lab --bin eha-robustness -- --out "$root/target/robustness"
+        cargo run --quiet --release --locked -p eha-lab --bin eha-robustness -- --out "$root/target/robustness" \
+            --study "$root/tests/python/studies/default.toml"
         "$root/target/venv/bin/python" -m eha_validation.robustness_plot \
             --csv "$root/target/robustness/montecarlo.csv" \
             --out "$root/target/robustness/montecarlo_max_error.png"

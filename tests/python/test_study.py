@@ -99,6 +99,12 @@ controllers = ["cdob_backstepping"]
         ("[plant.load_model]\ndistribution = 'uniform'\nrange = [1, 2]", "Enumeration: only `choice`"),
         ("[controller.preset]\ndistribution = 'choice'\nvalues = ['paper']", "set by the study itself"),
         ("[plant.valve_time_constant1]\ndistribution = 'log-uniform'\nrange = [0.0, 0.01]", "outside the declared range|must be positive"),
+        ("[plant.disc_mass]\ndistribution = 'uniform'\nrange = [0, 2]\ndraw_with = 'forearm_with_load_inertia'",
+         r"plant.disc_mass.draw_with: 'forearm_with_load_inertia' is not an earlier uniform"),
+        ("[plant.load_model]\ndistribution = 'choice'\nvalues = ['coupled']\n[plant.disc_mass]\ndistribution = 'uniform'\n"
+         "range = [0, 2]\ndraw_with = 'load_model'", "'load_model' is not an earlier uniform or log-uniform"),
+        ("[plant.disc_mass]\ndistribution = 'uniform'\nrange = [0, 2]\ndraw_with = ''", "draw_with must name an earlier parameter"),
+        ("[plant.disc_mass]\ndistribution = 'normal'\nmean = 1.0\nstd = 0.1\ndraw_with = 'x'", "unknown key.*draw_with"),
     ],
 )
 def test_bad_parameters_are_refused_before_anything_runs(mds, extra, message):
@@ -186,6 +192,60 @@ def test_the_default_study_names_the_envelope_the_fmus_declare():
         assert {f"{base}1", f"{base}2"} <= names
     assert {"disc_mass", "forearm_with_load_inertia"} <= names
     assert spec.n == 32 and [c.demand for c in spec.combos] == ["case2"]
+
+
+def test_the_default_study_is_the_native_envelope_with_the_payload_one_draw(mds):
+    """The native lab (eha-robustness) reads its envelope from the default study
+    (tests/lab/tests/study_file.rs): every plant parameter uniform, the disc's inertia drawn with
+    its mass, forearm_inertia + factor × (start − forearm_inertia)."""
+    import tomllib
+
+    path = REPO_ROOT / "tests/python/studies/default.toml"
+    spec = study.parse(tomllib.loads(path.read_text()), *mds, source=str(path))
+    plant = {p.name: p for p in spec.parameters if p.fmu == "plant"}
+    assert {p.distribution for p in plant.values()} == {"uniform"}
+    assert plant["forearm_with_load_inertia"].draw_with == "disc_mass"
+    assert list(plant)[-2:] == ["disc_mass", "forearm_with_load_inertia"]  # the native draw order
+    mass = plant["disc_mass"].nominal
+    for i in range(50):
+        d = sampling.draw(spec, i)
+        factor = d["plant.disc_mass"] / mass
+        assert 0 <= factor <= 2
+        assert d["plant.forearm_with_load_inertia"] == pytest.approx(0.03 + 0.015 * factor, abs=1e-12)
+
+
+def test_draw_with_shares_the_uniform_number_and_draws_nothing_itself(mds):
+    alone = HEAD + """
+[plant.disc_mass]
+distribution = "uniform"
+relative = [0.0, 2.0]
+[plant.supply_pressure1]
+distribution = "uniform"
+relative = [0.9, 1.1]
+[plant.valve_time_constant1]
+distribution = "log-uniform"
+relative = [0.5, 2.0]
+"""
+    linked = alone.replace(
+        "[plant.supply_pressure1]",
+        '[plant.forearm_with_load_inertia]\ndistribution = "uniform"\nrange = [0.03, 0.06]\ndraw_with = "disc_mass"\n'
+        '[plant.valve_time_constant2]\ndistribution = "log-uniform"\nrelative = [0.5, 2.0]\ndraw_with = "disc_mass"\n'
+        "[plant.supply_pressure1]",
+    )
+    a, b = parse(alone, mds), parse(linked, mds)
+    assert a.fingerprint() != b.fingerprint()
+    p = {q.name: q for q in a.parameters}
+    for i in range(20):
+        da, db = sampling.draw(a, i), sampling.draw(b, i)
+        # A study without draw_with draws what numpy's uniform draws, bit for bit.
+        rng = np.random.default_rng([a.seed, i])
+        assert da["plant.disc_mass"] == rng.uniform(*p["disc_mass"].args)
+        assert da["plant.supply_pressure1"] == rng.uniform(*p["supply_pressure1"].args)
+        for k, v in da.items():
+            assert db[k] == v
+        u = da["plant.disc_mass"] / p["disc_mass"].args[1]
+        assert db["plant.forearm_with_load_inertia"] == pytest.approx(0.03 + 0.03 * u)
+        assert db["plant.valve_time_constant2"] == pytest.approx(0.01 * 0.5 * 4**u)
 
 
 def test_draws_are_reproducible_bounded_and_relative_to_the_start_values(mds):

@@ -5,7 +5,9 @@
 //!
 //! # The envelope
 //!
-//! Each entry of [`ENVELOPE`] names the plant FMU variable it changes (`EhaArmPlant`'s
+//! The envelope is the study file's ([`Envelope::from_toml`]; the main job's is
+//! [`DEFAULT_STUDY`], the Dask study tool's default study, so that the native lab and the study
+//! share one definition). Each entry of [`envelope`] names the plant FMU variable it changes (`EhaArmPlant`'s
 //! modelDescription) and how: a factor on its nominal value or an offset (m) added to it. The
 //! pseudo-variable `payload` is one factor p on the disc load: `disc_mass = p·1.068 kg` and
 //! `forearm_with_load_inertia = forearm_inertia + p·(0.045 − 0.030) kg·m²` (Table 2; the disc
@@ -56,83 +58,288 @@ use std::fmt::Write as _;
 /// How an envelope entry changes its plant variable.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Change {
-    /// The nominal value times a factor in [low, high].
+    /// The nominal value times a factor in [low, high] (the study file's `relative`).
     Factor,
-    /// The nominal value plus an offset in [low, high] (m).
+    /// The nominal value plus an offset in [low, high] (m; the study file's `offset`).
     Offset,
-    /// The disc load's factor p (see the module docs): `disc_mass` and `forearm_with_load_inertia`.
+    /// The disc load's factor p (see the module docs): `disc_mass` and `forearm_with_load_inertia`
+    /// (the study file's `disc_mass` with `forearm_with_load_inertia` drawn with it).
     Payload,
 }
 
-/// One perturbed plant variable.
+/// How a Monte Carlo plant draws an entry over [low, high] from a uniform number u ∈ [0, 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Distribution {
+    /// low + (high − low)·u.
+    Uniform,
+    /// exp(ln low + (ln high − ln low)·u).
+    LogUniform,
+}
+
+/// One perturbed plant variable.
+#[derive(Clone, Debug, PartialEq)]
 pub struct EnvelopeEntry {
     /// The plant FMU variable (or `payload`, see the module docs).
-    pub variable: &'static str,
-    /// The corner group it belongs to.
-    pub group: &'static str,
+    pub variable: String,
+    /// The corner group it belongs to: the variable without its actuator's 1 or 2.
+    pub group: String,
     /// How it is changed.
     pub change: Change,
+    /// How a Monte Carlo plant draws it.
+    pub distribution: Distribution,
     /// Low end of the range (factor, or offset in m).
     pub low: f64,
     /// High end of the range.
     pub high: f64,
 }
 
-macro_rules! pair {
-    ($group:literal, $change:expr, $low:expr, $high:expr) => {
-        [
-            EnvelopeEntry {
-                variable: concat!($group, "1"),
-                group: $group,
-                change: $change,
-                low: $low,
-                high: $high,
-            },
-            EnvelopeEntry {
-                variable: concat!($group, "2"),
-                group: $group,
-                change: $change,
-                low: $low,
-                high: $high,
-            },
-        ]
-    };
-}
-
-const PAIRS: [[EnvelopeEntry; 2]; 10] = [
-    pair!("bulk_modulus", Change::Factor, 0.7, 1.3),
-    pair!("viscous_damping", Change::Factor, 0.7, 1.3),
-    pair!("leakage_coefficient", Change::Factor, 0.7, 1.3),
-    pair!("valve_gain", Change::Factor, 0.8, 1.2),
-    pair!("rated_flow", Change::Factor, 0.8, 1.2),
-    pair!("valve_time_constant", Change::Factor, 0.5, 2.0),
-    pair!("supply_pressure", Change::Factor, 0.9, 1.1),
-    pair!("rod_pin_radius", Change::Offset, -5e-3, 5e-3),
-    pair!("barrel_pin_radius", Change::Offset, -5e-3, 5e-3),
-    pair!("cylinder_mid_length", Change::Offset, -5e-3, 5e-3),
-];
-
-/// The ten per-actuator groups, then the payload.
-const fn envelope() -> [EnvelopeEntry; 21] {
-    let mut out = [EnvelopeEntry {
-        variable: "payload",
-        group: "payload",
-        change: Change::Payload,
-        low: 0.0,
-        high: 2.0,
-    }; 21];
-    let mut i = 0;
-    while i < PAIRS.len() {
-        out[2 * i] = PAIRS[i][0];
-        out[2 * i + 1] = PAIRS[i][1];
-        i += 1;
+impl EnvelopeEntry {
+    /// The value drawn from the uniform number `u` ∈ [0, 1).
+    pub fn draw(&self, u: f64) -> f64 {
+        match self.distribution {
+            Distribution::Uniform => self.low + (self.high - self.low) * u,
+            Distribution::LogUniform => {
+                let (a, b) = (self.low.ln(), self.high.ln());
+                (a + (b - a) * u).exp()
+            }
+        }
     }
-    out
 }
 
-/// The envelope of issue 8, one entry per perturbed plant variable.
-pub const ENVELOPE: [EnvelopeEntry; 21] = envelope();
+/// The robustness envelope: the plant distributions of a study file (see [`Envelope::from_toml`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Envelope {
+    /// One entry per perturbed plant variable, in the file's order (the order the Monte Carlo
+    /// draws in).
+    pub entries: Vec<EnvelopeEntry>,
+    /// The study file it was read from.
+    pub source: String,
+}
+
+/// A study file the native lab cannot use: the message names the file and the key.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StudyFileError(pub String);
+
+impl std::fmt::Display for StudyFileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for StudyFileError {}
+
+/// The main job's study file, which defines the envelope of issue 8 (the Dask study tool's
+/// default study, `tests/python/studies/default.toml`): `eha-robustness --study`'s default.
+pub const DEFAULT_STUDY: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../python/studies/default.toml"
+);
+
+/// [`DEFAULT_STUDY`]'s text, built in: the envelope of the library's users that name no study.
+const DEFAULT_STUDY_TEXT: &str = include_str!("../../python/studies/default.toml");
+
+/// The keys of a plant table the native envelope reads.
+const PLANT_KEYS: [&str; 5] = ["distribution", "relative", "offset", "range", "draw_with"];
+
+impl Envelope {
+    /// The envelope a study file declares (the format of the Dask study tool,
+    /// `tests/python/eha_validation/study/spec.py`), read from `path`.
+    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Self, StudyFileError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            StudyFileError(format!(
+                "{}: cannot read the study file ({e})",
+                path.display()
+            ))
+        })?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// The envelope of the study file text `text` (`source` names it in messages): its
+    /// `[plant.NAME]` tables in file order, each a plant parameter drawn `uniform` or
+    /// `log-uniform` over `relative = [lo, hi]` (a [`Change::Factor`]) or, uniform,
+    /// `offset = [lo, hi]` ([`Change::Offset`]); `NAME1` and `NAME2` make the corner group `NAME`.
+    /// `disc_mass` (relative) with `forearm_with_load_inertia` drawn with it (`draw_with =
+    /// "disc_mass"`, `range` = forearm_inertia + [lo, hi]·(its start value − forearm_inertia))
+    /// is the [`Change::Payload`] entry `payload`. The `[study]` and `[controller.NAME]` tables
+    /// are the Dask tool's (the native runs, seeds and counts are `eha-robustness`'s arguments).
+    pub fn from_toml(text: &str, source: &str) -> Result<Self, StudyFileError> {
+        let err = |key: &str, msg: String| StudyFileError(format!("{source}: {key}: {msg}"));
+        let doc: toml::Table = text
+            .parse()
+            .map_err(|e| StudyFileError(format!("{source}: not valid TOML ({e})")))?;
+        let plant = match doc.get("plant") {
+            Some(toml::Value::Table(t)) => t,
+            Some(_) => return Err(err("plant", "expected tables [plant.NAME]".into())),
+            None => {
+                return Err(err(
+                    "[plant]",
+                    "missing: the envelope is the study's plant distributions".into(),
+                ))
+            }
+        };
+        let base = PlantConfig::default();
+        let mut entries: Vec<EnvelopeEntry> = Vec::new();
+        for (name, def) in plant {
+            let key = format!("plant.{name}");
+            let def = def
+                .as_table()
+                .ok_or_else(|| err(&key, "expected a table with a distribution".into()))?;
+            let distribution = match def.get("distribution") {
+                Some(toml::Value::String(d)) if d == "uniform" => Distribution::Uniform,
+                Some(toml::Value::String(d)) if d == "log-uniform" => Distribution::LogUniform,
+                Some(other) => {
+                    return Err(err(
+                        &format!("{key}.distribution"),
+                        format!(
+                        "the native lab draws uniform or log-uniform plant parameters, got {other}"
+                    ),
+                    ))
+                }
+                None => return Err(err(&format!("{key}.distribution"), "required".into())),
+            };
+            if let Some(k) = def.keys().find(|k| !PLANT_KEYS.contains(&k.as_str())) {
+                return Err(err(
+                    &format!("{key}.{k}"),
+                    format!(
+                        "unknown key for the native envelope; it takes {}",
+                        PLANT_KEYS.join(", ")
+                    ),
+                ));
+            }
+            let given: Vec<&str> = ["relative", "offset", "range"]
+                .into_iter()
+                .filter(|k| def.contains_key(*k))
+                .collect();
+            let [kind] = given[..] else {
+                return Err(err(
+                    &key,
+                    "give exactly one of relative = [lo, hi] (× start), offset = [lo, hi] (+ start), range = [lo, hi]".into(),
+                ));
+            };
+            let bounds_key = format!("{key}.{kind}");
+            let (low, high) = match def.get(kind).and_then(|v| v.as_array()).map(|a| {
+                a.iter()
+                    .map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64)))
+                    .collect::<Option<Vec<f64>>>()
+            }) {
+                Some(Some(v))
+                    if v.len() == 2 && v.iter().all(|x| x.is_finite()) && v[0] <= v[1] =>
+                {
+                    (v[0], v[1])
+                }
+                _ => {
+                    return Err(err(
+                        &bounds_key,
+                        format!("expected [lo, hi] (numbers, lo ≤ hi), got {}", def[kind]),
+                    ))
+                }
+            };
+            if distribution == Distribution::LogUniform && (kind == "offset" || low <= 0.0) {
+                return Err(err(
+                    &bounds_key,
+                    "a log-uniform factor needs relative = [lo, hi] with lo > 0".into(),
+                ));
+            }
+            if let Some(with) = def.get("draw_with") {
+                let ok = name == "forearm_with_load_inertia"
+                    && with.as_str() == Some("disc_mass")
+                    && kind == "range";
+                let leader = entries.iter_mut().find(|e| {
+                    e.variable == "disc_mass"
+                        && e.change == Change::Factor
+                        && e.distribution == distribution
+                });
+                let (Some(leader), true) = (leader, ok) else {
+                    return Err(err(
+                        &format!("{key}.draw_with"),
+                        "the native lab draws only forearm_with_load_inertia (range = [lo, hi]) \
+                         with an earlier disc_mass (relative, the same distribution): its payload"
+                            .into(),
+                    ));
+                };
+                // The payload's inertia at the leader's factors: the forearm's own plus that
+                // factor of the load's share of the start value.
+                let (own, start) = (base.arm.forearm_inertia, base.arm.forearm_with_load_inertia);
+                let at = |p: f64| own + (start - own) * p;
+                let tol = 1e-9 * start;
+                if (at(leader.low) - low).abs() > tol || (at(leader.high) - high).abs() > tol {
+                    return Err(err(
+                        &bounds_key,
+                        format!(
+                            "drawn with disc_mass (relative = [{}, {}]), the payload's inertia range is [{}, {}] (forearm_inertia + factor × (start − forearm_inertia)), got [{low}, {high}]",
+                            leader.low,
+                            leader.high,
+                            at(leader.low),
+                            at(leader.high)
+                        ),
+                    ));
+                }
+                leader.variable = "payload".into();
+                leader.group = "payload".into();
+                leader.change = Change::Payload;
+                continue;
+            }
+            let change = match kind {
+                "relative" => Change::Factor,
+                "offset" => Change::Offset,
+                _ => {
+                    return Err(err(
+                        &bounds_key,
+                        "the native envelope takes relative or offset (range only for \
+                         forearm_with_load_inertia drawn with disc_mass)"
+                            .into(),
+                    ))
+                }
+            };
+            if PlantConfig::parameter(name).is_none() {
+                return Err(err(&key, format!("the plant has no parameter {name}")));
+            }
+            entries.push(EnvelopeEntry {
+                variable: name.clone(),
+                group: name
+                    .strip_suffix(['1', '2'])
+                    .filter(|g| !g.is_empty())
+                    .unwrap_or(name)
+                    .to_string(),
+                change,
+                distribution,
+                low,
+                high,
+            });
+        }
+        if entries.is_empty() {
+            return Err(err("[plant]", "no plant distributions".into()));
+        }
+        Ok(Self {
+            entries,
+            source: source.to_string(),
+        })
+    }
+}
+
+static ENVELOPE: std::sync::OnceLock<Envelope> = std::sync::OnceLock::new();
+
+/// The envelope this process runs: the one [`use_envelope`] set, or [`DEFAULT_STUDY`]'s.
+pub fn envelope() -> &'static Envelope {
+    ENVELOPE.get_or_init(|| {
+        Envelope::from_toml(DEFAULT_STUDY_TEXT, DEFAULT_STUDY).unwrap_or_else(|e| panic!("{e}"))
+    })
+}
+
+/// Makes `e` the envelope of this process ([`envelope`]); before anything uses it (a
+/// binary's `--study`). Err if another one is in use already.
+pub fn use_envelope(e: Envelope) -> Result<&'static Envelope, String> {
+    match ENVELOPE.set(e) {
+        Ok(()) => Ok(envelope()),
+        Err(e) if *envelope() == e => Ok(envelope()),
+        Err(e) => Err(format!(
+            "the envelope of {} is in use already: {} comes too late",
+            envelope().source,
+            e.source
+        )),
+    }
+}
 
 /// The targets of issue 8 (item 3) for CDOB with the `bench` preset; metrics on t ∈ [1, 10] s.
 pub mod targets {
@@ -319,23 +526,27 @@ fn study_plant(p: &Perturbation) -> Result<PlantConfig, String> {
     )
 }
 
-/// A perturbed plant: one value (factor or offset) per [`ENVELOPE`] entry.
-pub type Perturbation = [f64; 21];
+/// A perturbed plant: one value (factor or offset) per [`envelope`] entry.
+pub type Perturbation = Vec<f64>;
 
 /// The nominal plant: factors 1, offsets 0.
 pub fn nominal() -> Perturbation {
-    ENVELOPE.map(|e| match e.change {
-        Change::Factor | Change::Payload => 1.0,
-        Change::Offset => 0.0,
-    })
+    envelope()
+        .entries
+        .iter()
+        .map(|e| match e.change {
+            Change::Factor | Change::Payload => 1.0,
+            Change::Offset => 0.0,
+        })
+        .collect()
 }
 
 /// The corner groups in envelope order.
 pub fn groups() -> Vec<&'static str> {
     let mut g: Vec<&'static str> = Vec::new();
-    for e in &ENVELOPE {
-        if !g.contains(&e.group) {
-            g.push(e.group);
+    for e in &envelope().entries {
+        if !g.contains(&e.group.as_str()) {
+            g.push(&e.group);
         }
     }
     g
@@ -344,7 +555,7 @@ pub fn groups() -> Vec<&'static str> {
 /// The corner of `group` at its low (`high = false`) or high end.
 pub fn corner(group: &str, high: bool) -> Perturbation {
     let mut p = nominal();
-    for (x, e) in p.iter_mut().zip(&ENVELOPE) {
+    for (x, e) in p.iter_mut().zip(&envelope().entries) {
         if e.group == group {
             *x = if high { e.high } else { e.low };
         }
@@ -380,7 +591,11 @@ pub fn monte_carlo(n: usize, seed: u64) -> (Vec<Perturbation>, usize) {
     let mut out = Vec::with_capacity(n);
     let mut rejected = 0;
     while out.len() < n {
-        let p = ENVELOPE.map(|e| e.low + (e.high - e.low) * rng.uniform());
+        let p: Perturbation = envelope()
+            .entries
+            .iter()
+            .map(|e| e.draw(rng.uniform()))
+            .collect();
         if perturbed(&base, &p).and_then(|c| c.validate()).is_ok() {
             out.push(p);
         } else {
@@ -392,8 +607,16 @@ pub fn monte_carlo(n: usize, seed: u64) -> (Vec<Perturbation>, usize) {
 
 /// `base` with perturbation `p` applied. `Err` names a variable the plant does not have.
 pub fn perturbed(base: &PlantConfig, p: &Perturbation) -> Result<PlantConfig, String> {
+    let entries = &envelope().entries;
+    if p.len() != entries.len() {
+        return Err(format!(
+            "a perturbation of {} values for an envelope of {}",
+            p.len(),
+            entries.len()
+        ));
+    }
     let mut c = *base;
-    for (e, &x) in ENVELOPE.iter().zip(p) {
+    for (e, &x) in entries.iter().zip(p) {
         match e.change {
             Change::Payload => {
                 let a = &mut c.arm;
@@ -402,7 +625,7 @@ pub fn perturbed(base: &PlantConfig, p: &Perturbation) -> Result<PlantConfig, St
                 a.forearm_with_load_inertia = base.arm.forearm_inertia + nominal_load * x;
             }
             Change::Factor | Change::Offset => {
-                let spec = PlantConfig::parameter(e.variable)
+                let spec = PlantConfig::parameter(&e.variable)
                     .ok_or_else(|| format!("the plant has no parameter {}", e.variable))?;
                 let v = (spec.get)(base);
                 (spec.set)(
@@ -618,7 +841,7 @@ pub fn run_jobs_recorded(
     let plant_of: Vec<usize> = jobs
         .iter()
         .map(|j| {
-            let key = (j.case, j.perturbation);
+            let key = (j.case, j.perturbation.clone());
             plants.iter().position(|k| *k == key).unwrap_or_else(|| {
                 plants.push(key);
                 plants.len() - 1
@@ -693,7 +916,7 @@ pub fn run_jobs_recorded(
         case: j.case,
         rate_hz: j.rate_hz,
         label: j.label.clone(),
-        perturbation: j.perturbation,
+        perturbation: j.perturbation.clone(),
         result,
         feasibility: limits[plant].0,
         bound: limits[plant].1,
@@ -814,7 +1037,7 @@ fn metric_cells(r: &Run) -> String {
 /// offset in m: the column says which), then the metrics.
 pub fn to_csv(runs: &[Run]) -> String {
     let mut s = String::from("controller,case,rate_Hz,label,");
-    for e in &ENVELOPE {
+    for e in &envelope().entries {
         let _ = write!(
             s,
             "{}_{},",
@@ -837,7 +1060,7 @@ pub fn to_csv(runs: &[Run]) -> String {
             r.rate_hz,
             r.label
         );
-        for x in r.perturbation {
+        for x in &r.perturbation {
             let _ = write!(s, "{x},");
         }
         s.push_str(&metric_cells(r));
@@ -859,9 +1082,13 @@ mod tests {
     #[test]
     fn envelope_names_plant_variables_and_corners_cover_each_group() {
         let base = PlantConfig::default();
-        for e in ENVELOPE.iter().filter(|e| e.change != Change::Payload) {
+        for e in envelope()
+            .entries
+            .iter()
+            .filter(|e| e.change != Change::Payload)
+        {
             assert!(
-                PlantConfig::parameter(e.variable).is_some(),
+                PlantConfig::parameter(&e.variable).is_some(),
                 "{}",
                 e.variable
             );
@@ -893,7 +1120,7 @@ mod tests {
         assert_eq!((mc.clone(), rejected), monte_carlo(200, 7));
         assert!(rejected < 200, "{rejected} rejected");
         for p in &mc {
-            for (x, e) in p.iter().zip(&ENVELOPE) {
+            for (x, e) in p.iter().zip(&envelope().entries) {
                 assert!(*x >= e.low && *x <= e.high);
             }
             perturbed(&base, p).unwrap().validate().unwrap();

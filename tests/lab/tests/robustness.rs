@@ -21,7 +21,7 @@ fn run(kind: ControllerKind, case: DemandCase, rate: f64, p: &rb::Perturbation) 
         case,
         rate_hz: rate,
         label: "test".into(),
-        perturbation: *p,
+        perturbation: p.clone(),
         seed: rb::MONTE_CARLO_SEED,
         exact_sensing: false,
         settings: Vec::new(),
@@ -295,7 +295,8 @@ fn capacity_bound_is_zero_when_feasible_and_grows_with_the_shortfall() {
     let nominal_peak = rb::feasibility(DemandCase::Case2, &rb::nominal(), 1.0, FULL)
         .unwrap()
         .peak();
-    let flow = rb::ENVELOPE
+    let flow = rb::envelope()
+        .entries
         .iter()
         .position(|e| e.group == "rated_flow")
         .unwrap();
@@ -360,7 +361,7 @@ fn capacity_bound_never_exceeds_what_cdob_achieves() {
 fn saturation_recovery_returns_to_the_demand_without_overshoot() {
     const RUN: f64 = 6.0;
     let (draws, _) = rb::monte_carlo(200, rb::MONTE_CARLO_SEED);
-    let mc33 = draws[33];
+    let mc33 = draws[33].clone();
     let bound = rb::capacity_bound(DemandCase::Case2, &mc33, 1.0, RUN).unwrap();
     let run = |rate: f64, governor: bool| {
         let mut cfg = rb::config(
@@ -419,7 +420,7 @@ fn saturation_recovery_returns_to_the_demand_without_overshoot() {
 /// two actuators' saturated shares (%).
 fn monte_carlo_saturation(k: usize, rate: f64, change: impl Fn(&mut ControllerConfig)) -> f64 {
     let seed = rb::MONTE_CARLO_SEED;
-    let p = rb::monte_carlo(k + 1, seed).0[k];
+    let p = rb::monte_carlo(k + 1, seed).0.swap_remove(k);
     let mut cfg = rb::config(
         ControllerKind::CdobBackstepping,
         DemandCase::Case2,
@@ -481,7 +482,7 @@ fn measured_velocity_path_ignores_the_estimator_weight() {
         "mc20, measured velocity, L_p = 100: {sat} %"
     );
     let measured = |weight: f64| {
-        let p = rb::monte_carlo(64, rb::MONTE_CARLO_SEED).0[63];
+        let p = rb::monte_carlo(64, rb::MONTE_CARLO_SEED).0.swap_remove(63);
         let mut cfg = rb::config(
             ControllerKind::CdobBackstepping,
             DemandCase::Case2,

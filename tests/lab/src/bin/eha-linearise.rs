@@ -82,7 +82,9 @@ fn parse() -> Result<Args, String> {
             .ok()
             .filter(|&k| k < 1000)
             .ok_or_else(|| format!("{label}: mcK with K a number below 1000"))?;
-        rb::monte_carlo(k + 1, rb::MONTE_CARLO_SEED).0[k]
+        rb::monte_carlo(k + 1, rb::MONTE_CARLO_SEED)
+            .0
+            .swap_remove(k)
     } else {
         rb::corners()
             .into_iter()

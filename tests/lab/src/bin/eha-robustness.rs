@@ -7,7 +7,7 @@
 //! eha-robustness [--samples N] [--seed S] [--rates 10000,1000] [--threads N] [--out DIR]
 //!                [--duration S] [--mc-cases 2] [--cases 1,2] [--controllers cdob,hdob,flatness]
 //!                [--only LABEL,...] [--trace DIR] [--sensing realistic|exact]
-//!                [--set NAME=VALUE,...]
+//!                [--set NAME=VALUE,...] [--study FILE]
 //! ```
 //!
 //! For iterating on a subset: `--controllers` (cdob, hdob, flatness), `--cases` (the nominal
@@ -18,14 +18,17 @@
 //! which the capacity bound is checked; the targets are for realistic sensing). `--set` sets
 //! controller parameters (the controller FMU's names, e.g. `saturation_recovery_max_period=1e-3`)
 //! over the bench preset's values in every run of the selected controllers, for measuring a
-//! variant; the report's first paragraph names them.
+//! variant; the report's first paragraph names them. `--study FILE` reads the envelope from a
+//! study file (the Dask study tool's format, `eha_lab::robustness::Envelope::from_toml`; default
+//! `tests/python/studies/default.toml`, the main job's study, so that both share one definition).
 //!
 //! Runs the nominal plant and every single-group corner (cases 1 and 2, every rate), then `N`
 //! (default 200) plants drawn uniformly over the whole envelope (`--mc-cases`, default case 2,
 //! every rate). Writes `report.md`, `corners.csv` (nominal and corner runs) and
 //! `montecarlo.csv` into `DIR` (default `target/robustness`), prints the summary and the binary's
-//! wall time. Exit code 0 whatever the targets say (the report says it); 2 on bad arguments,
-//! 1 if the output cannot be written.
+//! wall time. Exit code 0 whatever the targets say (the report says it); 2 on bad arguments or
+//! a study file it cannot use (the message names the file and the key), 1 if the output cannot
+//! be written.
 
 mod args;
 
@@ -51,12 +54,13 @@ struct Args {
     trace: Option<PathBuf>,
     exact: bool,
     settings: Vec<(&'static str, f64)>,
+    study: PathBuf,
 }
 
 const USAGE: &str = "usage: eha-robustness [--samples N] [--seed S] [--rates 10000,1000] \
 [--threads N] [--out DIR] [--duration S] [--mc-cases 2] [--cases 1,2] \
 [--controllers cdob,hdob,flatness] [--only LABEL,...] [--trace DIR] [--sensing realistic|exact] \
-[--set NAME=VALUE,...]";
+[--set NAME=VALUE,...] [--study FILE]";
 
 /// `NAME=VALUE,...` (`--set`): controller parameters by their FMU names, each within its range.
 fn settings(s: &str) -> Result<Vec<(&'static str, f64)>, String> {
@@ -97,6 +101,7 @@ fn parse() -> Result<Args, String> {
         trace: None,
         exact: false,
         settings: Vec::new(),
+        study: PathBuf::from(rb::DEFAULT_STUDY),
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -140,6 +145,7 @@ fn parse() -> Result<Args, String> {
                 )
             }
             "--set" => a.settings.extend(settings(&value("--set")?)?),
+            "--study" => a.study = PathBuf::from(value("--study")?),
             "--trace" => a.trace = Some(PathBuf::from(value("--trace")?)),
             "--sensing" => {
                 a.exact = match value("--sensing")?.as_str() {
@@ -948,12 +954,17 @@ fn mc_feasibility_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &
 }
 
 fn envelope_section() -> String {
-    let rows: Vec<Vec<String>> = rb::ENVELOPE
+    let envelope = rb::envelope();
+    let rows: Vec<Vec<String>> = envelope
+        .entries
         .iter()
         .map(|e| {
             vec![
                 format!("`{}`", e.variable),
                 match e.change {
+                    rb::Change::Factor if e.distribution == rb::Distribution::LogUniform => {
+                        format!("× {} … {} (log-uniform)", e.low, e.high)
+                    }
                     rb::Change::Factor => format!("× {} … {}", e.low, e.high),
                     rb::Change::Offset => format!("{:+} … {:+} mm", e.low * 1e3, e.high * 1e3),
                     rb::Change::Payload => format!(
@@ -965,7 +976,9 @@ fn envelope_section() -> String {
         })
         .collect();
     format!(
-        "## The envelope (plant FMU variables; the controller keeps its nominal values)\n\n{}\n",
+        "## The envelope (plant FMU variables; the controller keeps its nominal values)\n\n\
+         From the study file `{}`.\n\n{}\n",
+        envelope.source,
         table(&["variable", "range"], &rows)
     )
 }
@@ -978,6 +991,12 @@ fn main() {
             std::process::exit(2);
         }
     };
+    if let Err(e) = rb::Envelope::from_file(&args.study)
+        .and_then(|e| rb::use_envelope(e).map_err(rb::StudyFileError))
+    {
+        eprintln!("{e}");
+        std::process::exit(2);
+    }
     let started = Instant::now();
     let mut jobs = Vec::new();
     let corners = rb::corners();
@@ -998,7 +1017,7 @@ fn main() {
                 };
                 push("nominal".into(), rb::nominal(), args.seed);
                 for (name, p) in &corners {
-                    push(name.clone(), *p, args.seed);
+                    push(name.clone(), p.clone(), args.seed);
                 }
             }
         }
@@ -1014,7 +1033,7 @@ fn main() {
                         case,
                         rate_hz: rate,
                         label: format!("mc{k}"),
-                        perturbation: *p,
+                        perturbation: p.clone(),
                         seed: args.seed.wrapping_add(1 + k as u64),
                         exact_sensing: args.exact,
                         settings: args.settings.clone(),

@@ -1,7 +1,8 @@
 """Drawing a study's samples and laying out its results table.
 
 Sample i's parameter values depend only on (seed, i): ``numpy.random.default_rng([seed, i])``
-draws them in the order of the study file (with ``redraw_unbuildable``, a redraw after a refused
+draws them in the order of the study file (a parameter with ``draw_with`` takes the uniform number of
+the one it names and draws nothing itself; with ``redraw_unbuildable``, a redraw after a refused
 plant comes from ``default_rng([seed, i, attempt])``, attempt 1, 2, …, and which attempt a sample
 ends on is decided by the plant FMU alone, see :func:`.worker.buildable_draw`). A run can therefore be repeated alone from its seed and
 index, a resumed study draws exactly what the uninterrupted one would, and every combination of
@@ -36,12 +37,17 @@ def draw(spec: StudySpec, index: int, attempt: int = 0) -> dict[str, float | str
     `attempt` > 0: the attempt-th redraw of that sample."""
     rng = np.random.default_rng([spec.seed, index] if attempt == 0 else [spec.seed, index, attempt])
     out: dict[str, float | str | bool] = {}
+    u: dict[str, float] = {}  #: the uniform number each (log-)uniform parameter was drawn from
     for p in spec.parameters:
-        if p.distribution == "uniform":
-            out[p.column] = float(rng.uniform(*p.args))
-        elif p.distribution == "log-uniform":
+        if p.distribution in ("uniform", "log-uniform"):
+            # lo + (hi − lo)·u: what rng.uniform(lo, hi) computes from rng.random(), bit for bit.
+            x = u[p.column] = u[f"{p.fmu}.{p.draw_with}"] if p.draw_with else float(rng.random())
             lo, hi = p.args
-            out[p.column] = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+            if p.distribution == "uniform":
+                out[p.column] = float(lo + (hi - lo) * x)
+            else:
+                a, b = math.log(lo), math.log(hi)
+                out[p.column] = float(math.exp(a + (b - a) * x))
         elif p.distribution == "normal":
             out[p.column] = float(rng.normal(*p.args))
         else:

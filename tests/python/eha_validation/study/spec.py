@@ -28,6 +28,13 @@
     [plant.valve_time_constant1]
     distribution = "log-uniform"
     relative = [0.5, 2.0]
+    [plant.disc_mass]
+    distribution = "uniform"
+    relative = [0.0, 2.0]
+    [plant.forearm_with_load_inertia]
+    distribution = "uniform"
+    range = [0.03, 0.06]
+    draw_with = "disc_mass"                  # the same draw as disc_mass (see below)
     [controller.k11]                         # any parameter of EhaController
     distribution = "normal"
     mean = 120.0
@@ -39,6 +46,12 @@
 A sensing table names its model and overrides any of position_noise_rms (m), pressure_noise_rms
 (Pa), position_quantum (m) and velocity_measured; what it does not give is the realistic sensing's
 (1 µm, 0.05 bar, 1 µm, false).
+
+``draw_with = "NAME"`` (uniform and log-uniform) draws a parameter together with an earlier one of
+the same FMU: both from the same uniform number u, lo + (hi − lo)·u each (for log-uniform, on the
+logarithms), so the two move together over their ranges: the default study's payload, the disc's
+mass and the forearm's inertia with it, is one draw. The native lab (``eha-robustness``) reads its
+envelope from the same file and knows that pair as its ``payload``.
 
 ``redraw_unbuildable = true`` makes the study's plants uniform over the *buildable* part of the
 distributions, as the native ``eha-robustness`` Monte Carlo does: a sample whose drawn plant the
@@ -105,6 +118,8 @@ class Parameter:
     distribution: str
     args: tuple[float, float] = (0.0, 0.0)
     values: tuple = ()
+    #: Drawn with this earlier parameter of the same FMU (the same uniform number), or "".
+    draw_with: str = field(default="", repr=False)
     #: The FMU's start value (for the report; not part of the study's fingerprint).
     nominal: float | None = field(default=None, compare=False, repr=False)
     unit: str = field(default="", compare=False, repr=False)
@@ -164,6 +179,9 @@ class StudySpec:
             },
             sort_keys=True,
         )
+        linked = {p.column: p.draw_with for p in self.parameters if p.draw_with}
+        if linked:  # (as redraw_unbuildable: studies without it keep their earlier fingerprints)
+            blob += json.dumps({"draw_with": linked}, sort_keys=True)
         if self.redraw_unbuildable:  # (studies without the option keep their earlier fingerprints)
             blob += json.dumps({"redraw_unbuildable": True, "max_draws": self.max_draws})
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -203,8 +221,8 @@ _RESERVED = {
     ("plant", "y2_start"),
 }
 _PARAM_KEYS = {
-    "uniform": {"range", "relative", "offset"},
-    "log-uniform": {"range", "relative"},
+    "uniform": {"range", "relative", "offset", "draw_with"},
+    "log-uniform": {"range", "relative", "draw_with"},
     "normal": {"mean", "std", "relative_std"},
     "choice": {"values"},
 }
@@ -412,6 +430,15 @@ def parse(raw: dict, controller_md, plant_md, source: str = "<study>", base_dir:
                 if (fmu_key, pname) in _RESERVED:
                     raise err(key, "set by the study itself (controllers, presets, sensing, demand), not by a distribution")
                 parameters.append(_parameter(fmu_key, pname, pdef, variables, md, f"{source}: {key}"))
+                leader = parameters[-1].draw_with
+                if leader:
+                    earlier = {p.name: p for p in parameters[:-1] if p.fmu == fmu_key}
+                    if leader not in earlier or earlier[leader].distribution not in ("uniform", "log-uniform"):
+                        parameters.pop()
+                        raise err(f"{key}.draw_with", f"{leader!r} is not an earlier uniform or log-uniform parameter of [{fmu_key}]")
+                    if earlier[leader].draw_with:
+                        parameters.pop()
+                        raise err(f"{key}.draw_with", f"{leader!r} is itself drawn with {earlier[leader].draw_with!r}: name that one")
     if errors:
         raise StudyError(*errors)
 
@@ -492,6 +519,9 @@ def _parameter(fmu_key: str, pname: str, pdef, variables: dict, md, where: str) 
         return float(x[0]), float(x[1])
 
     if dist in ("uniform", "log-uniform"):
+        draw_with = pdef.get("draw_with", "")
+        if not isinstance(draw_with, str) or "draw_with" in pdef and not draw_with:
+            raise err(f"draw_with must name an earlier parameter, got {draw_with!r}")
         given = [k for k in ("range", "relative", "offset") if k in pdef]
         if len(given) != 1:
             raise err("give exactly one of range = [lo, hi], relative = [lo, hi] (× start), offset = [lo, hi] (+ start)")
@@ -506,7 +536,7 @@ def _parameter(fmu_key: str, pname: str, pdef, variables: dict, md, where: str) 
             raise err(f"a log-uniform range must be positive, got [{lo:g}, {hi:g}]")
         _check_range(v, lo, err)
         _check_range(v, hi, err)
-        return Parameter(fmu_key, pname, dist, args=(lo, hi), nominal=start, unit=v.unit or "")
+        return Parameter(fmu_key, pname, dist, args=(lo, hi), draw_with=draw_with, nominal=start, unit=v.unit or "")
     # normal
     if "mean" in pdef and not _is_number(pdef["mean"]):
         raise err(f"mean must be a number, got {pdef['mean']!r}")
