@@ -37,6 +37,7 @@
 pub mod arm_model;
 pub mod control;
 pub mod demand_table;
+mod enumeration;
 /// The FMI 2.0 layer (the `eha-fmi2` crate), re-exported so that `eha::fmi2::...` paths work.
 pub use eha_fmi2 as fmi2;
 /// Exports one model's fmi2 symbols (see [`eha_fmi2::export_fmi2!`]).

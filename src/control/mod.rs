@@ -40,96 +40,81 @@ pub mod theorem2;
 pub use any::AnyController;
 pub use config::ControllerConfig;
 
+use crate::enumeration::fmi_enumeration;
 use crate::types::{Demand, Measurement, Vec2, VisitState};
 
-/// Which control law (FMU parameter `controller`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(i32)]
-pub enum ControllerKind {
-    /// Coupled disturbance observer (eq. 46–47) + backstepping (eq. 17/48): the paper's design.
-    CdobBackstepping = 1,
-    /// The same with the decoupled (high-gain) observer, Kd12 = Kd21 = 0.
-    HdobBackstepping = 2,
-    /// Flatness-based controller with a PI disturbance observer (eq. 51–54).
-    FlatnessPidob = 3,
-    /// Robust H∞ output feedback (eq. 50), one per actuator.
-    RobustHinf = 4,
+fmi_enumeration! {
+    /// Which control law (FMU parameter `controller`).
+    pub enum ControllerKind("control law") {
+        /// Coupled disturbance observer (eq. 46–47) + backstepping (eq. 17/48): the paper's design.
+        CdobBackstepping = 1, "cdob_backstepping": "coupled disturbance observer (eq. 46-47) + backstepping (eq. 17/48): the paper's design",
+        /// The same with the decoupled (high-gain) observer, Kd12 = Kd21 = 0.
+        HdobBackstepping = 2, "hdob_backstepping": "decoupled (high-gain) disturbance observer, Kd12 = Kd21 = 0, + backstepping",
+        /// Flatness-based controller with a PI disturbance observer (eq. 51–54).
+        FlatnessPidob = 3, "flatness_pidob": "flatness-based control with a PI disturbance observer (eq. 51-54)",
+        /// Robust H∞ output feedback (eq. 50), one per actuator.
+        RobustHinf = 4, "robust_hinf": "robust H-infinity output feedback (eq. 50), one per actuator",
+    }
 }
 
-/// Gain set (FMU parameter `preset`). Codes are stable: a new preset takes a new code.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(i32)]
-pub enum Preset {
-    /// Designed for the physically coupled arm with perfect sensors (equivalent mass, retuned
-    /// gains, measured velocity, one-sample differences): the accuracy reference of a simulation.
-    CoupledArm = 1,
-    /// The paper's gains and masses, as printed (with the documented readings).
-    Paper = 2,
-    /// For a real rig (the default): the coupled-arm model with gains tuned over the robustness
-    /// envelope under realistic sensing, velocity estimated from position and pressure, dynamic
-    /// surface control for the virtual-control derivatives and a start-up ramp-in of the demand.
-    Bench = 3,
-}
-
-/// Where the demand's derivatives come from (FMU parameter `reference_source`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(i32)]
-pub enum ReferenceSource {
-    /// Use the `_der` and `_der2` inputs.
-    Inputs = 1,
-    /// Derive them from y_ref alone with a command filter.
-    Filtered = 2,
-}
-
-/// How the virtual-control derivatives α̇ are obtained (Remark 4; FMU `derivative_method`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(i32)]
-pub enum DerivativeMethod {
-    /// One-sample backward difference.
-    Difference = 1,
-    /// Dynamic surface control: first-order filters on the virtual controls.
-    Dsc = 2,
-}
-
-/// Where the velocity comes from (FMU parameter `velocity_source`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(i32)]
-pub enum VelocitySource {
-    /// Use the measured velocity input.
-    Measured = 1,
-    /// Estimate it from the measured positions and (model-aided, the default) load pressures.
-    Estimated = 2,
-}
-
-macro_rules! enum_from_i32 {
-    ($t:ty { $($v:ident),+ }) => {
-        impl $t {
-            /// The variant with this integer code (FMI Enumeration value), if any. Integers from
-            /// C are matched, never transmuted.
-            pub fn from_i32(x: i32) -> Option<Self> {
-                $( if x == <$t>::$v as i32 { return Some(<$t>::$v); } )+
-                None
-            }
+impl ControllerKind {
+    /// Short display label for figure legends and the prose of reports ("CDOB", "HDOB",
+    /// "Flatness+PIDOB", "Robust H∞"); tables, CSVs, file names and command lines use
+    /// [`Self::name`]. (The Python package's `cosim.CONTROLLER_LABELS` holds the same labels.)
+    pub const fn label(self) -> &'static str {
+        match self {
+            Self::CdobBackstepping => "CDOB",
+            Self::HdobBackstepping => "HDOB",
+            Self::FlatnessPidob => "Flatness+PIDOB",
+            Self::RobustHinf => "Robust H∞",
         }
-    };
+    }
 }
-enum_from_i32!(ControllerKind {
-    CdobBackstepping,
-    HdobBackstepping,
-    FlatnessPidob,
-    RobustHinf
-});
-enum_from_i32!(Preset {
-    CoupledArm,
-    Paper,
-    Bench
-});
-enum_from_i32!(ReferenceSource { Inputs, Filtered });
-enum_from_i32!(DerivativeMethod { Difference, Dsc });
-enum_from_i32!(VelocitySource {
-    Measured,
-    Estimated
-});
+
+fmi_enumeration! {
+    /// Gain set (FMU parameter `preset`). Codes are stable: a new preset takes a new code.
+    pub enum Preset("gain set") {
+        /// Designed for the physically coupled arm with perfect sensors (equivalent mass, retuned
+        /// gains, measured velocity, one-sample differences): the accuracy reference of a simulation.
+        CoupledArm = 1, "coupled_arm": "designed for the physically coupled arm with perfect sensors (equivalent mass, retuned gains, measured velocity)",
+        /// The paper's gains and masses, as printed (with the documented readings).
+        Paper = 2, "paper": "the paper's gains and masses, as printed (with the documented readings)",
+        /// For a real rig (the default): the coupled-arm model with gains tuned over the robustness
+        /// envelope under realistic sensing, velocity estimated from position and pressure, dynamic
+        /// surface control for the virtual-control derivatives and a start-up ramp-in of the demand.
+        Bench = 3, "bench": "for a real rig, the default: tuned over the robustness envelope with sensor noise, velocity estimated, dsc, start-up ramp-in",
+    }
+}
+
+fmi_enumeration! {
+    /// Where the demand's derivatives come from (FMU parameter `reference_source`).
+    pub enum ReferenceSource("where the demand's derivatives come from") {
+        /// Use the `_der` and `_der2` inputs.
+        Inputs = 1, "inputs": "use the y_ref_der and y_ref_der2 inputs",
+        /// Derive them from y_ref alone with a command filter.
+        Filtered = 2, "filtered": "derive them from y_ref alone with a command filter",
+    }
+}
+
+fmi_enumeration! {
+    /// How the virtual-control derivatives α̇ are obtained (Remark 4; FMU `derivative_method`).
+    pub enum DerivativeMethod("how the virtual-control derivatives are obtained (Remark 4)") {
+        /// One-sample backward difference.
+        Difference = 1, "difference": "one-sample backward difference",
+        /// Dynamic surface control: first-order filters on the virtual controls.
+        Dsc = 2, "dsc": "dynamic surface control: first-order filters on the virtual controls",
+    }
+}
+
+fmi_enumeration! {
+    /// Where the velocity comes from (FMU parameter `velocity_source`).
+    pub enum VelocitySource("where the velocity comes from") {
+        /// Use the measured velocity input.
+        Measured = 1, "measured": "use the v1 v2 inputs",
+        /// Estimate it from the measured positions and (model-aided, the default) load pressures.
+        Estimated = 2, "estimated": "estimate it from the measured positions and load pressures",
+    }
+}
 
 /// What a controller computes at a sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -22,59 +22,17 @@ use crate::control::{
     DerivativeMethod, Preset, ReferenceSource, VelocitySource,
 };
 use crate::fmi2::{
-    positions, positions_len, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
-    Variability, Variable, VariableTable,
+    positions, positions_len, Dependencies, Model, ModelInfo, TypeDefinition, Variability,
+    Variable, VariableTable,
 };
 use crate::types::{state_is_finite, Demand, Measurement, StateVisitor, Vec2, VisitState};
 
-macro_rules! items {
-    ($($name:literal = $v:literal : $d:literal),+ $(,)?) => { &[$(EnumItem { name: $name, value: $v, description: $d }),+] };
-}
-
 const ENUMERATIONS: [TypeDefinition; 5] = [
-    TypeDefinition::Enumeration {
-        name: "ControllerKind",
-        description: "control law",
-        items: items!(
-            "cdob_backstepping" = 1: "coupled disturbance observer (eq. 46-47) + backstepping (eq. 17/48): the paper's design",
-            "hdob_backstepping" = 2: "decoupled (high-gain) disturbance observer, Kd12 = Kd21 = 0, + backstepping",
-            "flatness_pidob" = 3: "flatness-based control with a PI disturbance observer (eq. 51-54)",
-            "robust_hinf" = 4: "robust H-infinity output feedback (eq. 50), one per actuator",
-        ),
-    },
-    TypeDefinition::Enumeration {
-        name: "Preset",
-        description: "gain set",
-        items: items!(
-            "coupled_arm" = 1: "designed for the physically coupled arm with perfect sensors (equivalent mass, retuned gains, measured velocity)",
-            "paper" = 2: "the paper's gains and masses, as printed (with the documented readings)",
-            "bench" = 3: "for a real rig, the default: tuned over the robustness envelope with sensor noise, velocity estimated, dsc, start-up ramp-in",
-        ),
-    },
-    TypeDefinition::Enumeration {
-        name: "ReferenceSource",
-        description: "where the demand's derivatives come from",
-        items: items!(
-            "inputs" = 1: "use the y_ref_der and y_ref_der2 inputs",
-            "filtered" = 2: "derive them from y_ref alone with a command filter",
-        ),
-    },
-    TypeDefinition::Enumeration {
-        name: "DerivativeMethod",
-        description: "how the virtual-control derivatives are obtained (Remark 4)",
-        items: items!(
-            "difference" = 1: "one-sample backward difference",
-            "dsc" = 2: "dynamic surface control: first-order filters on the virtual controls",
-        ),
-    },
-    TypeDefinition::Enumeration {
-        name: "VelocitySource",
-        description: "where the velocity comes from",
-        items: items!(
-            "measured" = 1: "use the v1 v2 inputs",
-            "estimated" = 2: "estimate it from the measured positions and load pressures",
-        ),
-    },
+    ControllerKind::TYPE,
+    Preset::TYPE,
+    ReferenceSource::TYPE,
+    DerivativeMethod::TYPE,
+    VelocitySource::TYPE,
 ];
 
 static TYPES: [TypeDefinition; 12] = with_real_types(ENUMERATIONS);

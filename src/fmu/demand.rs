@@ -12,43 +12,34 @@ use std::path::PathBuf;
 
 use super::table::{model_info, output, with_real_types};
 use crate::demand_table::DemandTable;
+use crate::enumeration::fmi_enumeration;
 use crate::fmi2::{
-    positions, positions_len, Access, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
-    VarType, Variability, Variable, VariableTable,
+    positions, positions_len, Access, Dependencies, Model, ModelInfo, TypeDefinition, VarType,
+    Variability, Variable, VariableTable,
 };
 use crate::types::{Demand, DemandCase, StateVisitor};
 
+fmi_enumeration! {
+    /// Where the demand comes from (FMU parameter `source`).
+    pub enum DemandSource("where the demand comes from") {
+        /// The paper's case 1 ([`DemandCase::Case1`]).
+        Case1 = 1, "case1": "the paper's case 1: y1 = L/2 sin(0.5 pi t), y2 = L/2 sin(pi t)",
+        /// The paper's case 2 ([`DemandCase::Case2`]).
+        Case2 = 2, "case2": "the paper's case 2: y1 = L/2 sin(1.6 pi t), y2 = L/2 sin(2 pi t)",
+        /// The table [`TABLE_FILE`] of the FMU's resources, linearly interpolated.
+        Table = 3, "table": "the table resources/demand.csv (time, y1_ref, y2_ref), linearly interpolated",
+    }
+}
+
 /// The `source` codes.
-const CASE1: i32 = 1;
-const CASE2: i32 = 2;
-const TABLE: i32 = 3;
+const CASE1: i32 = DemandSource::Case1 as i32;
+const CASE2: i32 = DemandSource::Case2 as i32;
+const TABLE: i32 = DemandSource::Table as i32;
 
 /// The table file inside the FMU's resources folder.
 pub const TABLE_FILE: &str = "demand.csv";
 
-static SOURCE_ITEMS: [EnumItem; 3] = [
-    EnumItem {
-        name: "case1",
-        value: CASE1,
-        description: "the paper's case 1: y1 = L/2 sin(0.5 pi t), y2 = L/2 sin(pi t)",
-    },
-    EnumItem {
-        name: "case2",
-        value: CASE2,
-        description: "the paper's case 2: y1 = L/2 sin(1.6 pi t), y2 = L/2 sin(2 pi t)",
-    },
-    EnumItem {
-        name: "table",
-        value: TABLE,
-        description: "the table resources/demand.csv (time, y1_ref, y2_ref), linearly interpolated",
-    },
-];
-
-static TYPES: [TypeDefinition; 8] = with_real_types([TypeDefinition::Enumeration {
-    name: "DemandSource",
-    description: "where the demand comes from",
-    items: &SOURCE_ITEMS,
-}]);
+static TYPES: [TypeDefinition; 8] = with_real_types([DemandSource::TYPE]);
 
 const C: Variability = Variability::Continuous;
 const NO_INPUTS: Dependencies = Dependencies::Only(&[]);

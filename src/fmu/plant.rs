@@ -10,30 +10,13 @@
 
 use super::table::{enumeration, input, model_info, output, with_catalogue, with_real_types};
 use crate::fmi2::{
-    positions, positions_len, Dependencies, EnumItem, Model, ModelInfo, TypeDefinition,
-    Variability, Variable, VariableTable,
+    positions, positions_len, Dependencies, Model, ModelInfo, TypeDefinition, Variability,
+    Variable, VariableTable,
 };
 use crate::plant::{LoadModel, Plant, PlantConfig, PlantOutputs};
 use crate::types::{Demand, StateVisitor, Vec2, VisitState};
 
-static LOAD_MODEL_ITEMS: [EnumItem; 2] = [
-    EnumItem {
-        name: "coupled",
-        value: 1,
-        description: "physically exact: the arm's inertia, Coriolis and gravity react on both rods through the mount geometry",
-    },
-    EnumItem {
-        name: "paper",
-        value: 2,
-        description: "the paper's model: the arm's Lagrange loads on the demanded motion act on the lumped masses of eq. (2)",
-    },
-];
-
-static TYPES: [TypeDefinition; 8] = with_real_types([TypeDefinition::Enumeration {
-    name: "LoadModel",
-    description: "which load acts on the cylinders",
-    items: &LOAD_MODEL_ITEMS,
-}]);
+static TYPES: [TypeDefinition; 8] = with_real_types([LoadModel::TYPE]);
 
 const C: Variability = Variability::Continuous;
 /// The outputs are plant states (or functions of them): none depends on an input at the same

@@ -3,41 +3,23 @@
 
 use crate::arm_model::geometry::mount_parameter;
 use crate::arm_model::{ArmModel, MountGeometry};
+use crate::enumeration::fmi_enumeration;
 use crate::params::{
     arm_parameter, hydraulic_parameters, rod_mass_parameter, table1, ArmParams, HydraulicParams,
     ROD_MASS,
 };
 use crate::types::{concat_params, ParamSpec, Vec2};
 
-/// Which load acts on the cylinders (FMU parameter `load_model`, an Enumeration).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(i32)]
-pub enum LoadModel {
-    /// Physically exact: the arm's inertia, Coriolis and gravity terms react on both rods through
-    /// the mount geometry (one coupled 2×2 mass matrix, rod masses added). The default.
-    Coupled = 1,
-    /// The paper's simulation model: the arm's Lagrange loads computed on the *demanded* motion
-    /// and applied as an external force F_L,i on the lumped mass m_i (Table 2's link masses) of
-    /// eq. (2).
-    Paper = 2,
-}
-
-impl LoadModel {
-    /// The variant with this integer code (FMI Enumeration value), if any.
-    pub fn from_i32(x: i32) -> Option<Self> {
-        match x {
-            1 => Some(Self::Coupled),
-            2 => Some(Self::Paper),
-            _ => None,
-        }
-    }
-
-    /// Short name for tables ("coupled", "paper").
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Coupled => "coupled",
-            Self::Paper => "paper",
-        }
+fmi_enumeration! {
+    /// Which load acts on the cylinders (FMU parameter `load_model`, an Enumeration).
+    pub enum LoadModel("which load acts on the cylinders") {
+        /// Physically exact: the arm's inertia, Coriolis and gravity terms react on both rods through
+        /// the mount geometry (one coupled 2×2 mass matrix, rod masses added). The default.
+        Coupled = 1, "coupled": "physically exact: the arm's inertia, Coriolis and gravity react on both rods through the mount geometry",
+        /// The paper's simulation model: the arm's Lagrange loads computed on the *demanded* motion
+        /// and applied as an external force F_L,i on the lumped mass m_i (Table 2's link masses) of
+        /// eq. (2).
+        Paper = 2, "paper": "the paper's model: the arm's Lagrange loads on the demanded motion act on the lumped masses of eq. (2)",
     }
 }
 

@@ -36,7 +36,7 @@
 //! Public API (used by `fmu`, the lab's `eha_lab::sim` and the benches):
 //!
 //! ```text
-//! pub enum LoadModel { Coupled = 1, Paper = 2 }            // + from_i32, name
+//! pub enum LoadModel { Coupled = 1, Paper = 2 }            // fmi_enumeration!: name, from_name, from_i32, TYPE
 //! pub struct PlantConfig { hydraulics: [HydraulicParams; 2], arm: ArmParams,
 //!     geometry: MountGeometry, end_stops: [EndStop; 2], rod_mass: Vec2, load_model,
 //!     internal_step, start_position: Vec2, valve_transition_pressure, voltage_limit }
