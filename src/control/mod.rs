@@ -57,20 +57,6 @@ fmi_enumeration! {
     }
 }
 
-impl ControllerKind {
-    /// Short display label for figure legends and the prose of reports ("CDOB", "HDOB",
-    /// "Flatness+PIDOB", "Robust H∞"); tables, CSVs, file names and command lines use
-    /// [`Self::name`]. (The Python package's `cosim.CONTROLLER_LABELS` holds the same labels.)
-    pub const fn label(self) -> &'static str {
-        match self {
-            Self::CdobBackstepping => "CDOB",
-            Self::HdobBackstepping => "HDOB",
-            Self::FlatnessPidob => "Flatness+PIDOB",
-            Self::RobustHinf => "Robust H∞",
-        }
-    }
-}
-
 fmi_enumeration! {
     /// Gain set (FMU parameter `preset`). Codes are stable: a new preset takes a new code.
     pub enum Preset("gain set") {

@@ -832,7 +832,7 @@ pub fn to_csv(runs: &[Run]) -> String {
         let _ = write!(
             s,
             "{},{},{},{},",
-            sim::controller_name(r.kind),
+            r.kind.name(),
             r.case.name(),
             r.rate_hz,
             r.label

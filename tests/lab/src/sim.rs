@@ -11,10 +11,7 @@
 //! (m/s²) of the plant's disturbance d_i = F_L,i/m_i, the RMS observer error d̂ − d (m/s²), max|p_L|
 //! (bar), and the percentage of samples in end-stop contact.
 
-use eha::control::{
-    AnyController, Controller, ControllerConfig, ControllerKind, DerivativeMethod, Preset,
-    VelocitySource,
-};
+use eha::control::{AnyController, Controller, ControllerConfig};
 use eha::plant::{LoadModel, Plant, PlantConfig, PlantError};
 use eha::rng::NormalRng;
 use eha::types::{Demand, DemandCase, Measurement, Vec2};
@@ -422,31 +419,12 @@ pub fn run_parallel<T: Send>(
     done.into_iter().map(|(_, r, t)| (r, t)).collect()
 }
 
-/// Table name of a controller kind.
-pub fn controller_name(k: ControllerKind) -> &'static str {
-    match k {
-        ControllerKind::CdobBackstepping => "CDOB",
-        ControllerKind::HdobBackstepping => "HDOB",
-        ControllerKind::FlatnessPidob => "flatness+PIDOB",
-        ControllerKind::RobustHinf => "Hinf",
-    }
-}
-
-/// Table name of a preset.
-pub fn preset_name(p: Preset) -> &'static str {
-    match p {
-        Preset::CoupledArm => "coupled_arm",
-        Preset::Paper => "paper",
-        Preset::Bench => "bench",
-    }
-}
-
 /// What identifies one row group of the results table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunLabel {
     /// Demand name ("case1", "case2", "user").
     pub case: String,
-    /// Controller name.
+    /// Controller name (the FMU's item name, e.g. "cdob_backstepping").
     pub controller: String,
     /// Gain preset name.
     pub preset: String,
@@ -467,20 +445,12 @@ impl RunLabel {
     pub fn of(cfg: &ClosedLoopConfig) -> Self {
         Self {
             case: cfg.demand.name().into(),
-            controller: controller_name(cfg.controller.kind).into(),
-            preset: preset_name(cfg.controller.preset).into(),
+            controller: cfg.controller.kind.name().into(),
+            preset: cfg.controller.preset.name().into(),
             load_model: cfg.plant.load_model.name().into(),
             rate_hz: cfg.control_rate,
-            velocity: match cfg.controller.velocity_source {
-                VelocitySource::Measured => "measured",
-                VelocitySource::Estimated => "estimated",
-            }
-            .into(),
-            derivative: match cfg.controller.derivative_method {
-                DerivativeMethod::Difference => "difference",
-                DerivativeMethod::Dsc => "dsc",
-            }
-            .into(),
+            velocity: cfg.controller.velocity_source.name().into(),
+            derivative: cfg.controller.derivative_method.name().into(),
             noise: cfg.noise.is_some(),
         }
     }

@@ -187,7 +187,7 @@ fn results_table_formats() {
         let seps = line.replace("\\|", "").matches('|').count();
         assert_eq!(seps, 18, "{line}");
     }
-    assert!(sim::format_terminal(&entries).contains("CDOB"));
+    assert!(sim::format_terminal(&entries).contains("cdob_backstepping"));
 }
 
 #[test]

@@ -32,7 +32,7 @@ fn run(kind: ControllerKind, case: DemandCase, rate: f64, p: &rb::Perturbation) 
 fn describe(r: &rb::Run) -> String {
     format!(
         "{} {} {} Hz {}: max|e| {:.4} mm, sat {:.2} %, max|y| {:.2} mm, end stop {}",
-        sim::controller_name(r.kind),
+        r.kind.name(),
         r.case.name(),
         r.rate_hz,
         r.label,

@@ -66,18 +66,16 @@ fn parse() -> Result<Args, String> {
             "--cases" => a.cases = args::cases(&value("--cases")?)?,
             "--noise" => a.noise = true,
             "--velocity" => {
-                a.velocity = match value("--velocity")?.as_str() {
-                    "measured" => VelocitySource::Measured,
-                    "estimated" => VelocitySource::Estimated,
-                    other => return Err(format!("unknown velocity source {other:?}")),
-                }
+                a.velocity = value("--velocity")?
+                    .parse()
+                    .map_err(|e| format!("--velocity: {e}"))?
             }
             "--derivative" => {
-                a.derivative = Some(match value("--derivative")?.as_str() {
-                    "difference" => DerivativeMethod::Difference,
-                    "dsc" => DerivativeMethod::Dsc,
-                    other => return Err(format!("unknown derivative method {other:?}")),
-                })
+                a.derivative = Some(
+                    value("--derivative")?
+                        .parse()
+                        .map_err(|e| format!("--derivative: {e}"))?,
+                )
             }
             "--out" => a.out = Some(PathBuf::from(value("--out")?)),
             "--series" => a.series = true,
@@ -100,17 +98,11 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let kinds = [
-        ControllerKind::CdobBackstepping,
-        ControllerKind::HdobBackstepping,
-        ControllerKind::FlatnessPidob,
-        ControllerKind::RobustHinf,
-    ];
     let mut jobs = Vec::new();
     for &case in &args.cases {
         for load in [LoadModel::Paper, LoadModel::Coupled] {
             for preset in [Preset::Paper, Preset::CoupledArm] {
-                for kind in kinds {
+                for &kind in ControllerKind::ALL {
                     let mut ctrl = ControllerConfig::new(kind, preset);
                     ctrl.velocity_source = args.velocity;
                     if let Some(d) = args.derivative {
@@ -178,11 +170,7 @@ fn main() {
                     let l = &e.label;
                     let name = format!(
                         "series_{}_{}_{}_{}_{}Hz.csv",
-                        l.case,
-                        l.controller.replace('+', "_"),
-                        l.preset,
-                        l.load_model,
-                        l.rate_hz
+                        l.case, l.controller, l.preset, l.load_model, l.rate_hz
                     );
                     write(&name, s.to_csv());
                 }

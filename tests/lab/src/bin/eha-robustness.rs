@@ -5,14 +5,15 @@
 //!
 //! ```text
 //! eha-robustness [--samples N] [--seed S] [--rates 10000,1000] [--threads N] [--out DIR]
-//!                [--duration S] [--mc-cases 2] [--cases 1,2] [--controllers cdob,hdob,flatness]
+//!                [--duration S] [--mc-cases 2] [--cases 1,2]
+//!                [--controllers cdob_backstepping,hdob_backstepping,flatness_pidob]
 //!                [--only LABEL,...] [--trace DIR] [--sensing realistic|exact]
 //!                [--set NAME=VALUE,...]
 //! ```
 //!
-//! For iterating on a subset: `--controllers` (cdob, hdob, flatness), `--cases` (the nominal
-//! and corner runs' cases), `--only` (run labels: `nominal`, a corner such as `rated_flow_low`,
-//! `mcK`), `--samples 0` (no Monte Carlo). `--trace DIR` also writes every run's time series
+//! For iterating on a subset: `--controllers` (the controller FMU's item names), `--cases` (the
+//! nominal and corner runs' cases), `--only` (run labels: `nominal`, a corner such as
+//! `rated_flow_low`, `mcK`), `--samples 0` (no Monte Carlo). `--trace DIR` also writes every run's time series
 //! (1 ms resolution) to `DIR/<controller>_<case>_<rate>_<label>.csv`. `--sensing exact` runs
 //! every loop with exact sensing and the measured velocity instead (the best the laws do, against
 //! which the capacity bound is checked; the targets are for realistic sensing). `--set` sets
@@ -32,7 +33,6 @@ mod args;
 use eha::control::ControllerKind;
 use eha::types::DemandCase;
 use eha_lab::robustness::{self as rb, targets, Job, Run};
-use eha_lab::sim;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -55,8 +55,8 @@ struct Args {
 
 const USAGE: &str = "usage: eha-robustness [--samples N] [--seed S] [--rates 10000,1000] \
 [--threads N] [--out DIR] [--duration S] [--mc-cases 2] [--cases 1,2] \
-[--controllers cdob,hdob,flatness] [--only LABEL,...] [--trace DIR] [--sensing realistic|exact] \
-[--set NAME=VALUE,...]";
+[--controllers cdob_backstepping,hdob_backstepping,flatness_pidob] [--only LABEL,...] \
+[--trace DIR] [--sensing realistic|exact] [--set NAME=VALUE,...]";
 
 /// `NAME=VALUE,...` (`--set`): controller parameters by their FMU names, each within its range.
 fn settings(s: &str) -> Result<Vec<(&'static str, f64)>, String> {
@@ -121,14 +121,7 @@ fn parse() -> Result<Args, String> {
             "--controllers" => {
                 a.kinds = value("--controllers")?
                     .split(',')
-                    .map(|k| match k.trim() {
-                        "cdob" => Ok(ControllerKind::CdobBackstepping),
-                        "hdob" => Ok(ControllerKind::HdobBackstepping),
-                        "flatness" => Ok(ControllerKind::FlatnessPidob),
-                        other => Err(format!(
-                            "unknown controller {other:?} (cdob, hdob, flatness)"
-                        )),
-                    })
+                    .map(|k| controller(k.trim()))
                     .collect::<Result<_, _>>()?
             }
             "--only" => {
@@ -156,6 +149,23 @@ fn parse() -> Result<Args, String> {
         }
     }
     Ok(a)
+}
+
+/// A `--controllers` value: a studied controller's FMU item name (`cdob_backstepping`,
+/// `hdob_backstepping`, `flatness_pidob`).
+fn controller(name: &str) -> Result<ControllerKind, String> {
+    let studied = || KINDS.map(ControllerKind::name).join(", ");
+    match ControllerKind::from_name(name) {
+        Some(k) if KINDS.contains(&k) => Ok(k),
+        Some(_) => Err(format!(
+            "--controllers: {name:?} is not in the study (one of {})",
+            studied()
+        )),
+        None => Err(format!(
+            "--controllers: unknown controller {name:?} (one of {})",
+            studied()
+        )),
+    }
 }
 
 /// The valve's voltage limit (V), Table 1.
@@ -281,7 +291,7 @@ fn nominal_section(rep: &mut Report, runs: &[&Run]) {
             None => "".into(),
         };
         rows.push(vec![
-            sim::controller_name(r.kind).to_string(),
+            r.kind.name().to_string(),
             r.case.name().into(),
             format!("{}", r.rate_hz),
             e,
@@ -397,7 +407,7 @@ fn corner_section(rep: &mut Report, corners: &[&Run], rates: &[f64]) {
                     rep.check(ok, what);
                 }
                 rows.push(vec![
-                    sim::controller_name(kind).to_string(),
+                    kind.name().to_string(),
                     case.name().into(),
                     format!("{rate}"),
                     format!("{stable}/{}", sel.len()),
@@ -548,7 +558,7 @@ fn mc_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &[DemandCase]
                     );
                 }
                 rows.push(vec![
-                    sim::controller_name(kind).to_string(),
+                    kind.name().to_string(),
                     case.name().into(),
                     format!("{rate}"),
                     format!("{n}"),
@@ -729,7 +739,7 @@ fn bound_section(
                     })
                 };
                 rows.push(vec![
-                    sim::controller_name(kind).to_string(),
+                    kind.name().to_string(),
                     case.name().into(),
                     format!("{rate}"),
                     format!("{}", bounded.len()),
@@ -862,7 +872,7 @@ fn mc_feasibility_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &
                     let n = sel.len();
                     if n == 0 {
                         rows.push(vec![
-                            sim::controller_name(kind).to_string(),
+                            kind.name().to_string(),
                             case.name().into(),
                             format!("{rate}"),
                             name.into(),
@@ -904,7 +914,7 @@ fn mc_feasibility_section(rep: &mut Report, mc: &[&Run], rates: &[f64], cases: &
                     let sat: Vec<f64> = sel.iter().map(|r| r.saturated_pct()).collect();
                     let settled: Vec<f64> = sel.iter().map(|r| r.settled_error_mm()).collect();
                     rows.push(vec![
-                        sim::controller_name(kind).to_string(),
+                        kind.name().to_string(),
                         case.name().into(),
                         format!("{rate}"),
                         name.into(),
@@ -1037,7 +1047,7 @@ fn main() {
             if let Ok(series) = r.result.as_ref().map(|res| res.series.as_ref()) {
                 let name = format!(
                     "{}_{}_{}_{}.csv",
-                    sim::controller_name(r.kind).replace('+', "_"),
+                    r.kind.name(),
                     r.case.name(),
                     r.rate_hz,
                     r.label
@@ -1147,10 +1157,6 @@ fn per_controller_head(fixed: &[&str], column: &str) -> Vec<String> {
     fixed
         .iter()
         .map(|c| c.to_string())
-        .chain(
-            KINDS
-                .iter()
-                .map(|&k| format!("{}: {column}", sim::controller_name(k))),
-        )
+        .chain(KINDS.iter().map(|&k| format!("{}: {column}", k.name())))
         .collect()
 }
