@@ -55,8 +55,11 @@ _C_IN = slice(8, 22)  # controller SetReal: MEASURED + DEMAND
 _C_OUT = slice(22, 28)  # controller GetReal: CONTROL
 _P_IN = slice(16, 24)  # plant SetReal: DEMAND + u1, u2
 
-#: Display names of the controller enumeration's items (tables, figures); an item the FMU adds
-#: later is shown by its own name.
+#: Display labels of the controller enumeration's items, keyed by the FMU item names (the one
+#: vocabulary of the FMUs, the native binaries' tables and CSVs, and this package): the one place
+#: a report, figure legend or table reads a label from (``controller_label``). The items'
+#: modelDescription descriptions are sentences, too long for a legend or a table cell. An item
+#: the FMU adds later is shown by its own name.
 CONTROLLER_LABELS = {
     "cdob_backstepping": "CDOB",
     "hdob_backstepping": "HDOB",

@@ -43,13 +43,6 @@ BIN = "eha-closed-loop"
 TRAJ_TOL = 1e-9
 METRIC_REL_TOL = 1e-9
 
-#: Native table names → the controller enumeration's item names.
-NATIVE_CONTROLLER = {
-    "CDOB": "cdob_backstepping",
-    "HDOB": "hdob_backstepping",
-    "flatness+PIDOB": "flatness_pidob",
-    "Hinf": "robust_hinf",
-}
 #: Native results.csv header → our metric keys.
 NATIVE_METRIC = {
     "max|e|_mm": "max_e_mm",
@@ -144,8 +137,7 @@ def build(cargo_dir: Path | None = None) -> Path:
 
 
 def series_name(case: str, controller: str, preset: str, load_model: str, rate_hz: float) -> str:
-    ctrl = next(k for k, v in NATIVE_CONTROLLER.items() if v == controller).replace("+", "_")
-    return f"series_{case}_{ctrl}_{preset}_{load_model}_{rate_hz:g}Hz.csv"
+    return f"series_{case}_{controller}_{preset}_{load_model}_{rate_hz:g}Hz.csv"
 
 
 def run(exe: Path, step: float, velocity_source: str, out_dir: Path, threads: int, stop_time: float) -> Path:
@@ -191,7 +183,7 @@ def read_table(path: Path) -> dict[tuple[str, str, str, str, float], list[Native
             try:
                 key = (
                     row["case"],
-                    NATIVE_CONTROLLER.get(row["controller"], row["controller"]),
+                    row["controller"],
                     row["preset"],
                     row["load"],
                     float(row["rate_Hz"]),
@@ -288,7 +280,6 @@ def comparable(cfg) -> bool:
         and not cfg.plant_params
         and cfg.derivative_method is None
         and cfg.sensing.ideal
-        and cfg.controller in NATIVE_CONTROLLER.values()
     )
 
 

@@ -30,11 +30,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .cosim import controller_label
+from .plots import CTRL_COLOR
+
 P95_TARGET_MM = 0.2
 WORST_TARGET_MM = 0.5
 FEASIBLE_SUFFIX = ", feasible plants"
 BOUND = "capacity bound (any controller without preview)"
-COLORS = {"CDOB": "tab:green", "HDOB": "tab:olive", "flatness+PIDOB": "tab:orange", "Hinf": "tab:purple"}
 
 
 def load(path: Path) -> dict[tuple[str, float], dict[str, list[float]]]:
@@ -80,10 +82,10 @@ def figure(data: dict[tuple[str, float], dict[str, list[float]]], out: Path) -> 
                 np.maximum(v, lo) if bound else v,  # a bound of 0 (feasible plant) at the left edge
                 np.arange(1, n + 1) / n,
                 where="post",
-                color="k" if bound else COLORS.get(base),
+                color="k" if bound else CTRL_COLOR.get(base),
                 lw=2.0 if bound else 1.5,
                 ls="--" if base != ctrl else "-",
-                label=f"{ctrl}: p95 {p95:.3g} mm, worst {v[-1]:.3g} mm (n = {n})",
+                label=f"{controller_label(base)}{ctrl[len(base):]}: p95 {p95:.3g} mm, worst {v[-1]:.3g} mm (n = {n})",
             )
         ax.axvline(P95_TARGET_MM, color="k", ls="--", lw=0.8, label=f"target p95 ≤ {P95_TARGET_MM} mm")
         ax.axvline(WORST_TARGET_MM, color="k", ls=":", lw=0.8, label=f"target worst ≤ {WORST_TARGET_MM} mm")
