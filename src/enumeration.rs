@@ -117,3 +117,83 @@ macro_rules! fmi_enumeration {
     };
 }
 pub(crate) use fmi_enumeration;
+
+#[cfg(test)]
+mod tests {
+    use crate::control::{
+        ControllerKind, DerivativeMethod, Preset, ReferenceSource, VelocitySource,
+    };
+    use crate::fmi2::TypeDefinition;
+    use crate::fmu::demand::DemandSource;
+    use crate::plant::LoadModel;
+
+    fmi_enumeration! {
+        /// A toy enumeration.
+        pub enum Toy("a toy") {
+            /// First.
+            A = 1, "a": "the first",
+            /// Third (codes need not be contiguous).
+            C = 3, "c": "the third",
+        }
+    }
+
+    #[test]
+    fn names_codes_and_descriptions_round_trip() {
+        assert_eq!(Toy::ALL, &[Toy::A, Toy::C]);
+        assert_eq!(Toy::from_i32(3), Some(Toy::C));
+        assert_eq!(Toy::from_i32(2), None);
+        assert_eq!(Toy::from_name("c"), Some(Toy::C));
+        assert_eq!(Toy::from_name("C"), None);
+        assert_eq!(Toy::C.code(), 3);
+        assert_eq!(Toy::C.description(), "the third");
+        assert_eq!(Toy::A.to_string(), "a");
+        assert_eq!("a".parse::<Toy>(), Ok(Toy::A));
+        let err = "b".parse::<Toy>().unwrap_err();
+        assert!(err.contains("\"b\"") && err.contains("a, c"), "{err}");
+        let TypeDefinition::Enumeration {
+            name,
+            description,
+            items,
+        } = Toy::TYPE
+        else {
+            panic!("not an Enumeration");
+        };
+        assert_eq!((name, description, items.len()), ("Toy", "a toy", 2));
+        assert_eq!((items[1].name, items[1].value), ("c", 3));
+    }
+
+    /// Every product enumeration: each item's name and code lead back to it, and `ITEMS` lists
+    /// them in `ALL`'s order.
+    #[test]
+    fn every_enumeration_round_trips() {
+        fn check<T: Copy + PartialEq + std::fmt::Debug>(
+            all: &[T],
+            items: &[crate::fmi2::EnumItem],
+            name: fn(T) -> &'static str,
+            code: fn(T) -> i32,
+            from_name: fn(&str) -> Option<T>,
+            from_i32: fn(i32) -> Option<T>,
+        ) {
+            assert_eq!(all.len(), items.len());
+            for (&v, item) in all.iter().zip(items) {
+                assert_eq!((name(v), code(v)), (item.name, item.value));
+                assert_eq!(from_name(item.name), Some(v));
+                assert_eq!(from_i32(item.value), Some(v));
+            }
+        }
+        macro_rules! check {
+            ($($t:ty),+) => {$(
+                check::<$t>(<$t>::ALL, <$t>::ITEMS, <$t>::name, <$t>::code, <$t>::from_name, <$t>::from_i32);
+            )+};
+        }
+        check!(
+            ControllerKind,
+            Preset,
+            ReferenceSource,
+            DerivativeMethod,
+            VelocitySource,
+            LoadModel,
+            DemandSource
+        );
+    }
+}
