@@ -196,4 +196,40 @@ mod tests {
             DemandSource
         );
     }
+
+    /// An Enumeration parameter's description lists its items as "code name" (e.g. "1
+    /// cdob_backstepping"): written by hand, so checked against the enum here.
+    #[test]
+    fn enumeration_parameters_list_their_items() {
+        use crate::fmi2::{Model, VarType};
+        fn check<M: Model>() {
+            let types = M::type_definitions();
+            for v in M::variables().iter() {
+                let VarType::Enumeration(t) = v.ty else {
+                    continue;
+                };
+                let items = types
+                    .iter()
+                    .find_map(|d| match d {
+                        TypeDefinition::Enumeration { name, items, .. } if *name == t => {
+                            Some(*items)
+                        }
+                        _ => None,
+                    })
+                    .unwrap();
+                for item in items {
+                    let listed = format!("{} {}", item.value, item.name);
+                    assert!(
+                        v.description.contains(&listed),
+                        "{}: {:?} does not list {listed:?}",
+                        v.name,
+                        v.description
+                    );
+                }
+            }
+        }
+        check::<crate::fmu::EhaController>();
+        check::<crate::fmu::EhaArmPlant>();
+        check::<crate::fmu::EhaDemand>();
+    }
 }
