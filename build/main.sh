@@ -4,8 +4,8 @@
 # against the plant FMU for every controller, demand case and load model, prints the results
 # table and writes it with the plots to target/validation/, then runs the native robustness
 # envelope (the one in tests/python/studies/default.toml) and Monte Carlo (`eha-robustness`:
-# target/robustness/report.md, corners.csv,
-# montecarlo.csv, montecarlo_max_error.png), the observer structures under realistic sensing
+# target/robustness/corners.csv, montecarlo.csv, run.json; then `python -m
+# eha_validation.robustness_report` renders report.md and montecarlo_max_error.png), the observer structures under realistic sensing
 # (`eha-observer`: target/observer/observer.md, observer.csv) and the small default robustness study
 # (tests/python/studies/default.toml, run afresh each time with the FMUs just built: results in
 # target/study/default/). Extra arguments go
@@ -47,9 +47,8 @@ else
         step "robustness envelope and Monte Carlo, native: eha-robustness (target/robustness)"
         cargo run --quiet --release --locked -p eha-lab --bin eha-robustness -- --out "$root/target/robustness" \
             --study "$root/tests/python/studies/default.toml"
-        "$root/target/venv/bin/python" -m eha_validation.robustness_plot \
-            --csv "$root/target/robustness/montecarlo.csv" \
-            --out "$root/target/robustness/montecarlo_max_error.png"
+        # eha-robustness writes the data (CSVs, run.json); one renderer writes report.md and the figure.
+        "$root/target/venv/bin/python" -m eha_validation.robustness_report --dir "$root/target/robustness"
         step "observer structures under realistic sensing, native: eha-observer (target/observer)"
         cargo run --quiet --release --locked -p eha-lab --bin eha-observer -- --out "$root/target/observer" >/dev/null
         step "robustness study tests/python/studies/default.toml (target/study/default)"

@@ -956,7 +956,7 @@ bound_max_e1_mm,bound_max_e2_mm,excess_max_e1_mm,excess_max_e2_mm";
 fn feasibility_cells(r: &Run) -> String {
     match &r.feasibility {
         Some(f) => format!(
-            "{:.4},{:.4},{:.3},{:.3},{},{}",
+            "{},{},{},{},{},{}",
             f.peak_voltage[0],
             f.peak_voltage[1],
             f.over_limit_pct[0],
@@ -975,7 +975,7 @@ fn bound_cells(r: &Run) -> String {
         if x.is_nan() {
             String::new()
         } else {
-            format!("{x:.5}")
+            format!("{x}")
         }
     };
     let e = r.excess_mm();
@@ -995,7 +995,7 @@ fn bound_cells(r: &Run) -> String {
 fn recovery_cells(r: &Run) -> String {
     match &r.recovery {
         Some(c) => format!(
-            "{:.3},{:.5},{:.3},{}",
+            "{},{},{},{}",
             c.settled_pct,
             c.max_error_mm,
             c.saturated_pct,
@@ -1010,7 +1010,7 @@ fn metric_cells(r: &Run) -> String {
         Ok(res) => {
             let [a, b] = &res.metrics;
             format!(
-                "{:.5},{:.5},{:.5},{:.5},{:.3},{:.3},{:.3},{:.3},{:.4},{:.4},{},{:.4},{:.4},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 a.max_error_mm,
                 b.max_error_mm,
                 a.rms_error_mm,
@@ -1034,7 +1034,9 @@ fn metric_cells(r: &Run) -> String {
 }
 
 /// CSV of `runs`: controller, case, rate, label, one column per envelope variable (factor, or
-/// offset in m: the column says which), then the metrics.
+/// offset in m: the column says which), then the metrics, every number at full precision
+/// (shortest round trip), so that the report rendered from it
+/// (`python -m eha_validation.robustness_report`) prints what the runs gave.
 pub fn to_csv(runs: &[Run]) -> String {
     let mut s = String::from("controller,case,rate_Hz,label,");
     for e in &envelope().entries {

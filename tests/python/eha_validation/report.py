@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import markdown
 from .cosim import controller_label
 from .metrics import METRIC_HEADERS, METRICS
 from .native import TRAJ_TOL
@@ -245,9 +246,7 @@ def markdown_table(results: list[RunSummary]) -> str:
     native = any(r.native is not None for r in results)
     head = table_header(native)
     rows = table_rows(results, native)
-    out = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
-    out += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(out)
+    return markdown.table(head, rows)
 
 
 def timing_lines(results: list[RunSummary], markdown: bool = False) -> list[str]:

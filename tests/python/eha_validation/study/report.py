@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .. import markdown
 from ..cosim import controller_label
 from .worker import STATUSES
 
@@ -182,32 +183,29 @@ def write_report(result) -> Path:
         ]
     if result.worker_notes:
         lines += ["Workers: " + "; ".join(result.worker_notes) + ".", ""]
-    lines += ["## Conditions", "", "| combination | controller | preset | demand | sensing | control rate (Hz) |",
-              "|---|---|---|---|---|---|"]
-    for c in spec.combos:
-        lines.append(f"| `{c.key}` | {controller_label(c.controller)} | {c.preset} | {c.demand_name} | "
-                     f"{sensing_text(c.sensing)} | {c.control_rate:g} |")
-    lines.append("")
+    conditions = [
+        [f"`{c.key}`", controller_label(c.controller), c.preset, c.demand_name, sensing_text(c.sensing), f"{c.control_rate:g}"]
+        for c in spec.combos
+    ]
+    head = ["combination", "controller", "preset", "demand", "sensing", "control rate (Hz)"]
+    lines += ["## Conditions", "", markdown.table(head, conditions), ""]
     if spec.parameters:
-        lines += ["## Varied parameters", "", "| parameter | unit | nominal (FMU start) | distribution | bounds |",
-                  "|---|---|---|---|---|"]
+        varied = []
         for p in spec.parameters:
             b = ", ".join(map(str, p.values)) if p.distribution == "choice" else (
                 f"mean {p.args[0]:g}, std {p.args[1]:g}" if p.distribution == "normal" else f"[{p.args[0]:g}, {p.args[1]:g}]"
             )
             nominal = f"{p.nominal:g}" if p.nominal is not None else "—"
-            lines.append(f"| `{p.column}` | {p.unit or '—'} | {nominal} | {p.distribution} | {b} |")
-        lines.append("")
+            varied.append([f"`{p.column}`", p.unit or "—", nominal, p.distribution, b])
+        head = ["parameter", "unit", "nominal (FMU start)", "distribution", "bounds"]
+        lines += ["## Varied parameters", "", markdown.table(head, varied), ""]
     lines += [
         "## Percentiles per controller and case",
         "",
         "Over the runs that finished (status ok or end_stop); act 1 shoulder, 2 elbow.",
         "",
-        "| controller | preset | demand | sensing | rate (Hz) | runs | not ok | act | max\\|e\\| median / p95 / worst (mm) "
-        "| RMS e median / p95 / worst (mm) | sat median / p95 / worst (%) | max\\|u\\| median / p95 / worst (V) "
-        "| RMS(d̂−d) median / p95 / worst (m/s²) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    percentile_rows = []
     for (ctrl, preset, demand, sensing, rate), rs in groups(rows).items():
         bad = sum(1 for r in rs if r["status"] != "ok")
         for i in (1, 2):
@@ -215,20 +213,26 @@ def write_report(result) -> Path:
             for m in ("max_e_mm", "rms_e_mm", "sat_pct", "max_u_V", "rms_obs"):
                 cells.append(" / ".join(_fmt(v) for v in percentiles(np.array([r[f"{m}_{i}"] for r in rs]))))
             head = [controller_label(ctrl), preset, demand, sensing, f"{rate:g}", str(len(rs)), str(bad)] if i == 1 else [""] * 7
-            lines.append("| " + " | ".join(head + [str(i)] + cells) + " |")
+            percentile_rows.append(head + [str(i)] + cells)
+    head = ["controller", "preset", "demand", "sensing", "rate (Hz)", "runs", "not ok", "act"] + [
+        f"{m} median / p95 / worst ({unit})"
+        for m, unit in (("max|e|", "mm"), ("RMS e", "mm"), ("sat", "%"), ("max|u|", "V"), ("RMS(d̂−d)", "m/s²"))
+    ]
+    lines.append(markdown.table(head, percentile_rows, escape_head=True))
     failed = [r for r in rows if r["status"] != "ok"]
     if failed:
-        lines += ["", "## Runs that did not finish cleanly", "", "| status | runs | samples | reason | repeat the first |",
-                  "|---|---|---|---|---|"]
+        failures = []
         reasons: dict[tuple[str, str], list[dict]] = {}
         for r in failed:
             reasons.setdefault((r["status"], r["message"]), []).append(r)
         for (status, message), rs in sorted(reasons.items(), key=lambda kv: -len(kv[1]))[:REASONS]:
             idx = sorted({r["index"] for r in rs})
             shown = ", ".join(map(str, idx[:12])) + (", …" if len(idx) > 12 else "")
-            lines.append(f"| {status} | {len(rs)} | {shown} | {message.replace('|', '/')} | `{reproduce_command(result, rs[0])}` |")
+            failures.append([status, str(len(rs)), shown, message.replace("|", "/"), f"`{reproduce_command(result, rs[0])}`"])
         if len(reasons) > REASONS:
-            lines.append(f"| … | | | {len(reasons) - REASONS} more reasons in results.csv | |")
+            failures.append(["…", "", "", f"{len(reasons) - REASONS} more reasons in results.csv", ""])
+        head = ["status", "runs", "samples", "reason", "repeat the first"]
+        lines += ["", "## Runs that did not finish cleanly", "", markdown.table(head, failures)]
     finished = groups([r for r in rows if math.isfinite(max_e(r))])
     per = WORST if len(finished) == 1 else WORST_PER_COMBINATION
     lines += ["", "## Worst runs", "", f"The {per} runs with the largest max|e| over both actuators (of those that ran to "
@@ -251,12 +255,13 @@ def write_report(result) -> Path:
             "Their parameters, each with its place in the drawn distribution in parentheses (uniform: 0 at the "
             "low end, 1 at the high end; log-uniform: the same on a log scale; normal: z = (x − mean)/std):",
             "",
-            "| parameter | nominal | " + " | ".join(f"run {k}" for k in range(1, len(worst) + 1)) + " |",
-            "|---|---|" + "---|" * len(worst),
         ]
+        placed_rows = []
         for p in spec.parameters:
             nominal = f"{p.nominal:g}" if p.nominal is not None else "—"
-            lines.append(f"| `{p.column}` | {nominal} | " + " | ".join(placed(p, r[p.column]) for r in worst) + " |")
+            placed_rows.append([f"`{p.column}`", nominal] + [placed(p, r[p.column]) for r in worst])
+        head = ["parameter", "nominal"] + [f"run {k}" for k in range(1, len(worst) + 1)]
+        lines.append(markdown.table(head, placed_rows))
     lines += ["", "## Figures", "", f"![CDF of max|e|](figures/{cdf.name})", ""]
     if tornado is not None:
         lines += [f"![rank correlation of max|e| with each parameter](figures/{tornado.name})", ""]
