@@ -42,6 +42,8 @@ mod enumeration;
 pub use eha_fmi2 as fmi2;
 /// Exports one model's fmi2 symbols (see [`eha_fmi2::export_fmi2!`]).
 pub use eha_fmi2::export_fmi2;
+/// Exports one model's fmi3 symbols (see [`eha_fmi2::export_fmi3!`]).
+pub use eha_fmi2::export_fmi3;
 pub mod fmu;
 pub mod params;
 pub mod plant;

@@ -2,6 +2,8 @@
 //! truth):
 //!
 //! * `<modelIdentifier>.xml` must equal the XML generated from the table;
+//! * `fmi3/<modelIdentifier>.xml`, the FMI 3.0 modelDescription generated from the same table,
+//!   must equal its generation too;
 //! * `<modelIdentifier>.vrs` records every variable's value reference, append-only: a recorded
 //!   name keeps its number for ever, and a removed variable's number is never given to another.
 //!
@@ -14,6 +16,7 @@
 //! Regenerating appends new variables to the `.vrs` files and rewrites the XML; it still fails
 //! if a recorded value reference changed (that cannot be regenerated away).
 
+use eha::fmi2::xml3::model_description3_xml;
 use eha::fmi2::{model_description_xml, Model};
 use eha::fmu::{EhaArmPlant, EhaController, EhaDemand};
 use std::collections::BTreeMap;
@@ -125,10 +128,25 @@ fn check_registry<M: Model>() {
 
 fn check_xml<M: Model>() {
     let file = format!("{}.xml", M::info().model_identifier);
-    let xml = model_description_xml::<M>().expect("the variable table is valid");
-    let path = committed_path(&file);
+    check_generated(
+        &file,
+        &model_description_xml::<M>().expect("the variable table is valid"),
+    );
+}
+
+fn check_xml3<M: Model>() {
+    let file = format!("fmi3/{}.xml", M::info().model_identifier);
+    check_generated(
+        &file,
+        &model_description3_xml::<M>().expect("the variable table is valid"),
+    );
+}
+
+fn check_generated(file: &str, xml: &str) {
+    let path = committed_path(file);
     if regenerate() {
-        std::fs::write(&path, &xml).unwrap();
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, xml).unwrap();
     }
     let committed = std::fs::read_to_string(&path).unwrap_or_default();
     // Exact on every platform: the start values are literals or IEEE-rounded +, −, ×, ÷ and sqrt
@@ -168,6 +186,67 @@ fn plant_model_description_is_committed() {
 #[test]
 fn controller_model_description_is_committed() {
     check_xml::<EhaController>();
+}
+
+#[test]
+fn fmi3_model_descriptions_are_committed() {
+    check_xml3::<EhaDemand>();
+    check_xml3::<EhaArmPlant>();
+    check_xml3::<EhaController>();
+}
+
+/// The FMI 3.0 modelDescription carries the FMI 2.0 one's identity, variables and value
+/// references: the same GUID as instantiationToken, every variable under its name and value
+/// reference, the same start values, and every output with its dependencies.
+#[test]
+fn fmi3_model_descriptions_match_the_fmi2_ones() {
+    fn check<M: Model>() {
+        let x2 = model_description_xml::<M>().unwrap();
+        let x3 = model_description3_xml::<M>().unwrap();
+        let guid = eha::fmi2::guid::<M>().unwrap();
+        assert!(x2.contains(&format!("guid=\"{guid}\"")));
+        assert!(x3.contains(&format!("instantiationToken=\"{guid}\"")));
+        assert!(x3.contains("fmiVersion=\"3.0\""));
+        for v in M::variables().iter() {
+            let at = x3
+                .find(&format!(
+                    "name=\"{}\"\n      valueReference=\"{}\"",
+                    v.name, v.vr
+                ))
+                .unwrap_or_else(|| panic!("{} (vr {}) missing", v.name, v.vr));
+            let element = &x3[x3[..at].rfind('<').unwrap()..];
+            let element = &element[..element.find("/>").unwrap()];
+            let start2 = x2
+                .split(&format!(
+                    "name=\"{}\"\n      valueReference=\"{}\"",
+                    v.name, v.vr
+                ))
+                .nth(1)
+                .unwrap();
+            let start2 = start2[..start2.find("</ScalarVariable>").unwrap()]
+                .split(" start=\"")
+                .nth(1)
+                .map(|s| s.split('"').next().unwrap());
+            let start3 = element
+                .split("start=\"")
+                .nth(1)
+                .map(|s| s.split('"').next().unwrap());
+            assert_eq!(start2, start3, "{}: start values differ", v.name);
+            if v.causality == eha::fmi2::Causality::Output {
+                assert!(x3.contains(&format!("<Output valueReference=\"{}\"", v.vr)));
+            }
+        }
+        assert_eq!(
+            x3.matches("valueReference=\"").count(),
+            M::variables().len()
+                + 1
+                + x3.matches("<Output ").count()
+                + x3.matches("<InitialUnknown ").count()
+        );
+    }
+    check::<EhaDemand>();
+    check::<EhaArmPlant>();
+    check::<EhaController>();
 }
 
 #[test]

@@ -27,7 +27,7 @@ use super::xml;
 use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-fn panic_text(p: &(dyn std::any::Any + Send)) -> &str {
+pub(crate) fn panic_text(p: &(dyn std::any::Any + Send)) -> &str {
     if let Some(s) = p.downcast_ref::<&str>() {
         s
     } else if let Some(s) = p.downcast_ref::<String>() {
@@ -48,6 +48,22 @@ unsafe fn guard<M: Model>(
     mask: u16,
     f: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    unsafe { guard_with::<M>(c, magic_of::<M>(), fname, mask, f) }
+}
+
+/// [`guard`] for instances tagged `magic` (FMI 2.0's or FMI 3.0's, see
+/// [`super::instance::magic3_of`]).
+///
+/// # Safety
+/// `c` is NULL or a pointer returned by an instantiate function of `M` and not yet freed.
+pub(crate) unsafe fn guard_with<M: Model>(
+    c: fmi2Component,
+    magic: u64,
+    fname: &'static str,
+    mask: u16,
+    f: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2Status {
     if c.is_null() {
         return fmi2Error;
     }
@@ -55,16 +71,23 @@ unsafe fn guard<M: Model>(
     // SAFETY: per the contract `c` points to a live Instance<M>; the tag catches common misuse
     // (a component of another model, or one already freed and not yet reused).
     let inst = unsafe { &mut *inst_ptr };
-    if inst.magic != magic_of::<M>() {
+    if inst.magic != magic {
         return fmi2Error;
     }
     let r = catch_unwind(AssertUnwindSafe(|| {
         let s = inst.core.state;
         if s == State::Fatal {
+            let free = if fname.starts_with("fmi3") {
+                "fmi3FreeInstance"
+            } else {
+                "fmi2FreeInstance"
+            };
             inst.log(
                 fmi2Fatal,
                 Category::Fatal,
-                format_args!("{fname}: not allowed: the instance is in state Fatal (only fmi2FreeInstance is)"),
+                format_args!(
+                    "{fname}: not allowed: the instance is in state Fatal (only {free} is)"
+                ),
             );
             return fmi2Fatal;
         }
@@ -97,7 +120,7 @@ unsafe fn guard<M: Model>(
 ///
 /// # Safety
 /// `p` is NULL or points to `n` elements.
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() {
@@ -112,7 +135,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
 ///
 /// # Safety
 /// `p` is NULL or points to `n` writable elements.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() {
@@ -181,15 +204,6 @@ pub unsafe extern "C" fn instantiate<M: Model>(
                 format_args!("fmi2Instantiate: fmuType {fmu_type} ({kind}) is not supported: this FMU is Co-Simulation only"),
             );
         }
-        let own = match xml::guid::<M>() {
-            Ok(g) => g,
-            Err(e) => {
-                return fail(
-                    name,
-                    format_args!("fmi2Instantiate: the model's variable table is invalid: {e}"),
-                )
-            }
-        };
         // SAFETY: non-NULL, NUL-terminated per the contract.
         let location = (!fmu_resource_location.is_null())
             .then(|| unsafe { CStr::from_ptr(fmu_resource_location) }.to_string_lossy());
@@ -198,87 +212,132 @@ pub unsafe extern "C" fn instantiate<M: Model>(
         let resources = location
             .as_deref()
             .and_then(|uri| resource::directory_from_uri(uri).ok());
-        // A baked parameter set in the resources defines the start values and the GUID.
-        let baked = match resources.as_deref().map(BakedSet::<M>::load) {
-            Some(Err(e)) => {
-                return fail(
-                    name,
-                    format_args!("fmi2Instantiate: the FMU's baked parameter set is unusable: {e}"),
-                )
-            }
-            Some(Ok(b)) => b,
-            None => None,
-        };
-        let expected = baked.as_ref().map_or_else(|| own.clone(), BakedSet::guid);
-        if fmu_guid.is_null() {
-            return fail(
-                name,
-                format_args!("fmi2Instantiate: fmuGUID is NULL (expected {expected})"),
-            );
-        }
-        // SAFETY: non-NULL, NUL-terminated per the contract.
-        let given = unsafe { CStr::from_ptr(fmu_guid) };
-        if given.to_bytes() != expected.as_bytes() {
-            let given = given.to_string_lossy();
-            return match &baked {
-                Some(b) if given == own => fail(
-                    name,
-                    format_args!(
-                        "fmi2Instantiate: GUID {given} is the one of the unbaked {}, but the resources hold the parameter set of '{}' ({}), whose GUID is {expected}: the modelDescription.xml does not belong to these resources",
-                        M::info().model_identifier,
-                        b.model_name,
-                        baked::FILE
-                    ),
-                ),
-                Some(_) => fail(
-                    name,
-                    format_args!(
-                        "fmi2Instantiate: GUID {given} does not match {expected}, the GUID derived from this binary and resources/{}: the modelDescription.xml, the binary or the parameter set was changed after packaging",
-                        baked::FILE
-                    ),
-                ),
-                None => fail(
-                    name,
-                    format_args!(
-                        "fmi2Instantiate: GUID {given} does not match this binary's {expected}: the modelDescription.xml and the shared library come from different builds (an FMU with a baked parameter set also needs its resources/{}; fmuResourceLocation was {})",
-                        baked::FILE,
-                        location.as_deref().map_or("NULL".into(), |l| format!("'{l}'"))
-                    ),
-                ),
-            };
-        }
-        let real_outputs: Vec<fmi2ValueReference> = M::variables()
-            .iter()
-            .filter(|v| v.causality == Causality::Output && matches!(v.ty, VarType::Real { .. }))
-            .map(|v| v.vr)
-            .collect();
-        let model = match fresh_model(resources.as_ref(), baked.as_ref()) {
-            Ok(m) => m,
-            Err(e) => return fail(name, format_args!("fmi2Instantiate: {e}")),
-        };
-        let inst = Box::new(Instance::<M> {
+        let given = (!fmu_guid.is_null()).then(|| unsafe { CStr::from_ptr(fmu_guid) });
+        let creation = Creation {
+            fname: "fmi2Instantiate",
+            token: "GUID",
+            token_arg: "fmuGUID",
+            location: format!(
+                "fmuResourceLocation was {}",
+                location
+                    .as_deref()
+                    .map_or("NULL".into(), |l| format!("'{l}'"))
+            ),
             magic: magic_of::<M>(),
-            model,
-            resources,
-            baked,
-            guid: expected,
-            core: Core::fresh(),
-            name: name.to_owned(),
-            logger,
-            initial_mask: logger.mask,
-            snapshots: Vec::new(),
-            held: vec![0.0; real_outputs.len()],
-            scratch: vec![0.0; real_outputs.len()],
-            real_outputs,
-        });
-        inst.trace(format_args!(
-            "fmi2Instantiate: instance '{}' of {} created",
-            name.to_string_lossy(),
-            M::info().model_identifier
-        ));
+        };
+        let Some(inst) = create_instance::<M>(&creation, name, given, resources, logger) else {
+            return std::ptr::null_mut();
+        };
         Box::into_raw(inst) as fmi2Component
     }));
     r.unwrap_or(std::ptr::null_mut())
+}
+
+/// How an instantiate function names itself and its arguments in messages.
+pub(crate) struct Creation {
+    /// "fmi2Instantiate" / "fmi3InstantiateCoSimulation".
+    pub fname: &'static str,
+    /// "GUID" / "instantiationToken".
+    pub token: &'static str,
+    /// The argument's name: "fmuGUID" / "instantiationToken".
+    pub token_arg: &'static str,
+    /// What the importer passed as the resources' location, for messages.
+    pub location: String,
+    /// Tag of the new instance.
+    pub magic: u64,
+}
+
+/// The instance behind a successful fmi2Instantiate / fmi3InstantiateCoSimulation, given the
+/// checked name, the GUID or instantiation token (None: NULL) and the resources folder; None
+/// (with a logged reason) if the token does not match or the model cannot be made.
+pub(crate) fn create_instance<M: Model>(
+    cr: &Creation,
+    name: &CStr,
+    given: Option<&CStr>,
+    resources: Option<std::path::PathBuf>,
+    logger: Logger,
+) -> Option<Box<Instance<M>>> {
+    let fname = cr.fname;
+    let tok = cr.token;
+    let fail = |args: std::fmt::Arguments<'_>| -> Option<Box<Instance<M>>> {
+        logger.log(name, fmi2Error, Category::Error, args);
+        None
+    };
+    let own = match xml::guid::<M>() {
+        Ok(g) => g,
+        Err(e) => {
+            return fail(format_args!(
+                "{fname}: the model's variable table is invalid: {e}"
+            ))
+        }
+    };
+    // A baked parameter set in the resources defines the start values and the GUID.
+    let baked = match resources.as_deref().map(BakedSet::<M>::load) {
+        Some(Err(e)) => {
+            return fail(format_args!(
+                "{fname}: the FMU's baked parameter set is unusable: {e}"
+            ))
+        }
+        Some(Ok(b)) => b,
+        None => None,
+    };
+    let expected = baked.as_ref().map_or_else(|| own.clone(), BakedSet::guid);
+    let Some(given) = given else {
+        return fail(format_args!(
+            "{fname}: {} is NULL (expected {expected})",
+            cr.token_arg
+        ));
+    };
+    if given.to_bytes() != expected.as_bytes() {
+        let given = given.to_string_lossy();
+        return match &baked {
+            Some(b) if given == own => fail(format_args!(
+                "{fname}: {tok} {given} is the one of the unbaked {}, but the resources hold the parameter set of '{}' ({}), whose {tok} is {expected}: the modelDescription.xml does not belong to these resources",
+                M::info().model_identifier,
+                b.model_name,
+                baked::FILE
+            )),
+            Some(_) => fail(format_args!(
+                "{fname}: {tok} {given} does not match {expected}, the {tok} derived from this binary and resources/{}: the modelDescription.xml, the binary or the parameter set was changed after packaging",
+                baked::FILE
+            )),
+            None => fail(format_args!(
+                "{fname}: {tok} {given} does not match this binary's {expected}: the modelDescription.xml and the shared library come from different builds (an FMU with a baked parameter set also needs its resources/{}; {})",
+                baked::FILE,
+                cr.location
+            )),
+        };
+    }
+    let real_outputs: Vec<fmi2ValueReference> = M::variables()
+        .iter()
+        .filter(|v| v.causality == Causality::Output && matches!(v.ty, VarType::Real { .. }))
+        .map(|v| v.vr)
+        .collect();
+    let model = match fresh_model(resources.as_ref(), baked.as_ref()) {
+        Ok(m) => m,
+        Err(e) => return fail(format_args!("{fname}: {e}")),
+    };
+    let inst = Box::new(Instance::<M> {
+        magic: cr.magic,
+        model,
+        resources,
+        baked,
+        guid: expected,
+        core: Core::fresh(),
+        name: name.to_owned(),
+        logger,
+        initial_mask: logger.mask,
+        snapshots: Vec::new(),
+        held: vec![0.0; real_outputs.len()],
+        scratch: vec![0.0; real_outputs.len()],
+        real_outputs,
+    });
+    inst.trace(format_args!(
+        "{fname}: instance '{}' of {} created",
+        name.to_string_lossy(),
+        M::info().model_identifier
+    ));
+    Some(inst)
 }
 
 /// `fmi2FreeInstance`: accepts NULL; frees the instance and every FMU state it handed out.
@@ -426,7 +485,7 @@ pub unsafe extern "C" fn enter_initialization_mode<M: Model>(c: fmi2Component) -
 
 /// Checks the Real outputs after a step or initialization; if all are finite they become the
 /// held outputs (see [`Core::outputs_held`]), else the held ones stay those of the last success.
-fn capture_outputs<M: Model>(inst: &mut Instance<M>) -> Result<(), (&'static str, f64)> {
+pub(crate) fn capture_outputs<M: Model>(inst: &mut Instance<M>) -> Result<(), (&'static str, f64)> {
     let vars = M::variables();
     for (k, &vr) in inst.real_outputs.iter().enumerate() {
         if let Some(v) = vars.by_vr(vr) {
@@ -522,7 +581,10 @@ pub unsafe extern "C" fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     }
 }
 
-fn refresh_initial<M: Model>(inst: &mut Instance<M>, fname: &str) -> Result<(), fmi2Status> {
+pub(crate) fn refresh_initial<M: Model>(
+    inst: &mut Instance<M>,
+    fname: &str,
+) -> Result<(), fmi2Status> {
     if inst.core.state == State::InitializationMode && inst.core.dirty {
         if let Err(e) = inst.model.update_initial_outputs() {
             return Err(inst.fail(format_args!("{fname}: {e}")));
@@ -577,6 +639,28 @@ impl Channel for RealChannel {
     /// non-finite value is never answered (a model bug is reported instead).
     #[inline]
     fn answer<M: Model>(v: &Variable<M>, inst: &Instance<M>) -> Result<fmi2Real, String> {
+        real_answer(v, inst)
+    }
+    #[inline]
+    fn check<M: Model>(v: &Variable<M>, x: fmi2Real) -> Result<(), String> {
+        check_real(v, x)
+    }
+    #[inline]
+    fn legal<M: Model>(v: &Variable<M>, x: fmi2Real, state: State) -> bool {
+        real_in_range(v, x) && settable(v, state)
+    }
+    #[inline]
+    fn set<M: Model>(v: &Variable<M>, m: &mut M, x: fmi2Real) -> Result<(), String> {
+        v.set_real(m, x)
+    }
+}
+
+/// The value GetReal (fmi2) / GetFloat64 (fmi3) answers for the Real `v`: after a discarded
+/// step the Real outputs are those of the last successful step; a non-finite value is never
+/// answered (a model bug is reported instead).
+#[inline]
+pub(crate) fn real_answer<M: Model>(v: &Variable<M>, inst: &Instance<M>) -> Result<f64, String> {
+    {
         let held = if inst.core.outputs_held {
             inst.real_outputs.iter().position(|&r| r == v.vr)
         } else {
@@ -591,18 +675,6 @@ impl Channel for RealChannel {
         } else {
             Err(non_finite_value(v, x))
         }
-    }
-    #[inline]
-    fn check<M: Model>(v: &Variable<M>, x: fmi2Real) -> Result<(), String> {
-        check_real(v, x)
-    }
-    #[inline]
-    fn legal<M: Model>(v: &Variable<M>, x: fmi2Real, state: State) -> bool {
-        real_in_range(v, x) && settable(v, state)
-    }
-    #[inline]
-    fn set<M: Model>(v: &Variable<M>, m: &mut M, x: fmi2Real) -> Result<(), String> {
-        v.set_real(m, x)
     }
 }
 
@@ -996,7 +1068,7 @@ pub unsafe extern "C" fn free_fmu_state<M: Model>(
     }
 }
 
-fn serialized<M: Model>(s: fmi2FMUstate, guid: &str) -> Vec<u8> {
+pub(crate) fn serialized<M: Model>(s: fmi2FMUstate, guid: &str) -> Vec<u8> {
     // SAFETY: callers checked `inst.owns(s)`; the snapshot is exclusively reached through it.
     let snap = unsafe { &mut *(s as *mut Snapshot<M>) };
     serialize::serialize(snap, guid)
@@ -1245,7 +1317,7 @@ pub unsafe extern "C" fn do_step<M: Model>(
     }
 }
 
-fn discard<M: Model>(inst: &mut Instance<M>, t: f64) -> fmi2Status {
+pub(crate) fn discard<M: Model>(inst: &mut Instance<M>, t: f64) -> fmi2Status {
     inst.core.state = State::StepFailed;
     inst.core.last_successful_time = t;
     inst.core.terminate_requested = true;

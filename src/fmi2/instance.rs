@@ -115,6 +115,12 @@ pub fn magic_of<M: Model>() -> u64 {
     super::hash::fnv1a_64(M::info().model_identifier.as_bytes()) | 1
 }
 
+/// Tag of live FMI 3.0 instances of `M` (differs from [`magic_of`], so that an fmi2 function
+/// given an fmi3 instance, or the reverse, answers an error instead of misreading it).
+pub fn magic3_of<M: Model>() -> u64 {
+    magic_of::<M>() ^ 2
+}
+
 impl<M: Model> Instance<M> {
     /// A model at its start values (the baked set's, if any) that knows the instance's resources
     /// folder (fmi2Instantiate, fmi2Reset, fmi2DeSerializeFMUstate).

@@ -1,4 +1,4 @@
-//! `eha-fmi2`: a model-agnostic FMI 2.0 Co-Simulation layer. It depends on no model: the
+//! `eha-fmi2`: a model-agnostic FMI 2.0 and FMI 3.0 Co-Simulation layer. It depends on no model: the
 //! compiler keeps hydraulics, controllers and plant out of it, and a model reaches it only
 //! through the [`Model`] trait.
 //!
@@ -8,6 +8,12 @@
 //!   [`export_fmi2!`] macro that exports them for one model as one-line `#[no_mangle]` shims.
 //!   All argument checks, the state machine ([`state`]), logging ([`log`]) and FMU states
 //!   ([`serialize`]) live here, so a model never sees a pointer or the FMI handle.
+//! * [`abi3`] — the FMI 3.0 Co-Simulation API beside FMI 2.0's, on the same instance, state
+//!   machine, checks, logging and FMU states, and the [`export_fmi3!`] macro: one shared
+//!   library exports both standards, and a model does not know which one calls it. Its module
+//!   docs say how the FMI 3.0 states map, what travels as which FMI 3.0 type and what is not
+//!   provided; [`types3`] holds the FMI 3.0 C types, [`xml3`] generates the FMI 3.0
+//!   modelDescription from the same table.
 //! * [`serialize`] — FMU states as bytes (fmi2SerializeFMUstate and back).
 //! * [`instance`] — one instance: the model, the layer's own state, the logger, the FMU
 //!   states it owns.
@@ -31,7 +37,8 @@
 //!
 //! # A new FMU
 //! Implement [`Model`] for a struct (its table as three `static`s, see [`VariableTable`]) and
-//! export it from a `cdylib` crate with `eha_fmi2::export_fmi2!(MyModel);`.
+//! export it from a `cdylib` crate with `eha_fmi2::export_fmi2!(MyModel);` and
+//! `eha_fmi2::export_fmi3!(MyModel);`.
 //!
 //! # Behaviour at the boundary
 //!
@@ -58,6 +65,7 @@
 #![allow(non_upper_case_globals, non_snake_case, non_camel_case_types)]
 
 pub mod abi;
+pub mod abi3;
 pub mod baked;
 pub mod check;
 pub mod hash;
@@ -68,8 +76,10 @@ pub mod resource;
 pub mod serialize;
 pub mod state;
 pub mod types;
+pub mod types3;
 pub mod units;
 pub mod xml;
+pub mod xml3;
 
 pub use model::{
     positions, positions_len, Access, BaseType, Causality, DefaultExperiment, Dependencies,

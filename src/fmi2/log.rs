@@ -7,6 +7,10 @@
 //! name or a category name the environment passed), interior NULs are replaced, and the string
 //! is passed with no variadic arguments.
 //!
+//! FMI 3.0's `fmi3LogMessageCallback` is neither printf-like nor given the instance name, and
+//! FMI 3.0 has no `#r12#` syntax: its messages go out as formatted, with only NULs replaced and
+//! the same truncation ([`MessageBuf::plain`]); a NULL callback logs nothing.
+//!
 //! Filtering (decided from FMI 2.0 §2.1.3/§2.1.5; the FMU's `documentation/index.html` lists
 //! the categories):
 //! * fmi2Error and fmi2Fatal messages are always sent: the standard ties these return codes to
@@ -90,6 +94,8 @@ pub struct MessageBuf {
     buf: [u8; MESSAGE_CAPACITY],
     len: usize,
     truncated: bool,
+    /// Double '%' and '#' (FMI 2.0's printf-like logger); FMI 3.0's logger takes the text as is.
+    escape: bool,
 }
 
 impl Default for MessageBuf {
@@ -99,12 +105,22 @@ impl Default for MessageBuf {
 }
 
 impl MessageBuf {
-    /// An empty buffer.
+    /// An empty buffer that escapes '%' and '#' (for FMI 2.0's printf-like logger).
     pub fn new() -> Self {
         Self {
             buf: [0; MESSAGE_CAPACITY],
             len: 0,
             truncated: false,
+            escape: true,
+        }
+    }
+
+    /// An empty buffer that keeps '%' and '#' as they are (FMI 3.0's logger is not printf-like
+    /// and has no value-reference syntax).
+    pub fn plain() -> Self {
+        Self {
+            escape: false,
+            ..Self::new()
         }
     }
 
@@ -130,7 +146,10 @@ impl MessageBuf {
             if end > 0 && self.buf[end - 1] >= 0xC0 {
                 end -= 1;
             }
-            if let Some(&last) = self.buf[..end].last().filter(|&&b| is_escaped(b)) {
+            if let Some(&last) = self.buf[..end]
+                .last()
+                .filter(|&&b| self.escape && is_escaped(b))
+            {
                 let run = self.buf[..end]
                     .iter()
                     .rev()
@@ -164,7 +183,7 @@ impl fmt::Write for MessageBuf {
     fn write_str(&mut self, s: &str) -> fmt::Result {
         for &b in s.as_bytes() {
             let ok = match b {
-                b'%' | b'#' => {
+                b'%' | b'#' if self.escape => {
                     if self.len + 5 >= MESSAGE_CAPACITY {
                         self.truncated = true;
                         false
@@ -193,10 +212,28 @@ pub type LoggerFn = unsafe extern "C" fn(
     ...
 );
 
+/// The logger function type of FMI 3.0 (`fmi3LogMessageCallback`): no instance name, not
+/// printf-like.
+pub type Fmi3LoggerFn = unsafe extern "C" fn(
+    super::types3::fmi3InstanceEnvironment,
+    super::types3::fmi3Status,
+    super::types3::fmi3String,
+    super::types3::fmi3String,
+);
+
+/// The environment's logging callback, by standard.
+#[derive(Clone, Copy)]
+pub enum LoggerCallback {
+    /// FMI 2.0 `fmi2CallbackLogger` (printf-like, with the instance name).
+    Fmi2(LoggerFn),
+    /// FMI 3.0 `fmi3LogMessageCallback`; `None`: the importer gave none, nothing is logged.
+    Fmi3(Option<Fmi3LoggerFn>),
+}
+
 /// The environment's logger and the instance's filter.
 #[derive(Clone, Copy)]
 pub struct Logger {
-    f: LoggerFn,
+    f: LoggerCallback,
     env: fmi2ComponentEnvironment,
     /// Enabled debug categories; [`LogMask::NONE`]: debug logging off.
     pub mask: LogMask,
@@ -205,6 +242,24 @@ pub struct Logger {
 impl Logger {
     /// A logger calling `f` with `env`; `logging_on` enables every category.
     pub fn new(f: LoggerFn, env: fmi2ComponentEnvironment, logging_on: bool) -> Self {
+        Self::with_callback(LoggerCallback::Fmi2(f), env, logging_on)
+    }
+
+    /// A logger for an FMI 3.0 instance (`f` may be NULL: nothing is logged).
+    pub fn new_fmi3(
+        f: Option<Fmi3LoggerFn>,
+        env: fmi2ComponentEnvironment,
+        logging_on: bool,
+    ) -> Self {
+        Self::with_callback(LoggerCallback::Fmi3(f), env, logging_on)
+    }
+
+    /// A logger calling `f` with `env`; `logging_on` enables every category.
+    pub fn with_callback(
+        f: LoggerCallback,
+        env: fmi2ComponentEnvironment,
+        logging_on: bool,
+    ) -> Self {
         Self {
             f,
             env,
@@ -236,19 +291,39 @@ impl Logger {
         if !self.enabled(status, category) {
             return;
         }
-        let mut m = MessageBuf::new();
-        let _ = fmt::write(&mut m, args);
-        // SAFETY: `f` is the environment's logger given at instantiation; every string argument
-        // is a valid NUL-terminated C string that outlives the call, and the message contains
-        // no unescaped '%', so the printf-like logger reads no variadic argument.
-        unsafe {
-            (self.f)(
-                self.env,
-                instance_name.as_ptr(),
-                status,
-                category.c_name().as_ptr(),
-                m.as_cstr().as_ptr(),
-            );
+        match self.f {
+            LoggerCallback::Fmi2(f) => {
+                let mut m = MessageBuf::new();
+                let _ = fmt::write(&mut m, args);
+                // SAFETY: `f` is the environment's logger given at instantiation; every string
+                // argument is a valid NUL-terminated C string that outlives the call, and the
+                // message contains no unescaped '%', so the printf-like logger reads no
+                // variadic argument.
+                unsafe {
+                    f(
+                        self.env,
+                        instance_name.as_ptr(),
+                        status,
+                        category.c_name().as_ptr(),
+                        m.as_cstr().as_ptr(),
+                    );
+                }
+            }
+            LoggerCallback::Fmi3(Some(f)) => {
+                let mut m = MessageBuf::plain();
+                let _ = fmt::write(&mut m, args);
+                // SAFETY: `f` is the environment's fmi3LogMessageCallback; both strings are
+                // valid NUL-terminated C strings that outlive the call.
+                unsafe {
+                    f(
+                        self.env,
+                        status as super::types3::fmi3Status,
+                        category.c_name().as_ptr(),
+                        m.as_cstr().as_ptr(),
+                    );
+                }
+            }
+            LoggerCallback::Fmi3(None) => {}
         }
     }
 }
@@ -263,6 +338,13 @@ mod tests {
         let mut m = MessageBuf::new();
         write!(m, "50% of {} a\0b", 3).unwrap();
         assert_eq!(m.as_cstr().to_bytes(), b"50%% of 3 a?b");
+    }
+
+    #[test]
+    fn plain_messages_keep_percent_and_hash() {
+        let mut m = MessageBuf::plain();
+        write!(m, "50% of 'arm#1' a\0b").unwrap();
+        assert_eq!(m.as_cstr().to_bytes(), b"50% of 'arm#1' a?b");
     }
 
     #[test]

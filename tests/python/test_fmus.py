@@ -60,6 +60,89 @@ FMI2_CS_FUNCTIONS = {
     "fmi2GetStringStatus",
 }
 
+#: Every function of fmi3Functions.h (FMI 3.0): the same libraries export the FMI 3.0 API, the
+#: functions that do not apply to this Co-Simulation FMU answering fmi3Error with a reason.
+FMI3_FUNCTIONS = {
+    "fmi3ActivateModelPartition",
+    "fmi3CompletedIntegratorStep",
+    "fmi3DeserializeFMUState",
+    "fmi3DoStep",
+    "fmi3EnterConfigurationMode",
+    "fmi3EnterContinuousTimeMode",
+    "fmi3EnterEventMode",
+    "fmi3EnterInitializationMode",
+    "fmi3EnterStepMode",
+    "fmi3EvaluateDiscreteStates",
+    "fmi3ExitConfigurationMode",
+    "fmi3ExitInitializationMode",
+    "fmi3FreeFMUState",
+    "fmi3FreeInstance",
+    "fmi3GetAdjointDerivative",
+    "fmi3GetBinary",
+    "fmi3GetBoolean",
+    "fmi3GetClock",
+    "fmi3GetContinuousStateDerivatives",
+    "fmi3GetContinuousStates",
+    "fmi3GetDirectionalDerivative",
+    "fmi3GetEventIndicators",
+    "fmi3GetFMUState",
+    "fmi3GetFloat32",
+    "fmi3GetFloat64",
+    "fmi3GetInt16",
+    "fmi3GetInt32",
+    "fmi3GetInt64",
+    "fmi3GetInt8",
+    "fmi3GetIntervalDecimal",
+    "fmi3GetIntervalFraction",
+    "fmi3GetNominalsOfContinuousStates",
+    "fmi3GetNumberOfContinuousStates",
+    "fmi3GetNumberOfEventIndicators",
+    "fmi3GetNumberOfVariableDependencies",
+    "fmi3GetOutputDerivatives",
+    "fmi3GetShiftDecimal",
+    "fmi3GetShiftFraction",
+    "fmi3GetString",
+    "fmi3GetUInt16",
+    "fmi3GetUInt32",
+    "fmi3GetUInt64",
+    "fmi3GetUInt8",
+    "fmi3GetVariableDependencies",
+    "fmi3GetVersion",
+    "fmi3InstantiateCoSimulation",
+    "fmi3InstantiateModelExchange",
+    "fmi3InstantiateScheduledExecution",
+    "fmi3Reset",
+    "fmi3SerializeFMUState",
+    "fmi3SerializedFMUStateSize",
+    "fmi3SetBinary",
+    "fmi3SetBoolean",
+    "fmi3SetClock",
+    "fmi3SetContinuousStates",
+    "fmi3SetDebugLogging",
+    "fmi3SetFMUState",
+    "fmi3SetFloat32",
+    "fmi3SetFloat64",
+    "fmi3SetInt16",
+    "fmi3SetInt32",
+    "fmi3SetInt64",
+    "fmi3SetInt8",
+    "fmi3SetIntervalDecimal",
+    "fmi3SetIntervalFraction",
+    "fmi3SetShiftDecimal",
+    "fmi3SetShiftFraction",
+    "fmi3SetString",
+    "fmi3SetTime",
+    "fmi3SetUInt16",
+    "fmi3SetUInt32",
+    "fmi3SetUInt64",
+    "fmi3SetUInt8",
+    "fmi3Terminate",
+    "fmi3UpdateDiscreteStates",
+}
+
+#: What each shared library exports: both APIs, nothing else.
+EXPORTED_FUNCTIONS = FMI2_CS_FUNCTIONS | FMI3_FUNCTIONS
+
 #: What the linux64 libraries may link against: glibc's libraries as of glibc 2.17 (the C
 #: library, libm, libpthread and libdl, separate libraries before glibc 2.34) and the dynamic
 #: loader. The unwinder is linked in by zig's linker (no libgcc_s).
@@ -175,15 +258,15 @@ def test_archive_holds_exactly_the_fmi_layout(fmu_path):
         assert "MIT OR Apache-2.0" in z.read("documentation/licenses/license.txt").decode()
 
 
-def test_library_exports_exactly_the_fmi2_functions(shared_libraries):
+def test_library_exports_exactly_the_fmi2_and_fmi3_functions(shared_libraries):
     for mid, lib in shared_libraries.items():
         out = subprocess.run(
             ["nm", "-D", "--defined-only", str(lib)], capture_output=True, text=True, check=True
         ).stdout
         symbols = {line.split()[-1] for line in out.splitlines() if line.strip()}
-        assert symbols == FMI2_CS_FUNCTIONS, (
-            f"{mid}: extra {sorted(symbols - FMI2_CS_FUNCTIONS)}, "
-            f"missing {sorted(FMI2_CS_FUNCTIONS - symbols)}"
+        assert symbols == EXPORTED_FUNCTIONS, (
+            f"{mid}: extra {sorted(symbols - EXPORTED_FUNCTIONS)}, "
+            f"missing {sorted(EXPORTED_FUNCTIONS - symbols)}"
         )
 
 

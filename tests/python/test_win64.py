@@ -31,7 +31,7 @@ import pytest
 
 from conftest import REPO_ROOT, packaged_fmu
 from eha_validation.cosim import DEMAND, MEASURED
-from test_fmus import FMI2_CS_FUNCTIONS
+from test_fmus import EXPORTED_FUNCTIONS
 
 HOST_SOURCE = REPO_ROOT / "tests" / "host" / "eha_closed_loop_host.c"
 BAKED_EXAMPLE = REPO_ROOT / "build" / "fmus" / "customer-example.toml"
@@ -191,13 +191,13 @@ def test_a_baked_controller_dll_runs_under_its_modelidentifier_with_its_set(host
     assert not np.array_equal(linux, runs[0]), "the baked set changes nothing: a weak test"
 
 
-def test_win64_dlls_export_exactly_the_fmi2_functions(unpacked):
+def test_win64_dlls_export_exactly_the_fmi2_and_fmi3_functions(unpacked):
     objdump = _tool("x86_64-w64-mingw32-objdump")
     for mid, (folder, _) in unpacked.items():
         dll = folder / "binaries" / "win64" / f"{mid}.dll"
         out = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True, check=True).stdout
         table = out.split("[Ordinal/Name Pointer] Table", 1)[1].split("\n\n", 1)[0]
         exported = {line.split()[-1] for line in table.splitlines() if line.strip().startswith("[")}
-        assert exported == FMI2_CS_FUNCTIONS, (
-            f"{mid}: extra {sorted(exported - FMI2_CS_FUNCTIONS)}, missing {sorted(FMI2_CS_FUNCTIONS - exported)}"
+        assert exported == EXPORTED_FUNCTIONS, (
+            f"{mid}: extra {sorted(exported - EXPORTED_FUNCTIONS)}, missing {sorted(EXPORTED_FUNCTIONS - exported)}"
         )

@@ -49,6 +49,23 @@ impl Platform {
         }
     }
 
+    /// The FMI 3.0 platform tuple, the folder under `binaries/` of an FMI 3.0 archive.
+    pub fn fmi3_name(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-linux",
+            Platform::Win64 => "x86_64-windows",
+        }
+    }
+
+    /// The path of the shared library of `model_identifier` inside an FMI 3.0 archive.
+    pub fn fmi3_library_path(self, model_identifier: &str) -> String {
+        format!(
+            "binaries/{}/{}",
+            self.fmi3_name(),
+            self.fmu_library_name(model_identifier)
+        )
+    }
+
     /// The Rust target triple (the folder cargo builds into).
     pub fn rust_target(self) -> &'static str {
         match self {

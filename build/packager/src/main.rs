@@ -11,6 +11,13 @@
 //! the set's model name, modelIdentifier and GUID. Without, it also bakes the example set
 //! `build/fmus/customer-example.toml` beside the three FMUs.
 //!
+//! From the same build, it writes the FMI 3.0 archives `DIR/fmi3/EhaController.fmu`,
+//! `DIR/fmi3/EhaArmPlant.fmu` and `DIR/fmi3/EhaDemand.fmu`: the same libraries (which export
+//! both APIs) under FMI 3.0's platform tuples (`binaries/x86_64-linux/`,
+//! `binaries/x86_64-windows/`), the FMI 3.0 modelDescription generated from the same table
+//! (checked against `modelDescription/fmi3/<modelIdentifier>.xml`), the same resources,
+//! documentation and licenses.
+//!
 //! Packaging writes `DIR/EhaController.fmu`, `DIR/EhaArmPlant.fmu` and `DIR/EhaDemand.fmu` (default DIR:
 //! `<workspace>/target/fmu`), each holding exactly one binary per platform of
 //! [`cargo_build::Platform`] (`binaries/linux64/<modelIdentifier>.so`, linked for glibc 2.17,
@@ -58,6 +65,8 @@ struct FmuSpec {
     model_identifier: &'static str,
     /// The generated modelDescription.xml.
     model_description: fn() -> Result<String, String>,
+    /// The generated FMI 3.0 modelDescription.xml.
+    model_description3: fn() -> Result<String, String>,
     /// Files under `resources/`: (name, contents).
     resources: &'static [(&'static str, &'static [u8])],
     /// The generated documentation/index.html, given the modelDescription and the newest glibc
@@ -74,6 +83,7 @@ fn spec<M: Model>(package: &'static str) -> FmuSpec {
         package,
         model_identifier: M::info().model_identifier,
         model_description: eha::fmi2::model_description_xml::<M>,
+        model_description3: eha::fmi2::xml3::model_description3_xml::<M>,
         resources: &[],
         documentation: documentation::<M>,
     }
@@ -207,10 +217,29 @@ fn checked_in_model_description(ws: &Path, id: &str) -> PathBuf {
     ws.join("modelDescription").join(format!("{id}.xml"))
 }
 
-/// The generated modelDescription, which must equal the checked-in one.
-fn model_description(ws: &Path, f: &FmuSpec) -> Result<String, String> {
-    let xml = (f.model_description)().map_err(|e| format!("{}: {e}", f.model_identifier))?;
-    let path = checked_in_model_description(ws, f.model_identifier);
+/// The FMI standard an archive follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Standard {
+    Fmi2,
+    Fmi3,
+}
+
+/// The generated modelDescription of `standard`, which must equal the checked-in one
+/// (`modelDescription/<id>.xml`, FMI 3.0's under `modelDescription/fmi3/`).
+fn model_description(ws: &Path, f: &FmuSpec, standard: Standard) -> Result<String, String> {
+    let (generate, path) = match standard {
+        Standard::Fmi2 => (
+            f.model_description,
+            checked_in_model_description(ws, f.model_identifier),
+        ),
+        Standard::Fmi3 => (
+            f.model_description3,
+            ws.join("modelDescription")
+                .join("fmi3")
+                .join(format!("{}.xml", f.model_identifier)),
+        ),
+    };
+    let xml = generate().map_err(|e| format!("{}: {e}", f.model_identifier))?;
     match std::fs::read_to_string(&path) {
         Ok(s) if s == xml => Ok(xml),
         Ok(_) => Err(format!(
@@ -249,9 +278,26 @@ fn fmu_archive(
     resources: &[(&str, &[u8])],
     libraries: Libraries,
 ) -> Result<Archive, String> {
+    archive_of(Standard::Fmi2, id, xml, html, resources, libraries)
+}
+
+/// [`fmu_archive`] for either standard: the binaries under FMI 2.0's platform folders or FMI
+/// 3.0's platform tuples, everything else the same.
+fn archive_of(
+    standard: Standard,
+    id: &str,
+    xml: &str,
+    html: String,
+    resources: &[(&str, &[u8])],
+    libraries: Libraries,
+) -> Result<Archive, String> {
     let mut a = Archive::new();
     for (platform, library) in libraries {
-        a.add_executable(&platform.fmu_library_path(id), library)?;
+        let path = match standard {
+            Standard::Fmi2 => platform.fmu_library_path(id),
+            Standard::Fmi3 => platform.fmi3_library_path(id),
+        };
+        a.add_executable(&path, library)?;
     }
     a.add_file("modelDescription.xml", xml.as_bytes().to_vec())?;
     for (name, data) in resources {
@@ -432,7 +478,11 @@ fn package(o: &Options) -> Result<(), String> {
     // Check the modelDescriptions and the parameter sets before spending minutes on a build.
     let xmls = specs
         .iter()
-        .map(|f| model_description(ws, f))
+        .map(|f| model_description(ws, f, Standard::Fmi2))
+        .collect::<Result<Vec<_>, _>>()?;
+    let xmls3 = specs
+        .iter()
+        .map(|f| model_description(ws, f, Standard::Fmi3))
         .collect::<Result<Vec<_>, _>>()?;
     let baking_only = !o.bake.is_empty();
     let set_files = if baking_only {
@@ -471,13 +521,28 @@ fn package(o: &Options) -> Result<(), String> {
     let packages: Vec<&str> = specs.iter().map(|f| f.package).collect();
     build_libraries(o, &packages)?;
     let mut packaged = Vec::new();
-    for (f, xml) in specs.iter().zip(&xmls) {
+    for ((f, xml), xml3) in specs.iter().zip(&xmls).zip(&xmls3) {
         let (libraries, glibc) = libraries(&o.build_dir, f.model_identifier)?;
         let html = (f.documentation)(xml, glibc);
+        let bytes3 = archive_of(
+            Standard::Fmi3,
+            f.model_identifier,
+            xml3,
+            html.clone(),
+            f.resources,
+            libraries.clone(),
+        )?
+        .to_zip()?;
         let bytes = fmu_archive(f.model_identifier, xml, html, f.resources, libraries)?.to_zip()?;
         let path = o.out.join(format!("{}.fmu", f.model_identifier));
         write_atomically(&path, &bytes)?;
         report(&path, &bytes);
+        let path3 = o
+            .out
+            .join("fmi3")
+            .join(format!("{}.fmu", f.model_identifier));
+        write_atomically(&path3, &bytes3)?;
+        report(&path3, &bytes3);
         packaged.push((f.model_identifier, bytes));
     }
     package_baked(o, &sets)?;
@@ -554,6 +619,41 @@ mod tests {
                 &[]
             };
             assert_eq!(a.paths().collect::<Vec<_>>(), fmu_layout(id, resources));
+            assert_eq!(a.to_zip().unwrap(), a.to_zip().unwrap());
+        }
+    }
+
+    #[test]
+    fn the_fmi3_archive_holds_the_same_files_under_the_fmi3_platform_tuples() {
+        for f in fmus() {
+            let xml = (f.model_description)().unwrap();
+            let xml3 = (f.model_description3)().unwrap();
+            assert!(xml3.contains("fmiVersion=\"3.0\""));
+            assert!(xml3.contains(&format!(
+                "instantiationToken=\"{}\"",
+                docs::guid_of(&xml).unwrap()
+            )));
+            let libraries = Platform::ALL.map(|p| (p, b"\x7fELF".to_vec())).to_vec();
+            let id = f.model_identifier;
+            let html = (f.documentation)(&xml, (2, 17));
+            let a = archive_of(Standard::Fmi3, id, &xml3, html, f.resources, libraries).unwrap();
+            let resources: &[&str] = if id == "EhaDemand" {
+                &["demand.csv"]
+            } else {
+                &[]
+            };
+            let expected: Vec<String> = fmu_layout(id, resources)
+                .into_iter()
+                .map(|p| {
+                    p.replace("binaries/linux64/", "binaries/x86_64-linux/")
+                        .replace("binaries/win64/", "binaries/x86_64-windows/")
+                })
+                .collect();
+            let mut paths: Vec<String> = a.paths().map(str::to_owned).collect();
+            paths.sort();
+            let mut expected_sorted = expected.clone();
+            expected_sorted.sort();
+            assert_eq!(paths, expected_sorted);
             assert_eq!(a.to_zip().unwrap(), a.to_zip().unwrap());
         }
     }

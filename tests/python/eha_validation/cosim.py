@@ -39,7 +39,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .demands import CsvDemand, Demand, SineCase
-from .fmu import ExtractedFmu, FmuError, Slave
+from .fmu import ExtractedFmu, FmuError, Slave, slave
 
 # Record columns. Order matters: see the module docstring.
 PLANT_EXTRA = ["a1", "a2", "theta1", "theta2", "FL1", "FL2", "d1", "d2"]
@@ -292,8 +292,9 @@ class LoopPair:
     """
 
     def __init__(self, controller_fmu: ExtractedFmu, plant_fmu: ExtractedFmu):
-        self.ctrl = Slave(controller_fmu, "controller")
-        self.plant = Slave(plant_fmu, "plant")
+        # FMI 2.0 or FMI 3.0 FMUs, as their modelDescriptions say: the master is the same.
+        self.ctrl = slave(controller_fmu, "controller")
+        self.plant = slave(plant_fmu, "plant")
         self.runs = 0
         try:
             self.ctrl.instantiate()

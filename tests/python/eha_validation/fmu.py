@@ -16,12 +16,12 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
-from ctypes import CFUNCTYPE, c_double, c_int, c_size_t, c_void_p
+from ctypes import CFUNCTYPE, addressof, c_bool, c_double, c_int, c_size_t, c_void_p
 from dataclasses import dataclass
 from pathlib import Path
 
 import fmpy
-from fmpy import fmi2
+from fmpy import fmi2, fmi3
 from fmpy.model_description import ModelDescription
 
 #: modelIdentifiers fixed by the FMU interface contract.
@@ -93,6 +93,8 @@ def enumeration_code(md: ModelDescription, variable: str, item: str | int) -> in
 # Prototypes with void* arguments so that raw buffer addresses can be passed.
 _SET_GET_REAL = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)
 _DO_STEP = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
+_SET_GET_FLOAT64 = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p, c_size_t)
+_DO_STEP3 = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_bool, c_void_p, c_void_p, c_void_p, c_void_p)
 
 STATUS_NAMES = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 
@@ -262,3 +264,90 @@ class Slave:
         finally:
             self._instantiated = False
             self._slave = None
+
+
+class Slave3(Slave):
+    """An instance of an FMI 3.0 Co-Simulation FMU behind :class:`Slave`'s interface, so that the
+    one master (:class:`eha_validation.cosim.LoopPair`) drives either standard: fmpy's
+    :class:`fmpy.fmi3.FMU3Slave` for setup, raw ctypes calls of fmi3SetFloat64, fmi3DoStep and
+    fmi3GetFloat64 (adapted to the FMI 2.0 call shapes the master uses) for the hot loop.
+    Enumerations are set with fmi3SetInt64, Integers with fmi3SetInt32."""
+
+    def __init__(self, fmu: ExtractedFmu, instance_name: str):
+        self.fmu = fmu
+        self.md = fmu.md
+        self.messages: list[str] = []
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self._slave = fmi3.FMU3Slave(
+            guid=self.md.guid,
+            unzipDirectory=str(fmu.unzipdir),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=instance_name,
+        )
+        self._instantiated = False
+        dll = self._slave.dll
+        set3 = _SET_GET_FLOAT64(("fmi3SetFloat64", dll))
+        get3 = _SET_GET_FLOAT64(("fmi3GetFloat64", dll))
+        step3 = _DO_STEP3(("fmi3DoStep", dll))
+        # fmi3DoStep's outputs: eventHandlingNeeded, terminateSimulation, earlyReturn (bool) and
+        # lastSuccessfulTime (double), in buffers reused by every step.
+        self.step_flags = (c_bool * 3)()
+        self.last_successful_time = c_double()
+        f = addressof(self.step_flags)
+        pev, pterm, pearly, plast = f, f + 1, f + 2, addressof(self.last_successful_time)
+        self.set_real = lambda c, vr, n, v: set3(c, vr, n, v, n)
+        self.get_real = lambda c, vr, n, v: get3(c, vr, n, v, n)
+        self.do_step = lambda c, t, h, ns: step3(c, t, h, ns, pev, pterm, pearly, plast)
+        self.component: int = 0
+
+    def _log(self, env, status, category, message) -> None:  # fmi3LogMessageCallback: not printf-like
+        text = message.decode("utf-8", "replace") if message else ""
+        cat = category.decode("utf-8", "replace") if category else ""
+        self.messages.append(f"[{status_name(status)}] {cat}: {text}")
+
+    def instantiate(self) -> None:
+        try:
+            self._slave.instantiate(logMessage=self._log)
+        except Exception as exc:  # noqa: BLE001 - rethrown with the FMU's log
+            raise self.error(f"fmi3InstantiateCoSimulation failed ({exc})") from None
+        self._instantiated = True
+        self.component = self._slave.component
+
+    def start(self, start_time: float, stop_time: float) -> None:
+        """fmi3EnterInitializationMode (after instantiate or reset)."""
+        try:
+            self._slave.enterInitializationMode(startTime=start_time, stopTime=stop_time)
+        except Exception as exc:  # noqa: BLE001 - rethrown with the FMU's log
+            raise self.error(f"fmi3EnterInitializationMode failed ({exc})") from None
+
+    def set_parameters(self, values: dict[str, float | int | str]) -> None:
+        for name, value in values.items():
+            v = self.vars.get(name)
+            if v is None:
+                raise self.error(f"no variable named {name!r}")
+            try:
+                if v.type == "Enumeration":
+                    self._slave.setInt64([v.valueReference], [enumeration_code(self.md, name, value)])
+                elif v.type == "Int32":
+                    self._slave.setInt32([v.valueReference], [int(value)])
+                elif v.type == "Float64":
+                    self._slave.setFloat64([v.valueReference], [float(value)])
+                elif v.type == "Boolean":
+                    self._slave.setBoolean([v.valueReference], [bool(value)])
+                else:
+                    raise self.error(f"cannot set {name!r} of type {v.type}")
+            except FmuError:
+                raise
+            except Exception as exc:  # noqa: BLE001
+                raise self.error(f"setting {name} = {value!r} failed ({exc})") from None
+
+    def get_reals(self, names: list[str]) -> list[float]:
+        return self._slave.getFloat64([self.vr(n) for n in names])
+
+
+def slave(fmu: ExtractedFmu, instance_name: str) -> Slave:
+    """A :class:`Slave` (FMI 2.0) or :class:`Slave3` (FMI 3.0), as the FMU's modelDescription
+    says."""
+    if fmu.md.fmiVersion.startswith("3"):
+        return Slave3(fmu, instance_name)
+    return Slave(fmu, instance_name)

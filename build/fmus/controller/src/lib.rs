@@ -1,4 +1,5 @@
-//! EhaController FMU shared library: the fmi2 symbols for [`eha::fmu::EhaController`].
+//! EhaController FMU shared library: the fmi2 and fmi3 symbols for [`eha::fmu::EhaController`].
 #![allow(non_snake_case)] // the library is named after the modelIdentifier, as FMI requires
 
 eha::export_fmi2!(eha::fmu::EhaController);
+eha::export_fmi3!(eha::fmu::EhaController);

@@ -1,0 +1,890 @@
+//! The FMI 3.0 boundary, rule by rule, against the toy model (the FMI 2.0 suite is
+//! `boundary.rs`): null pointers, wrong states, unknown or wrong-type references, nValues
+//! mismatches, non-finite inputs, the functions not provided, fmi3DoStep's outputs, reset equal
+//! to a fresh instance and FMU states bit for bit, no panic across the boundary; and the same
+//! run through FMI 2.0 and FMI 3.0 bit for bit.
+
+mod common;
+
+use common::{Toy, FAIL_AT, INVERT, K, MODE, OFFSET, PANIC_AT, STEPS, TAU, U, X, Y};
+use eha_fmi2::abi3 as a;
+use eha_fmi2::types3::*;
+use eha_fmi2::Model;
+use std::cell::RefCell;
+use std::ffi::{CStr, CString};
+
+/// One logged message.
+#[derive(Clone, Debug)]
+struct Entry {
+    status: fmi3Status,
+    category: String,
+    message: String,
+}
+
+#[derive(Default)]
+struct Sink(RefCell<Vec<Entry>>);
+
+unsafe extern "C" fn record(
+    env: fmi3InstanceEnvironment,
+    status: fmi3Status,
+    cat: fmi3String,
+    msg: fmi3String,
+) {
+    let s = |p: fmi3String| {
+        if p.is_null() {
+            "<NULL>".to_string()
+        } else {
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
+    let sink = unsafe { &*(env as *const Sink) };
+    sink.0.borrow_mut().push(Entry {
+        status,
+        category: s(cat),
+        message: s(msg),
+    });
+}
+
+fn token() -> CString {
+    CString::new(eha_fmi2::guid::<Toy>().unwrap()).unwrap()
+}
+
+struct F3 {
+    c: fmi3Instance,
+    sink: Box<Sink>,
+}
+
+impl F3 {
+    fn try_new(name: &str, token: &CStr, logging_on: bool) -> Self {
+        let sink = Box::new(Sink::default());
+        let name = CString::new(name).unwrap();
+        let c = unsafe {
+            a::instantiate_co_simulation::<Toy>(
+                name.as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                false,
+                logging_on,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                &*sink as *const Sink as fmi3InstanceEnvironment,
+                Some(record),
+                None,
+            )
+        };
+        F3 { c, sink }
+    }
+    fn new(name: &str) -> Self {
+        let f = Self::try_new(name, &token(), false);
+        assert!(!f.c.is_null(), "{:?}", f.messages());
+        f
+    }
+    fn messages(&self) -> Vec<Entry> {
+        self.sink.0.borrow().clone()
+    }
+    fn logged(&self, status: fmi3Status, fragments: &[&str]) -> bool {
+        self.messages()
+            .iter()
+            .any(|e| e.status == status && fragments.iter().all(|f| e.message.contains(f)))
+    }
+    fn enter(&self, t0: f64) -> fmi3Status {
+        unsafe { a::enter_initialization_mode::<Toy>(self.c, false, 0.0, t0, false, 0.0) }
+    }
+    fn exit(&self) -> fmi3Status {
+        unsafe { a::exit_initialization_mode::<Toy>(self.c) }
+    }
+    fn init(&self) -> fmi3Status {
+        assert_eq!(self.enter(0.0), fmi3OK);
+        self.exit()
+    }
+    /// DoStep; (status, eventHandlingNeeded, terminateSimulation, earlyReturn, lastSuccessfulTime).
+    fn step_out(&self, t: f64, h: f64) -> (fmi3Status, bool, bool, bool, f64) {
+        let (mut ev, mut term, mut early, mut last) = (true, true, true, f64::NAN);
+        let s = unsafe {
+            a::do_step::<Toy>(
+                self.c, t, h, true, &mut ev, &mut term, &mut early, &mut last,
+            )
+        };
+        (s, ev, term, early, last)
+    }
+    fn step(&self, t: f64, h: f64) -> fmi3Status {
+        self.step_out(t, h).0
+    }
+    fn set_f64(&self, vr: u32, x: f64) -> fmi3Status {
+        unsafe { a::set_float64::<Toy>(self.c, &vr, 1, &x, 1) }
+    }
+    fn f64s(&self, vr: &[u32]) -> (fmi3Status, Vec<f64>) {
+        let mut out = vec![f64::NAN; vr.len()];
+        let s = unsafe {
+            a::get_float64::<Toy>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr(), vr.len())
+        };
+        (s, out)
+    }
+    fn get_f64s(&self, vr: &[u32]) -> Vec<f64> {
+        let (s, x) = self.f64s(vr);
+        assert_eq!(s, fmi3OK, "{:?}", self.messages());
+        x
+    }
+    fn i32_of(&self, vr: u32) -> (fmi3Status, i32) {
+        let mut x = -7;
+        let s = unsafe { a::get_int32::<Toy>(self.c, &vr, 1, &mut x, 1) };
+        (s, x)
+    }
+    fn reset(&self) -> fmi3Status {
+        unsafe { a::reset::<Toy>(self.c) }
+    }
+    fn get_state(&self) -> fmi3FMUState {
+        let mut s: fmi3FMUState = std::ptr::null_mut();
+        assert_eq!(unsafe { a::get_fmu_state::<Toy>(self.c, &mut s) }, fmi3OK);
+        s
+    }
+    fn set_state(&self, s: fmi3FMUState) -> fmi3Status {
+        unsafe { a::set_fmu_state::<Toy>(self.c, s) }
+    }
+    fn serialize(&self, s: fmi3FMUState) -> Vec<u8> {
+        let mut n = 0usize;
+        assert_eq!(
+            unsafe { a::serialized_fmu_state_size::<Toy>(self.c, s, &mut n) },
+            fmi3OK
+        );
+        let mut buf = vec![0u8; n];
+        assert_eq!(
+            unsafe { a::serialize_fmu_state::<Toy>(self.c, s, buf.as_mut_ptr(), n) },
+            fmi3OK
+        );
+        buf
+    }
+    fn deserialize(&self, bytes: &[u8]) -> (fmi3Status, fmi3FMUState) {
+        let mut s: fmi3FMUState = std::ptr::null_mut();
+        let st =
+            unsafe { a::deserialize_fmu_state::<Toy>(self.c, bytes.as_ptr(), bytes.len(), &mut s) };
+        (st, s)
+    }
+}
+
+impl Drop for F3 {
+    fn drop(&mut self) {
+        unsafe { a::free_instance::<Toy>(self.c) };
+    }
+}
+
+fn ready() -> F3 {
+    let f = F3::new("toy3");
+    assert_eq!(f.init(), fmi3OK);
+    f
+}
+
+/// `n` steps of `h` from `t0` with u = sin(t); every output's bits.
+fn run(f: &F3, t0: f64, n: usize, h: f64) -> Vec<u64> {
+    let mut out = Vec::new();
+    for i in 0..n {
+        let t = t0 + i as f64 * h;
+        assert_eq!(f.set_f64(U, t.sin()), fmi3OK);
+        let (s, ev, term, early, last) = f.step_out(t, h);
+        assert_eq!(s, fmi3OK, "{:?}", f.messages());
+        assert!(!ev && !term && !early);
+        assert_eq!(last, t + h);
+        out.extend(f.get_f64s(&[X, Y]).iter().map(|x| x.to_bits()));
+        out.push(f.i32_of(STEPS).1 as u64);
+    }
+    out
+}
+
+#[test]
+fn instantiate_checks_the_token_name_and_requests() {
+    let f = F3::try_new("toy", c"{00000000-0000-0000-0000-000000000000}", false);
+    assert!(f.c.is_null());
+    assert!(f.logged(fmi3Error, &["instantiationToken", "different builds"]));
+    let f = F3::try_new(" ", &token(), false);
+    assert!(f.c.is_null());
+    assert!(f.logged(fmi3Error, &["instanceName"]));
+    let sink = Sink::default();
+    let env = &sink as *const Sink as fmi3InstanceEnvironment;
+    let t = token();
+    unsafe {
+        // Event mode requested, intermediate variables requested, NULL token: refused.
+        let c = a::instantiate_co_simulation::<Toy>(
+            c"a".as_ptr(),
+            t.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            true,
+            false,
+            std::ptr::null(),
+            0,
+            env,
+            Some(record),
+            None,
+        );
+        assert!(c.is_null());
+        let c = a::instantiate_co_simulation::<Toy>(
+            c"a".as_ptr(),
+            t.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            false,
+            false,
+            &X,
+            1,
+            env,
+            Some(record),
+            None,
+        );
+        assert!(c.is_null());
+        let c = a::instantiate_co_simulation::<Toy>(
+            c"a".as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            false,
+            false,
+            false,
+            true,
+            std::ptr::null(),
+            0,
+            env,
+            Some(record),
+            None,
+        );
+        assert!(c.is_null());
+        // A NULL logger is allowed (FMI 3.0): the instance works and logs nothing.
+        let c = a::instantiate_co_simulation::<Toy>(
+            c"quiet".as_ptr(),
+            t.as_ptr(),
+            std::ptr::null(),
+            false,
+            true,
+            false,
+            true,
+            std::ptr::null(),
+            0,
+            std::ptr::null_mut(),
+            None,
+            None,
+        );
+        assert!(!c.is_null());
+        assert_eq!(a::exit_initialization_mode::<Toy>(c), fmi3Error);
+        a::free_instance::<Toy>(c);
+        // Model Exchange and Scheduled Execution: NULL with a reason.
+        assert!(a::instantiate_model_exchange::<Toy>(
+            c"me".as_ptr(),
+            t.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            env,
+            Some(record)
+        )
+        .is_null());
+        assert!(a::instantiate_scheduled_execution::<Toy>(
+            c"se".as_ptr(),
+            t.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            env,
+            Some(record),
+            None,
+            None,
+            None
+        )
+        .is_null());
+    }
+    let msgs: Vec<String> = sink.0.borrow().iter().map(|e| e.message.clone()).collect();
+    assert_eq!(msgs.len(), 5, "{msgs:?}");
+    assert!(msgs[0].contains("eventModeUsed"));
+    assert!(msgs[1].contains("requiredIntermediateVariables"));
+    assert!(msgs[2].contains("instantiationToken is NULL"));
+    assert!(
+        msgs[3].contains("fmi3InstantiateModelExchange") && msgs[3].contains("Co-Simulation only")
+    );
+    assert!(msgs[4].contains("fmi3InstantiateScheduledExecution"));
+    assert_eq!(
+        unsafe { CStr::from_ptr(a::get_version()) }.to_bytes(),
+        b"3.0"
+    );
+}
+
+#[test]
+fn an_fmi2_instance_is_not_an_fmi3_instance() {
+    let g = common::Fmu::<Toy>::new("two", false);
+    unsafe {
+        assert_eq!(a::reset::<Toy>(g.c), fmi3Error);
+        a::free_instance::<Toy>(g.c); // ignored: not an fmi3 instance
+    }
+    assert_eq!(g.reset(), eha_fmi2::types::fmi2OK);
+    let f = F3::new("three");
+    assert_eq!(
+        unsafe { eha_fmi2::abi::reset::<Toy>(f.c) },
+        eha_fmi2::types::fmi2Error
+    );
+    assert_eq!(f.reset(), fmi3OK);
+}
+
+#[test]
+fn the_state_machine_is_enforced_with_the_state_named() {
+    let f = F3::new("toy");
+    assert_eq!(f.step(0.0, 0.1), fmi3Error);
+    assert!(f.logged(
+        fmi3Error,
+        &["fmi3DoStep", "illegal call sequence", "Instantiated"]
+    ));
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(f.f64s(&[X]).0, fmi3Error, "no Get in Instantiated");
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(f.exit(), fmi3Error);
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(unsafe { a::terminate::<Toy>(f.c) }, fmi3Error);
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(f.enter(0.0), fmi3OK);
+    assert_eq!(f.enter(0.0), fmi3Error);
+    assert!(f.logged(
+        fmi3Error,
+        &["fmi3EnterInitializationMode", "InitializationMode"]
+    ));
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(f.init(), fmi3OK);
+    assert_eq!(unsafe { a::terminate::<Toy>(f.c) }, fmi3OK);
+    assert_eq!(f.f64s(&[X]).0, fmi3OK);
+    assert_eq!(f.step(0.0, 0.1), fmi3Error);
+    assert!(f.logged(fmi3Error, &["fmi3DoStep", "Terminated"]));
+    assert_eq!(f.reset(), fmi3OK);
+    // The experiment's arguments are checked.
+    for (td, tol, t0, sd, t1) in [
+        (true, -1.0, 0.0, false, 0.0),
+        (false, 0.0, f64::NAN, false, 0.0),
+        (false, 0.0, 1.0, true, 0.5),
+    ] {
+        assert_eq!(
+            unsafe { a::enter_initialization_mode::<Toy>(f.c, td, tol, t0, sd, t1) },
+            fmi3Error
+        );
+        assert_eq!(f.reset(), fmi3OK);
+    }
+    // A stop time is honoured.
+    assert_eq!(
+        unsafe { a::enter_initialization_mode::<Toy>(f.c, false, 0.0, 0.0, true, 0.15) },
+        fmi3OK
+    );
+    assert_eq!(f.exit(), fmi3OK);
+    assert_eq!(f.step(0.0, 0.1), fmi3OK);
+    assert_eq!(f.step(0.1, 0.1), fmi3Error);
+    assert!(f.logged(fmi3Error, &["stopTime"]));
+}
+
+#[test]
+fn null_pointers_and_a_null_instance_answer_error() {
+    let nul = std::ptr::null_mut();
+    let mut x = 0.0;
+    let vr = 0u32;
+    let mut b = false;
+    unsafe {
+        assert_eq!(a::get_float64::<Toy>(nul, &vr, 1, &mut x, 1), fmi3Error);
+        assert_eq!(a::reset::<Toy>(nul), fmi3Error);
+        assert_eq!(
+            a::do_step::<Toy>(nul, 0.0, 0.1, true, &mut b, &mut b, &mut b, &mut x),
+            fmi3Error
+        );
+        a::free_instance::<Toy>(nul);
+    }
+    let f = ready();
+    unsafe {
+        assert_eq!(
+            a::get_float64::<Toy>(f.c, std::ptr::null(), 1, &mut x, 1),
+            fmi3Error
+        );
+        assert!(f.logged(fmi3Error, &["valueReferences[] is NULL"]));
+        assert_eq!(f.reset(), fmi3OK);
+        assert_eq!(f.init(), fmi3OK);
+        assert_eq!(
+            a::get_float64::<Toy>(f.c, &vr, 1, std::ptr::null_mut(), 1),
+            fmi3Error
+        );
+        assert_eq!(f.reset(), fmi3OK);
+        assert_eq!(f.init(), fmi3OK);
+        assert_eq!(
+            a::set_float64::<Toy>(f.c, &vr, 1, std::ptr::null(), 1),
+            fmi3Error
+        );
+        assert_eq!(f.reset(), fmi3OK);
+        assert_eq!(f.init(), fmi3OK);
+        for k in 0..4 {
+            let (mut e1, mut e2, mut e3, mut t) = (false, false, false, 0.0);
+            let p = |i: usize, r: &mut bool| -> *mut bool {
+                if i == k {
+                    std::ptr::null_mut()
+                } else {
+                    r
+                }
+            };
+            let pt: *mut f64 = if k == 3 { std::ptr::null_mut() } else { &mut t };
+            assert_eq!(
+                a::do_step::<Toy>(
+                    f.c,
+                    0.0,
+                    0.1,
+                    true,
+                    p(0, &mut e1),
+                    p(1, &mut e2),
+                    p(2, &mut e3),
+                    pt
+                ),
+                fmi3Error
+            );
+            assert!(f.logged(fmi3Error, &["fmi3DoStep", "pointer is NULL"]));
+            assert_eq!(f.reset(), fmi3OK);
+            assert_eq!(f.init(), fmi3OK);
+        }
+        let mut s: fmi3FMUState = std::ptr::null_mut();
+        assert_eq!(
+            a::get_fmu_state::<Toy>(f.c, std::ptr::null_mut()),
+            fmi3Error
+        );
+        assert_eq!(f.reset(), fmi3OK);
+        assert_eq!(a::set_fmu_state::<Toy>(f.c, s), fmi3Error);
+        assert_eq!(f.reset(), fmi3OK);
+        assert_eq!(
+            a::free_fmu_state::<Toy>(f.c, &mut s),
+            fmi3OK,
+            "freeing NULL is a no-op"
+        );
+        let mut n = 0usize;
+        assert_eq!(
+            a::serialized_fmu_state_size::<Toy>(f.c, s, &mut n),
+            fmi3Error
+        );
+        assert_eq!(f.reset(), fmi3OK);
+        assert_eq!(
+            a::deserialize_fmu_state::<Toy>(f.c, std::ptr::null(), 10, &mut s),
+            fmi3Error
+        );
+        assert_eq!(f.reset(), fmi3OK);
+        assert_eq!(
+            a::get_number_of_variable_dependencies::<Toy>(f.c, Y, std::ptr::null_mut()),
+            fmi3Error
+        );
+        assert_eq!(f.reset(), fmi3OK);
+        assert_eq!(
+            a::set_debug_logging::<Toy>(f.c, true, 2, std::ptr::null()),
+            fmi3Error
+        );
+    }
+}
+
+#[test]
+fn references_types_counts_and_values_are_checked_and_nothing_is_stored() {
+    let f = ready();
+    let unknown = 77u32;
+    assert_eq!(f.set_f64(unknown, 1.0), fmi3Error);
+    assert!(f.logged(
+        fmi3Error,
+        &[
+            "fmi3SetFloat64",
+            "unknown value reference 77",
+            "nothing was set"
+        ]
+    ));
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(f.init(), fmi3OK);
+    // Wrong type: an Int32 through Float64, an Enumeration through Int32, a Float64 through Int64.
+    assert_eq!(f.f64s(&[STEPS]).0, fmi3Error);
+    assert!(f.logged(fmi3Error, &["'steps'", "Int32, not Float64"]));
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(f.init(), fmi3OK);
+    assert_eq!(f.i32_of(MODE).0, fmi3Error);
+    assert!(f.logged(fmi3Error, &["'mode'", "Enumeration"]));
+    assert_eq!(f.reset(), fmi3OK);
+    let mut m = 0i64;
+    assert_eq!(
+        unsafe { a::get_int64::<Toy>(f.c, &MODE, 1, &mut m, 1) },
+        fmi3Error,
+        "not in Instantiated"
+    );
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(unsafe { a::set_int64::<Toy>(f.c, &MODE, 1, &1, 1) }, fmi3OK);
+    assert_eq!(
+        unsafe { a::set_int64::<Toy>(f.c, &MODE, 1, &(1i64 << 40), 1) },
+        fmi3Error
+    );
+    assert!(f.logged(fmi3Error, &["not an item of enumeration ToyMode"]));
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(
+        unsafe { a::set_int64::<Toy>(f.c, &MODE, 1, &3, 1) },
+        fmi3Error
+    );
+    assert_eq!(f.reset(), fmi3OK);
+    // Booleans: only 0 and 1.
+    let bad = 2u8;
+    assert_eq!(
+        unsafe { a::set_boolean::<Toy>(f.c, &INVERT, 1, &bad as *const u8 as *const bool, 1) },
+        fmi3Error
+    );
+    assert!(f.logged(fmi3Error, &["invalid fmi3Boolean 2", "'invert'"]));
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(
+        unsafe { a::set_boolean::<Toy>(f.c, &INVERT, 1, &true, 1) },
+        fmi3OK
+    );
+    assert_eq!(f.init(), fmi3OK);
+    let mut b = false;
+    assert_eq!(
+        unsafe { a::get_boolean::<Toy>(f.c, &INVERT, 1, &mut b, 1) },
+        fmi3OK
+    );
+    assert!(b);
+    assert_eq!(
+        unsafe { a::get_int64::<Toy>(f.c, &MODE, 1, &mut m, 1) },
+        fmi3OK
+    );
+    assert_eq!(m, 2);
+    // nValues must equal nValueReferences.
+    let mut two = [0.0; 2];
+    assert_eq!(
+        unsafe { a::get_float64::<Toy>(f.c, [X, Y].as_ptr(), 2, two.as_mut_ptr(), 1) },
+        fmi3Error
+    );
+    assert!(f.logged(fmi3Error, &["nValues = 1 but nValueReferences = 2"]));
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(f.init(), fmi3OK);
+    // Non-finite and out-of-range values; an output; a fixed parameter after initialisation:
+    // refused, nothing stored (the first, legal value of the call is not stored either).
+    let before = f.get_f64s(&[U, OFFSET]);
+    for (vr, x, what) in [
+        (U, f64::NAN, "non-finite"),
+        (U, f64::INFINITY, "non-finite"),
+        (OFFSET, 2.0, "outside its range"),
+        (X, 0.0, "an output"),
+        (K, 3.0, "fixed parameter"),
+    ] {
+        let st =
+            unsafe { a::set_float64::<Toy>(f.c, [OFFSET, vr].as_ptr(), 2, [0.5, x].as_ptr(), 2) };
+        assert_eq!(st, fmi3Error, "{what}");
+        assert!(f.logged(fmi3Error, &[what]), "{what}: {:?}", f.messages());
+        assert_eq!(f.reset(), fmi3OK);
+        assert_eq!(f.init(), fmi3OK);
+        assert_eq!(f.get_f64s(&[U, OFFSET]), before);
+    }
+    // time is readable, never settable.
+    assert_eq!(f.step(0.0, 0.25), fmi3OK);
+    assert_eq!(f.get_f64s(&[a::TIME_VR, X])[0], 0.25);
+    assert_eq!(f.set_f64(a::TIME_VR, 1.0), fmi3Error);
+    assert!(f.logged(fmi3Error, &["'time'", "cannot be set"]));
+    assert_eq!(f.reset(), fmi3OK);
+    // Types without variables.
+    unsafe {
+        let mut v = [0u8; 1];
+        assert_eq!(
+            a::no_such_type::<Toy>(f.c, "fmi3SetUInt8", true, "UInt8", std::ptr::null(), 0),
+            fmi3OK,
+            "an empty list is fine"
+        );
+        assert_eq!(
+            a::no_such_type::<Toy>(f.c, "fmi3SetUInt8", true, "UInt8", &K, 1),
+            fmi3Error
+        );
+        assert!(f.logged(
+            fmi3Error,
+            &["'k'", "is of type Float64", "no UInt8 variables"]
+        ));
+        let _ = &mut v;
+    }
+}
+
+#[test]
+fn a_discarded_step_sets_terminate_simulation_and_the_last_successful_time() {
+    let f = F3::new("toy");
+    assert_eq!(
+        unsafe { a::set_int32::<Toy>(f.c, &FAIL_AT, 1, &3, 1) },
+        fmi3OK
+    );
+    assert_eq!(f.init(), fmi3OK);
+    assert_eq!(f.set_f64(U, 1.0), fmi3OK);
+    assert_eq!(f.step(0.0, 0.1), fmi3OK);
+    let x1 = f.get_f64s(&[X]);
+    assert_eq!(f.step(0.1, 0.1), fmi3OK);
+    let x2 = f.get_f64s(&[X, Y]);
+    let (s, ev, term, early, last) = f.step_out(0.2, 0.1);
+    assert_eq!(s, fmi3Discard);
+    assert!(!ev && term && !early);
+    assert_eq!(last, 0.2);
+    assert!(f.logged(
+        fmi3Discard,
+        &[
+            "fmi3DoStep",
+            "failure requested at step 3",
+            "terminateSimulation"
+        ]
+    ));
+    assert_eq!(
+        f.get_f64s(&[X, Y]),
+        x2,
+        "the outputs of the last successful step"
+    );
+    assert_ne!(x1, x2[..1]);
+    assert_eq!(
+        f.step(0.2, 0.1),
+        fmi3Error,
+        "no retry without restoring a state"
+    );
+    let f = F3::new("toy");
+    assert_eq!(
+        unsafe { a::set_int32::<Toy>(f.c, &FAIL_AT, 1, &1, 1) },
+        fmi3OK
+    );
+    assert_eq!(f.init(), fmi3OK);
+    assert_eq!(f.step(0.0, 0.1), fmi3Discard);
+    assert_eq!(unsafe { a::terminate::<Toy>(f.c) }, fmi3OK);
+    // Bad step sizes and communication points.
+    let f = ready();
+    for (t, h) in [
+        (0.0, 0.0),
+        (0.0, -0.1),
+        (0.0, f64::NAN),
+        (0.0, f64::INFINITY),
+        (1.0, 0.1),
+        (f64::NAN, 0.1),
+    ] {
+        assert_eq!(f.step(t, h), fmi3Error, "t = {t}, h = {h}");
+        assert_eq!(f.reset(), fmi3OK);
+        assert_eq!(f.init(), fmi3OK);
+    }
+}
+
+#[test]
+fn functions_not_provided_answer_error_with_a_reason() {
+    let f = ready();
+    let why = [
+        ("fmi3EnterEventMode", a::why::EVENT_MODE, "hasEventMode"),
+        (
+            "fmi3EnterConfigurationMode",
+            a::why::CONFIGURATION,
+            "Configuration Mode",
+        ),
+        (
+            "fmi3GetDirectionalDerivative",
+            a::why::DIRECTIONAL,
+            "providesDirectionalDerivatives",
+        ),
+        (
+            "fmi3GetAdjointDerivative",
+            a::why::ADJOINT,
+            "providesAdjointDerivatives",
+        ),
+        ("fmi3GetIntervalDecimal", a::why::CLOCKS, "no clocks"),
+        ("fmi3SetTime", a::why::ME, "Co-Simulation only"),
+    ];
+    for (fname, reason, fragment) in why {
+        assert_eq!(
+            unsafe { a::unsupported::<Toy>(f.c, fname, reason) },
+            fmi3Error
+        );
+        assert!(
+            f.logged(fmi3Error, &[fname, "not provided", fragment]),
+            "{fname}"
+        );
+        assert_eq!(f.reset(), fmi3OK);
+        assert_eq!(f.init(), fmi3OK);
+    }
+}
+
+#[test]
+fn a_panic_in_the_model_is_contained_as_fatal() {
+    let f = F3::new("toy");
+    assert_eq!(
+        unsafe { a::set_int32::<Toy>(f.c, &FAIL_AT, 1, &PANIC_AT, 1) },
+        fmi3OK
+    );
+    assert_eq!(f.init(), fmi3OK);
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let s = f.step(0.0, 0.1);
+    std::panic::set_hook(hook);
+    assert_eq!(s, fmi3Fatal);
+    assert!(f.logged(fmi3Fatal, &["fmi3DoStep", "panic", "on purpose"]));
+    assert_eq!(f.reset(), fmi3Fatal);
+    assert!(f.logged(fmi3Fatal, &["fmi3Reset", "only fmi3FreeInstance"]));
+}
+
+#[test]
+fn logging_honours_set_debug_logging_and_keeps_percent() {
+    let f = ready();
+    assert!(f.messages().is_empty());
+    let cats = [c"logCalls".as_ptr()];
+    assert_eq!(
+        unsafe { a::set_debug_logging::<Toy>(f.c, true, 1, cats.as_ptr()) },
+        fmi3OK
+    );
+    assert_eq!(f.step(0.0, 0.1), fmi3OK);
+    assert!(f.messages().iter().any(|e| e.category == "logCalls"
+        && e.message.contains("fmi3DoStep(currentCommunicationPoint=0")));
+    let bad = [c"100%".as_ptr()];
+    assert_eq!(
+        unsafe { a::set_debug_logging::<Toy>(f.c, true, 1, bad.as_ptr()) },
+        fmi3Error
+    );
+    assert!(
+        f.logged(fmi3Error, &["unknown log category '100%'"]),
+        "not printf-escaped"
+    );
+    assert!(!f.logged(fmi3Error, &["100%%"]));
+}
+
+#[test]
+fn variable_dependencies_follow_the_model_structure() {
+    let f = ready();
+    let xml = eha_fmi2::xml3::model_description3_xml::<Toy>().unwrap();
+    for v in <Toy as Model>::variables().iter() {
+        let mut n = usize::MAX;
+        let st = unsafe { a::get_number_of_variable_dependencies::<Toy>(f.c, v.vr, &mut n) };
+        if v.causality != eha_fmi2::Causality::Output {
+            assert_eq!(st, fmi3Error, "{}", v.name);
+            assert_eq!(f.reset(), fmi3OK);
+            assert_eq!(f.init(), fmi3OK);
+            continue;
+        }
+        assert_eq!(st, fmi3OK);
+        let (mut ed, mut ind, mut ei, mut kinds) =
+            (vec![9; n], vec![9u32; n], vec![9; n], vec![9; n]);
+        let st = unsafe {
+            a::get_variable_dependencies::<Toy>(
+                f.c,
+                v.vr,
+                ed.as_mut_ptr(),
+                ind.as_mut_ptr(),
+                ei.as_mut_ptr(),
+                kinds.as_mut_ptr(),
+                n,
+            )
+        };
+        assert_eq!(st, fmi3OK);
+        assert!(ed.iter().chain(&ei).all(|&i| i == 0));
+        assert!(kinds.iter().all(|&k| k == fmi3Dependent));
+        let deps: Vec<String> = ind.iter().map(|d| d.to_string()).collect();
+        let element = format!(
+            "<Output valueReference=\"{}\" dependencies=\"{}\"/>",
+            v.vr,
+            deps.join(" ")
+        );
+        assert!(
+            xml.contains(&element),
+            "{element} not in the modelDescription"
+        );
+    }
+    let mut n = 0;
+    assert_eq!(
+        unsafe { a::get_number_of_variable_dependencies::<Toy>(f.c, Y, &mut n) },
+        fmi3OK
+    );
+    assert_eq!(n, 1);
+    let mut one = [0usize; 1];
+    let mut vr = [0u32; 1];
+    let mut k = [0; 1];
+    assert_eq!(
+        unsafe {
+            a::get_variable_dependencies::<Toy>(
+                f.c,
+                Y,
+                one.as_mut_ptr(),
+                vr.as_mut_ptr(),
+                one.as_mut_ptr(),
+                k.as_mut_ptr(),
+                2,
+            )
+        },
+        fmi3Error,
+        "nDependencies must match"
+    );
+}
+
+#[test]
+fn reset_equals_a_fresh_instance_bit_for_bit() {
+    let fresh = ready();
+    let expect = run(&fresh, 0.0, 100, 0.01);
+    let f = F3::try_new("toy", &token(), true);
+    assert_eq!(f.set_f64(K, 7.0), fmi3OK);
+    assert_eq!(
+        unsafe { a::set_boolean::<Toy>(f.c, &INVERT, 1, &true, 1) },
+        fmi3OK
+    );
+    assert_eq!(f.init(), fmi3OK);
+    run(&f, 0.0, 33, 0.01);
+    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(f.init(), fmi3OK);
+    assert_eq!(run(&f, 0.0, 100, 0.01), expect);
+    assert_eq!(f.get_f64s(&[K, TAU, OFFSET]), [2.0, 0.5, 0.0]);
+}
+
+#[test]
+fn fmu_states_round_trip_bit_for_bit_in_memory_and_serialized() {
+    let f = ready();
+    run(&f, 0.0, 50, 0.01);
+    let s = f.get_state();
+    let first = run(&f, 0.5, 50, 0.01);
+    assert_eq!(f.set_state(s), fmi3OK);
+    assert_eq!(run(&f, 0.5, 50, 0.01), first);
+    let bytes = f.serialize(s);
+    let g = F3::new("other");
+    assert_eq!(g.set_f64(K, 50.0), fmi3OK);
+    let (st, gs) = g.deserialize(&bytes);
+    assert_eq!(st, fmi3OK, "{:?}", g.messages());
+    assert_eq!(g.set_state(gs), fmi3OK);
+    assert_eq!(run(&g, 0.5, 50, 0.01), first);
+    // Corrupted and truncated buffers are refused.
+    for i in (0..bytes.len()).step_by(5) {
+        let mut c = bytes.clone();
+        c[i] ^= 0x01;
+        assert_eq!(
+            g.deserialize(&c).0,
+            fmi3Error,
+            "byte {i} flipped was accepted"
+        );
+        assert_eq!(g.reset(), fmi3OK);
+    }
+    assert_eq!(g.deserialize(&bytes[..bytes.len() - 1]).0, fmi3Error);
+    assert!(g.logged(fmi3Error, &["fmi3DeserializeFMUState"]));
+    // A state serialized through FMI 3.0 restores in an FMI 2.0 instance, and vice versa.
+    let two = common::Fmu::<Toy>::new("two", false);
+    let (st, ts) = two.deserialize(&bytes);
+    assert_eq!(st, eha_fmi2::types::fmi2OK);
+    assert_eq!(two.set_state(ts), eha_fmi2::types::fmi2OK);
+    assert_eq!(two.get_reals(&[X, Y]), {
+        assert_eq!(f.set_state(s), fmi3OK);
+        f.get_f64s(&[X, Y])
+    });
+    let back = two.serialize(ts);
+    assert_eq!(back, bytes);
+    let mut s = s;
+    assert_eq!(unsafe { a::free_fmu_state::<Toy>(f.c, &mut s) }, fmi3OK);
+    assert!(s.is_null());
+    assert_eq!(f.set_state(gs), fmi3Error, "a state of another instance");
+}
+
+#[test]
+fn the_same_run_through_fmi2_and_fmi3_is_bit_for_bit_equal() {
+    let f3 = ready();
+    let three = run(&f3, 0.0, 200, 0.005);
+    let f2 = common::Fmu::<Toy>::new("two", false);
+    assert_eq!(f2.init(), eha_fmi2::types::fmi2OK);
+    let mut two = Vec::new();
+    for i in 0..200 {
+        let t = i as f64 * 0.005;
+        assert_eq!(f2.set_real(U, t.sin()), 0);
+        assert_eq!(f2.step(t, 0.005), 0);
+        two.extend(f2.get_reals(&[X, Y]).iter().map(|x| x.to_bits()));
+        two.push(f2.integer(STEPS).1 as u64);
+    }
+    assert_eq!(two, three);
+}
+
+#[test]
+fn a_thousand_instantiate_free_cycles() {
+    for i in 0..1000 {
+        let f = F3::new(&format!("cycle{i}"));
+        assert_eq!(f.init(), fmi3OK);
+        assert_eq!(f.step(0.0, 0.01), fmi3OK);
+        let _left_to_free_instance = f.get_state();
+    }
+}
