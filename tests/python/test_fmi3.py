@@ -15,7 +15,7 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from fmpy.fmi3 import FMU3Slave
+from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
 from fmpy.validation import validate_fmu
 
 from conftest import MODEL_IDENTIFIERS, packaged_fmu, packaged_fmu_dir
@@ -93,7 +93,7 @@ def _pair_run(version: str, cfg: cosim.RunConfig) -> cosim.Result:
 @pytest.mark.parametrize(
     "cfg",
     [
-        cosim.RunConfig(controller="cdob_backstepping", demand=SineCase(1), stop_time=0.5),
+        cosim.RunConfig(controller="cdob_backstepping", demand=SineCase(1), stop_time=2.0),
         cosim.RunConfig(
             controller="flatness_pidob", demand=SineCase(2), load_model="paper", preset="paper", stop_time=0.3
         ),
@@ -230,7 +230,10 @@ def test_unsupported_calls_answer_error_with_a_logged_reason_and_no_crash():
         assert lib.fmi3GetInt32(c, vr, 1, out, 1) == 3
         assert any("'y1'" in m and "Float64, not Int32" in m for m in inst.messages)
         assert lib.fmi3Reset(c) == 0
+        seen: list[str] = []
+        log = fmi3LogMessageCallback(lambda env, status, cat, msg: seen.append(msg.decode()))
         lib.fmi3InstantiateModelExchange.restype = ctypes.c_void_p
-        assert not lib.fmi3InstantiateModelExchange(b"me", inst.md.guid.encode(), None, False, False, None, None)
+        assert not lib.fmi3InstantiateModelExchange(b"me", inst.md.guid.encode(), None, False, False, None, log)
+        assert any("Co-Simulation only" in m for m in seen), seen
     finally:
         inst.close()

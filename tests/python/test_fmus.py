@@ -302,6 +302,10 @@ def test_packaging_twice_gives_identical_bytes(tmp_path):
         a = (tmp_path / "a" / f"{mid}.fmu").read_bytes()
         assert a == (tmp_path / "b" / f"{mid}.fmu").read_bytes(), mid
         assert a == packaged_fmu(mid).read_bytes(), f"{mid}: differs from the FMU under test"
+        # The FMI 3.0 archive of the same build, too.
+        a3 = (tmp_path / "a" / "fmi3" / f"{mid}.fmu").read_bytes()
+        assert a3 == (tmp_path / "b" / "fmi3" / f"{mid}.fmu").read_bytes(), f"fmi3/{mid}"
+        assert a3 == (packaged_fmu(mid).parent / "fmi3" / f"{mid}.fmu").read_bytes(), f"fmi3/{mid}"
 
 
 def test_a_clone_elsewhere_builds_identical_fmus(tmp_path):

@@ -1,0 +1,262 @@
+//! The real models through FMI 3.0 (`eha::fmi2::abi3`) against FMI 2.0 (`eha::fmi2::abi`): the
+//! closed loop of controller and plant (Gauss-Seidel, controller first, the README's sampling
+//! convention) gives the same bits through either API, a reset FMI 3.0 pair repeats its first
+//! run bit for bit, and a serialized FMI 3.0 state of each model restores in a fresh instance.
+
+#[path = "../src/fmi2/tests/common/mod.rs"]
+mod fmi2_common;
+
+use eha::fmi2::abi3 as a;
+use eha::fmi2::types3::*;
+use eha::fmi2::Model;
+use eha::fmu::{EhaArmPlant, EhaController};
+use fmi2_common::Fmu;
+use std::ffi::CString;
+
+const MEAS: [&str; 8] = ["y1", "v1", "pL1", "xv1", "y2", "v2", "pL2", "xv2"];
+const REF: [&str; 6] = [
+    "y1_ref",
+    "y1_ref_der",
+    "y1_ref_der2",
+    "y2_ref",
+    "y2_ref_der",
+    "y2_ref_der2",
+];
+const H: f64 = 1e-4;
+
+fn vrs<M: Model>(names: &[&str]) -> Vec<u32> {
+    names.iter().map(|n| fmi2_common::vr_of::<M>(n)).collect()
+}
+
+fn reference(t: f64) -> [f64; 6] {
+    use std::f64::consts::PI;
+    let a = 0.029;
+    let (w1, w2) = (0.5 * PI, PI);
+    [
+        a * (w1 * t).sin(),
+        a * w1 * (w1 * t).cos(),
+        -a * w1 * w1 * (w1 * t).sin(),
+        a * (w2 * t).sin(),
+        a * w2 * (w2 * t).cos(),
+        -a * w2 * w2 * (w2 * t).sin(),
+    ]
+}
+
+struct I3<M: Model> {
+    c: fmi3Instance,
+    _m: std::marker::PhantomData<M>,
+}
+
+impl<M: Model> I3<M> {
+    fn new(name: &str) -> Self {
+        let token = CString::new(eha::fmi2::guid::<M>().unwrap()).unwrap();
+        let name = CString::new(name).unwrap();
+        let c = unsafe {
+            a::instantiate_co_simulation::<M>(
+                name.as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                false,
+                false,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                std::ptr::null_mut(),
+                None,
+                None,
+            )
+        };
+        assert!(!c.is_null());
+        I3 {
+            c,
+            _m: std::marker::PhantomData,
+        }
+    }
+    fn init(&self) {
+        unsafe {
+            assert_eq!(
+                a::enter_initialization_mode::<M>(self.c, false, 0.0, 0.0, false, 0.0),
+                fmi3OK
+            );
+            let s = a::exit_initialization_mode::<M>(self.c);
+            assert!(s == fmi3OK || s == fmi3Warning);
+        }
+    }
+    fn set(&self, vr: &[u32], x: &[f64]) {
+        let s = unsafe { a::set_float64::<M>(self.c, vr.as_ptr(), vr.len(), x.as_ptr(), x.len()) };
+        assert_eq!(s, fmi3OK);
+    }
+    fn get(&self, vr: &[u32]) -> Vec<f64> {
+        let mut x = vec![0.0; vr.len()];
+        let s =
+            unsafe { a::get_float64::<M>(self.c, vr.as_ptr(), vr.len(), x.as_mut_ptr(), x.len()) };
+        assert_eq!(s, fmi3OK);
+        x
+    }
+    fn step(&self, t: f64) {
+        let (mut e, mut term, mut early, mut last) = (true, true, true, 0.0);
+        let s = unsafe {
+            a::do_step::<M>(self.c, t, H, true, &mut e, &mut term, &mut early, &mut last)
+        };
+        assert_eq!(s, fmi3OK);
+        assert!(!e && !term && !early);
+        assert_eq!(last, t + H);
+    }
+}
+
+impl<M: Model> Drop for I3<M> {
+    fn drop(&mut self) {
+        unsafe { a::free_instance::<M>(self.c) }
+    }
+}
+
+/// `n` closed-loop steps through FMI 3.0; every measured and control value's bits.
+fn loop3(ctl: &I3<EhaController>, plant: &I3<EhaArmPlant>, n: usize) -> Vec<u64> {
+    let (cm, cr) = (vrs::<EhaController>(&MEAS), vrs::<EhaController>(&REF));
+    let cin: Vec<u32> = cm.iter().chain(&cr).copied().collect();
+    let cu = vrs::<EhaController>(&["u1", "u2", "e1", "e2"]);
+    let pm = vrs::<EhaArmPlant>(&MEAS);
+    let pin = vrs::<EhaArmPlant>(&["u1", "u2"]);
+    let mut out = Vec::new();
+    for k in 0..n {
+        let t = k as f64 * H;
+        let mut x = plant.get(&pm);
+        x.extend(reference(t));
+        ctl.set(&cin, &x);
+        ctl.step(t);
+        let u = ctl.get(&cu);
+        plant.set(&pin, &u[..2]);
+        plant.step(t);
+        out.extend(x.iter().chain(&u).map(|v| v.to_bits()));
+    }
+    out
+}
+
+/// The same loop through FMI 2.0.
+fn loop2(n: usize) -> Vec<u64> {
+    let ctl = Fmu::<EhaController>::new("controller", false);
+    let plant = Fmu::<EhaArmPlant>::new("plant", false);
+    fmi2_common::init_ok(&ctl);
+    fmi2_common::init_ok(&plant);
+    let (cm, cr) = (vrs::<EhaController>(&MEAS), vrs::<EhaController>(&REF));
+    let cin: Vec<u32> = cm.iter().chain(&cr).copied().collect();
+    let cu = vrs::<EhaController>(&["u1", "u2", "e1", "e2"]);
+    let pm = vrs::<EhaArmPlant>(&MEAS);
+    let pin = vrs::<EhaArmPlant>(&["u1", "u2"]);
+    let mut out = Vec::new();
+    for k in 0..n {
+        let t = k as f64 * H;
+        let mut x = plant.get_reals(&pm);
+        x.extend(reference(t));
+        assert_eq!(ctl.set_reals(&cin, &x), 0);
+        assert_eq!(ctl.step(t, H), 0);
+        let u = ctl.get_reals(&cu);
+        assert_eq!(plant.set_reals(&pin, &u[..2]), 0);
+        assert_eq!(plant.step(t, H), 0);
+        out.extend(x.iter().chain(&u).map(|v| v.to_bits()));
+    }
+    out
+}
+
+#[test]
+fn the_closed_loop_through_fmi3_equals_fmi2_bit_for_bit_and_reset_repeats_it() {
+    let n = 3000;
+    let two = loop2(n);
+    let ctl = I3::<EhaController>::new("controller");
+    let plant = I3::<EhaArmPlant>::new("plant");
+    ctl.init();
+    plant.init();
+    let three = loop3(&ctl, &plant, n);
+    assert_eq!(three.len(), two.len());
+    assert!(three == two, "FMI 3.0 and FMI 2.0 closed loops differ");
+    unsafe {
+        assert_eq!(a::reset::<EhaController>(ctl.c), fmi3OK);
+        assert_eq!(a::reset::<EhaArmPlant>(plant.c), fmi3OK);
+    }
+    ctl.init();
+    plant.init();
+    assert!(
+        loop3(&ctl, &plant, n) == two,
+        "a reset pair differs from a fresh one"
+    );
+}
+
+#[test]
+fn a_serialized_fmi3_state_restores_in_a_fresh_instance() {
+    let ctl = I3::<EhaController>::new("controller");
+    let plant = I3::<EhaArmPlant>::new("plant");
+    ctl.init();
+    plant.init();
+    loop3(&ctl, &plant, 500);
+    let mut bytes = Vec::new();
+    for (c, ser) in [
+        (
+            ctl.c,
+            serialize::<EhaController> as fn(fmi3Instance) -> Vec<u8>,
+        ),
+        (plant.c, serialize::<EhaArmPlant>),
+    ] {
+        bytes.push(ser(c));
+    }
+    let expect = {
+        // Continue from t = 500 h.
+        let mut r = Vec::new();
+        let (c2, p2) = (I3::<EhaController>::new("c2"), I3::<EhaArmPlant>::new("p2"));
+        restore::<EhaController>(c2.c, &bytes[0]);
+        restore::<EhaArmPlant>(p2.c, &bytes[1]);
+        r.push(continue_loop(&c2, &p2));
+        r.push(continue_loop(&ctl, &plant));
+        r
+    };
+    assert!(
+        expect[0] == expect[1],
+        "the restored pair continues differently"
+    );
+}
+
+fn continue_loop(ctl: &I3<EhaController>, plant: &I3<EhaArmPlant>) -> Vec<u64> {
+    let (cm, cr) = (vrs::<EhaController>(&MEAS), vrs::<EhaController>(&REF));
+    let cin: Vec<u32> = cm.iter().chain(&cr).copied().collect();
+    let cu = vrs::<EhaController>(&["u1", "u2"]);
+    let pm = vrs::<EhaArmPlant>(&MEAS);
+    let pin = vrs::<EhaArmPlant>(&["u1", "u2"]);
+    let mut out = Vec::new();
+    for k in 500..800 {
+        let t = k as f64 * H;
+        let mut x = plant.get(&pm);
+        x.extend(reference(t));
+        ctl.set(&cin, &x);
+        ctl.step(t);
+        let u = ctl.get(&cu);
+        plant.set(&pin, &u);
+        plant.step(t);
+        out.extend(x.iter().chain(&u).map(|v| v.to_bits()));
+    }
+    out
+}
+
+fn serialize<M: Model>(c: fmi3Instance) -> Vec<u8> {
+    unsafe {
+        let mut s: fmi3FMUState = std::ptr::null_mut();
+        assert_eq!(a::get_fmu_state::<M>(c, &mut s), fmi3OK);
+        let mut n = 0;
+        assert_eq!(a::serialized_fmu_state_size::<M>(c, s, &mut n), fmi3OK);
+        let mut b = vec![0u8; n];
+        assert_eq!(a::serialize_fmu_state::<M>(c, s, b.as_mut_ptr(), n), fmi3OK);
+        assert_eq!(a::free_fmu_state::<M>(c, &mut s), fmi3OK);
+        b
+    }
+}
+
+fn restore<M: Model>(c: fmi3Instance, b: &[u8]) {
+    unsafe {
+        let mut s: fmi3FMUState = std::ptr::null_mut();
+        assert_eq!(
+            a::deserialize_fmu_state::<M>(c, b.as_ptr(), b.len(), &mut s),
+            fmi3OK
+        );
+        assert_eq!(a::set_fmu_state::<M>(c, s), fmi3OK);
+        assert_eq!(a::free_fmu_state::<M>(c, &mut s), fmi3OK);
+    }
+}
