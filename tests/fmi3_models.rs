@@ -260,3 +260,55 @@ fn restore<M: Model>(c: fmi3Instance, b: &[u8]) {
         assert_eq!(a::free_fmu_state::<M>(c, &mut s), fmi3OK);
     }
 }
+
+#[test]
+fn the_real_models_refuse_bad_input_through_fmi3_as_through_fmi2() {
+    let ctl = I3::<EhaController>::new("controller");
+    let vr_law = fmi2_common::vr_of::<EhaController>("controller");
+    let y1 = fmi2_common::vr_of::<EhaController>("y1");
+    unsafe {
+        // An Enumeration travels as Int64 (an item), never as Int32; a non-item is refused.
+        let mut x = 0i32;
+        assert_eq!(
+            a::get_int32::<EhaController>(ctl.c, &vr_law, 1, &mut x, 1),
+            fmi3Error
+        );
+        assert_eq!(a::reset::<EhaController>(ctl.c), fmi3OK);
+        assert_eq!(
+            a::set_int64::<EhaController>(ctl.c, &vr_law, 1, &4, 1),
+            fmi3OK
+        );
+        assert_eq!(
+            a::set_int64::<EhaController>(ctl.c, &vr_law, 1, &99, 1),
+            fmi3Error
+        );
+        assert_eq!(a::reset::<EhaController>(ctl.c), fmi3OK);
+        assert_eq!(
+            a::set_int64::<EhaController>(ctl.c, &vr_law, 1, &4, 1),
+            fmi3OK
+        );
+    }
+    ctl.init();
+    let mut law = 0i64;
+    unsafe {
+        assert_eq!(
+            a::get_int64::<EhaController>(ctl.c, &vr_law, 1, &mut law, 1),
+            fmi3OK
+        );
+    }
+    assert_eq!(law, 4, "robust_hinf");
+    let before = ctl.get(&[y1]);
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let s = unsafe { a::set_float64::<EhaController>(ctl.c, &y1, 1, &bad, 1) };
+        assert_eq!(s, fmi3Error);
+        unsafe {
+            // fmi3Error leaves the instance in the error state: reset, and nothing was stored.
+            assert_eq!(a::reset::<EhaController>(ctl.c), fmi3OK);
+        }
+        ctl.init();
+        assert_eq!(ctl.get(&[y1]), before);
+    }
+    let unknown = 99_999u32;
+    let s = unsafe { a::set_float64::<EhaController>(ctl.c, &unknown, 1, &0.0, 1) };
+    assert_eq!(s, fmi3Error);
+}

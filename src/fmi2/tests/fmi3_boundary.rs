@@ -888,3 +888,166 @@ fn a_thousand_instantiate_free_cycles() {
         let _left_to_free_instance = f.get_state();
     }
 }
+
+/// A small random walk over the fmi3 entry points (legal and illegal calls, bad values, bad
+/// references, corrupted states): every answer is an fmi3Status, every fmi3Error or fmi3Fatal
+/// comes with a logged message, fmi3GetFloat64 never answers fmi3OK with a non-finite value,
+/// and nothing panics across the boundary (a panic would abort this test).
+#[test]
+fn random_call_sequences_answer_a_status_with_a_reason_and_never_crash() {
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut rnd = move |n: u64| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed % n
+    };
+    let vrs: Vec<u32> = <Toy as Model>::variables()
+        .iter()
+        .map(|v| v.vr)
+        .chain([a::TIME_VR, 11, 1000])
+        .collect();
+    let values = [
+        0.0,
+        1.0,
+        -0.5,
+        0.3,
+        2.0,
+        1e308,
+        f64::NAN,
+        f64::INFINITY,
+        -1e-3,
+    ];
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    for run in 0..40 {
+        let f = F3::try_new("walk", &token(), run % 2 == 0);
+        assert!(!f.c.is_null());
+        let mut t = 0.0;
+        let mut states: Vec<fmi3FMUState> = Vec::new();
+        let mut saved: Vec<Vec<u8>> = Vec::new();
+        for _ in 0..300 {
+            let before = f.messages().len();
+            let vr = vrs[rnd(vrs.len() as u64) as usize];
+            let x = values[rnd(values.len() as u64) as usize];
+            let st = unsafe {
+                match rnd(16) {
+                    0 => a::enter_initialization_mode::<Toy>(
+                        f.c,
+                        rnd(2) == 0,
+                        x,
+                        t,
+                        rnd(3) == 0,
+                        t + 1.0,
+                    ),
+                    1 => a::exit_initialization_mode::<Toy>(f.c),
+                    2 | 3 => {
+                        let h = if rnd(8) == 0 { x } else { 0.01 };
+                        let at = if rnd(8) == 0 { t + 0.5 } else { t };
+                        let s = f.step(at, h);
+                        if s == fmi3OK {
+                            t = at + h;
+                        }
+                        s
+                    }
+                    4 => f.set_f64(vr, x),
+                    5 => {
+                        let (s, out) = f.f64s(&[vr]);
+                        assert!(
+                            s != fmi3OK || out[0].is_finite(),
+                            "non-finite value answered OK"
+                        );
+                        s
+                    }
+                    6 => a::set_int64::<Toy>(f.c, &vr, 1, &(rnd(5) as i64 - 1), 1),
+                    7 => {
+                        let b = rnd(3) as u8;
+                        a::set_boolean::<Toy>(f.c, &vr, 1, &b as *const u8 as *const bool, 1)
+                    }
+                    8 => {
+                        let mut s: fmi3FMUState = std::ptr::null_mut();
+                        let st = a::get_fmu_state::<Toy>(f.c, &mut s);
+                        if st == fmi3OK {
+                            states.push(s);
+                        }
+                        st
+                    }
+                    9 => match states.last() {
+                        Some(&s) if rnd(2) == 0 => a::set_fmu_state::<Toy>(f.c, s),
+                        Some(_) => {
+                            let mut s = states.pop().unwrap();
+                            a::free_fmu_state::<Toy>(f.c, &mut s)
+                        }
+                        None => a::set_fmu_state::<Toy>(f.c, std::ptr::null_mut()),
+                    },
+                    10 => match states.last() {
+                        Some(&s) => {
+                            let mut n = 0;
+                            let st = a::serialized_fmu_state_size::<Toy>(f.c, s, &mut n);
+                            if st == fmi3OK {
+                                let mut b = vec![0u8; n];
+                                let st = a::serialize_fmu_state::<Toy>(f.c, s, b.as_mut_ptr(), n);
+                                saved.push(b);
+                                st
+                            } else {
+                                st
+                            }
+                        }
+                        None => {
+                            a::serialized_fmu_state_size::<Toy>(f.c, std::ptr::null_mut(), &mut 0)
+                        }
+                    },
+                    11 => match saved.last() {
+                        Some(b) => {
+                            let mut b = b.clone();
+                            if rnd(2) == 0 && !b.is_empty() {
+                                let i = rnd(b.len() as u64) as usize;
+                                b[i] ^= 1 << rnd(8);
+                            }
+                            let mut s: fmi3FMUState = std::ptr::null_mut();
+                            let st =
+                                a::deserialize_fmu_state::<Toy>(f.c, b.as_ptr(), b.len(), &mut s);
+                            if st == fmi3OK {
+                                states.push(s);
+                            }
+                            st
+                        }
+                        None => a::deserialize_fmu_state::<Toy>(
+                            f.c,
+                            [1u8, 2, 3].as_ptr(),
+                            3,
+                            &mut std::ptr::null_mut(),
+                        ),
+                    },
+                    12 => {
+                        let s = f.reset();
+                        if s == fmi3OK {
+                            t = 0.0;
+                        }
+                        s
+                    }
+                    13 => a::terminate::<Toy>(f.c),
+                    14 => {
+                        let mut n = 0;
+                        a::get_number_of_variable_dependencies::<Toy>(f.c, vr, &mut n)
+                    }
+                    _ => a::unsupported::<Toy>(f.c, "fmi3EnterEventMode", a::why::EVENT_MODE),
+                }
+            };
+            assert!((0..=4).contains(&st), "status {st}");
+            if st == fmi3Error || st == fmi3Fatal {
+                assert!(
+                    f.messages()[before..].iter().any(|e| e.status == st),
+                    "an fmi3 status {st} without a logged reason"
+                );
+            }
+            if st == fmi3OK && f.messages().len() > before {
+                assert!(f.messages()[before..]
+                    .iter()
+                    .all(|e| e.status <= fmi3Warning || e.category == "logCalls"));
+            }
+        }
+        drop(f); // frees the states still registered
+    }
+    std::panic::set_hook(hook);
+}
