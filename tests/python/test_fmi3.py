@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import ctypes
 import shutil
+import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -237,3 +239,59 @@ def test_unsupported_calls_answer_error_with_a_logged_reason_and_no_crash():
         assert any("Co-Simulation only" in m for m in seen), seen
     finally:
         inst.close()
+
+
+#: Run in a separate Python process: restore the serialized state given as a file, step on, print
+#: the outputs' bits.
+_RESTORE = """
+import shutil, sys, struct, fmpy
+from fmpy.fmi3 import FMU3Slave
+path, state_file, k0, n = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+md = fmpy.read_model_description(path)
+unzip = fmpy.extract(path)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="p")
+fmu.instantiate(logMessage=lambda *a: None)
+s = fmu.deserializeFMUState(open(state_file, "rb").read())
+fmu.setFMUState(s)
+h = 1e-4
+for k in range(k0, k0 + n):
+    fmu.setFloat64([vr["u1"], vr["u2"]], [0.5, -0.25])
+    fmu.doStep(k * h, h)
+    print(" ".join(struct.pack("<d", x).hex() for x in fmu.getFloat64([vr["y1"], vr["y2"], vr["pL1"]])))
+fmu.freeFMUState(s)
+fmu.freeInstance()
+shutil.rmtree(unzip, ignore_errors=True)
+"""
+
+
+def test_a_serialized_state_restores_in_another_process(tmp_path):
+    import struct
+
+    inst = _Instance("EhaArmPlant", "saver")
+    try:
+        inst.fmu.enterInitializationMode(startTime=0.0)
+        inst.fmu.exitInitializationMode()
+        vr = inst.vr
+        h = 1e-4
+        for k in range(150):
+            inst.fmu.setFloat64([vr["u1"], vr["u2"]], [0.5, -0.25])
+            inst.fmu.doStep(k * h, h)
+        state = inst.fmu.getFMUState()
+        (tmp_path / "state.bin").write_bytes(inst.fmu.serializeFMUState(state))
+        expect = []
+        for k in range(150, 250):
+            inst.fmu.setFloat64([vr["u1"], vr["u2"]], [0.5, -0.25])
+            inst.fmu.doStep(k * h, h)
+            expect.append(" ".join(struct.pack("<d", x).hex() for x in inst.fmu.getFloat64([vr["y1"], vr["y2"], vr["pL1"]])))
+        inst.fmu.freeFMUState(state)
+    finally:
+        inst.close()
+    r = subprocess.run(
+        [sys.executable, "-c", _RESTORE, str(fmi3_fmu("EhaArmPlant")), str(tmp_path / "state.bin"), "150", "100"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split("\n")[:-1] == expect

@@ -40,7 +40,7 @@ import numpy as np
 
 from .. import cosim, metrics
 from ..demands import Demand, SineCase
-from ..fmu import ExtractedFmu, FmuError, Slave, status_name
+from ..fmu import ExtractedFmu, FmuError, Slave, slave, status_name
 from . import sampling
 from .spec import Combo, StudySpec
 
@@ -100,7 +100,7 @@ class PlantProbe:
     def refusal(self, parameters: dict) -> str | None:
         """None if the plant FMU initialises with `parameters`, else its message."""
         if self.slave is None:
-            self.slave = Slave(self.fmu, "buildability-probe")
+            self.slave = slave(self.fmu, "buildability-probe")  # FMI 2.0 or 3.0
             self.slave.instantiate()
             self.used = False
         sl = self.slave
