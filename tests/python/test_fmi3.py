@@ -61,6 +61,11 @@ def test_the_fmi3_archive_holds_the_fmi3_layout_and_the_fmi2_binaries(fmu3_path)
         assert names == expected
         assert z3.read(f"binaries/x86_64-linux/{mid}.so") == z2.read(f"binaries/linux64/{mid}.so")
         assert z3.read(f"binaries/x86_64-windows/{mid}.dll") == z2.read(f"binaries/win64/{mid}.dll")
+        doc = z3.read("documentation/index.html").decode()
+        md = fmpy.read_model_description(str(fmu3_path))
+        assert '<h2 id="fmi3">FMI 3.0</h2>' in doc and md.guid in doc
+        for v in md.modelVariables:
+            assert v.causality == "independent" or f'id="var-{v.name}"' in doc, f"documentation lacks {v.name}"
 
 
 def test_fmpy_simulates_each_fmi3_archive(fmu3_path):

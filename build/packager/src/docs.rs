@@ -274,13 +274,68 @@ fn binaries_section(out: &mut String, model_identifier: &str, glibc: (u32, u32))
         );
     }
     out.push_str(
-        "</table>\n<p>Each binary exports only the <code>fmi2*</code> functions and computes the same \
+        "</table>\n<p>Each binary exports only the <code>fmi2*</code> and <code>fmi3*</code> functions \
+         (FMI 2.0 and FMI 3.0, from the same code; the FMI 3.0 archive <code>fmi3/</code> carries the same \
+         binaries) and computes the same \
          results (the closed loop of the two win64 DLLs, run under wine, matches the linux64 one to \
          rounding). The linux64 \
          library is linked against glibc's oldest symbol versions that still provide what it \
          calls (checked by the packager, which refuses a library that needs more), so it loads on \
          RHEL 7-era systems and on every newer one.</p>\n",
     );
+}
+
+/// The page of the FMI 3.0 archive: `html`, the FMI 2.0 archive's page, retitled, with a section
+/// on what differs under FMI 3.0 (`xml3`: the FMI 3.0 modelDescription).
+pub fn fmi3_page(html: &str, model_identifier: &str, xml3: &str) -> String {
+    use eha::fmi2::xml3::{TIME_NAME, TIME_VR};
+    let token = xml3
+        .find("instantiationToken=\"")
+        .map(|i| &xml3[i + "instantiationToken=\"".len()..])
+        .and_then(|r| r.find('"').map(|j| &r[..j]))
+        .unwrap_or("");
+    let mut sec = String::new();
+    let _ = write!(
+        sec,
+        "<h2 id=\"fmi3\">FMI 3.0</h2>\n<p>This is the FMI 3.0 Co-Simulation archive of the library of \
+         the FMI 2.0 <code>{id}.fmu</code>: binaries under <code>binaries/x86_64-linux/</code> and \
+         <code>binaries/x86_64-windows/</code>, <code>instantiationToken</code> <code>{token}</code> (the \
+         FMI 2.0 GUID), the same variables under the same value references. Reals travel as \
+         <code>Float64</code>, Integers as <code>Int32</code>, Enumerations through \
+         <code>fmi3GetInt64</code>/<code>fmi3SetInt64</code> (an item's value), Booleans as \
+         <code>Boolean</code>; the independent variable <code>{TIME_NAME}</code> (value reference \
+         {TIME_VR}) can be read with <code>fmi3GetFloat64</code>. Where this page names an FMI 2.0 \
+         function, read its FMI 3.0 counterpart: <code>fmi3EnterInitializationMode</code> takes the \
+         experiment (FMI 2.0's <code>fmi2SetupExperiment</code>), <code>fmi3DoStep</code> steps, \
+         <code>fmi3Reset</code>, <code>fmi3GetFMUState</code> and the serialization functions behave as \
+         their FMI 2.0 namesakes (a serialized state is the same bytes under either standard).</p>\n\
+         <p><code>fmi3DoStep</code> answers <code>eventHandlingNeeded</code> = <code>earlyReturn</code> = \
+         false; a failed step answers <code>fmi3Discard</code> with <code>terminateSimulation</code> = true \
+         and <code>lastSuccessfulTime</code> = the start of the step. Not provided, each answering \
+         <code>fmi3Error</code> with a logged reason: event mode, clocks, Configuration Mode, Model Exchange, \
+         Scheduled Execution, directional, adjoint and output derivatives, intermediate update, and the \
+         getters and setters of types without variables. The FMI 3.0 capability flags:</p>\n<table>\n",
+        id = esc(model_identifier),
+        token = esc(token),
+    );
+    for (k, v) in cosimulation_attributes(xml3) {
+        let _ = writeln!(
+            sec,
+            "<tr><th><code>{}</code></th><td>{}</td></tr>",
+            esc(&k),
+            esc(&v)
+        );
+    }
+    sec.push_str("</table>\n");
+    let html = html.replacen(
+        "— FMI 2.0 Co-Simulation FMU</title>",
+        "— FMI 3.0 Co-Simulation FMU</title>",
+        1,
+    );
+    match html.rfind("</body>") {
+        Some(i) => format!("{}{sec}{}", &html[..i], &html[i..]),
+        None => html + &sec,
+    }
 }
 
 /// The whole `documentation/index.html`. `model_prose` is the hand-written HTML fragment of

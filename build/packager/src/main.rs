@@ -528,7 +528,7 @@ fn package(o: &Options) -> Result<(), String> {
             Standard::Fmi3,
             f.model_identifier,
             xml3,
-            html.clone(),
+            docs::fmi3_page(&html, f.model_identifier, xml3),
             f.resources,
             libraries.clone(),
         )?
@@ -635,7 +635,10 @@ mod tests {
             )));
             let libraries = Platform::ALL.map(|p| (p, b"\x7fELF".to_vec())).to_vec();
             let id = f.model_identifier;
-            let html = (f.documentation)(&xml, (2, 17));
+            let html = docs::fmi3_page(&(f.documentation)(&xml, (2, 17)), id, &xml3);
+            assert!(html.contains("<h2 id=\"fmi3\">FMI 3.0</h2>"));
+            assert!(html.contains("FMI 3.0 Co-Simulation FMU</title>"));
+            assert!(html.contains("<th><code>hasEventMode</code></th><td>false</td>"));
             let a = archive_of(Standard::Fmi3, id, &xml3, html, f.resources, libraries).unwrap();
             let resources: &[&str] = if id == "EhaDemand" {
                 &["demand.csv"]
