@@ -2,12 +2,14 @@
 //! declared by hand on `libc`'s C types as [`super::types`] declares FMI 2.0's (no bindgen).
 //!
 //! C enums (`fmi3Status`, `fmi3DependencyKind`, `fmi3IntervalQualifier`) are carried as their
-//! underlying `int` and matched against named constants. `fmi3Boolean` is C's `bool` (one
-//! byte, 0 or 1); arrays of it that come *from* the environment are read as bytes and checked,
-//! so an out-of-range byte is an error, not undefined behaviour.
+//! underlying `unsigned int` (as FMI 2.0's, and what bindgen emits: the importer crate's
+//! `abi_signatures3.rs` proves every generic function against `fmi-sys`' bindings of the
+//! headers) and matched against named constants. `fmi3Boolean` is C's `bool` (one byte, 0 or 1);
+//! arrays of it that come *from* the environment are read as bytes and checked, so an
+//! out-of-range byte is an error, not undefined behaviour.
 #![allow(non_camel_case_types, non_upper_case_globals)]
 
-use libc::{c_char, c_int, c_void};
+use libc::{c_char, c_uint, c_void};
 
 /// Pointer to an FMU instance (opaque to the environment).
 pub type fmi3Instance = *mut c_void;
@@ -51,7 +53,7 @@ pub type fmi3Binary = *const fmi3Byte;
 pub type fmi3Clock = bool;
 
 /// Returned status of every function (C enum `fmi3Status`); the same codes as FMI 2.0's.
-pub type fmi3Status = c_int;
+pub type fmi3Status = c_uint;
 /// All well.
 pub const fmi3OK: fmi3Status = 0;
 /// Things are not quite right; the computation can continue (a message was logged).
@@ -64,7 +66,7 @@ pub const fmi3Error: fmi3Status = 3;
 pub const fmi3Fatal: fmi3Status = 4;
 
 /// Kind of a dependency (C enum `fmi3DependencyKind`).
-pub type fmi3DependencyKind = c_int;
+pub type fmi3DependencyKind = c_uint;
 /// Not a dependency of the unknown.
 pub const fmi3Independent: fmi3DependencyKind = 0;
 /// Constant factor.
@@ -79,7 +81,7 @@ pub const fmi3Discrete: fmi3DependencyKind = 4;
 pub const fmi3Dependent: fmi3DependencyKind = 5;
 
 /// Qualifier of a clock interval (C enum `fmi3IntervalQualifier`).
-pub type fmi3IntervalQualifier = c_int;
+pub type fmi3IntervalQualifier = c_uint;
 
 /// The environment's logger (`fmi3LogMessageCallback`): not printf-like, no instance name.
 pub type fmi3LogMessageCallback = Option<
