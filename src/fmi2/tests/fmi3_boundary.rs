@@ -1051,3 +1051,43 @@ fn random_call_sequences_answer_a_status_with_a_reason_and_never_crash() {
     }
     std::panic::set_hook(hook);
 }
+
+/// One library serves both standards at once: an FMI 3.0 and an FMI 2.0 instance with different
+/// parameters, stepped interleaved, each equal a solo run of its own.
+#[test]
+fn interleaved_fmi2_and_fmi3_instances_equal_their_solo_runs() {
+    let solo3 = {
+        let f = F3::new("solo3");
+        assert_eq!(f.set_f64(K, 3.0), fmi3OK);
+        assert_eq!(f.init(), fmi3OK);
+        run(&f, 0.0, 100, 0.01)
+    };
+    let run2 = |f: &common::Fmu<Toy>, i: usize| {
+        let t = i as f64 * 0.01;
+        assert_eq!(f.set_real(U, t.sin()), 0);
+        assert_eq!(f.step(t, 0.01), 0);
+        let mut out: Vec<u64> = f.get_reals(&[X, Y]).iter().map(|x| x.to_bits()).collect();
+        out.push(f.integer(STEPS).1 as u64);
+        out
+    };
+    let solo2 = {
+        let f = common::Fmu::<Toy>::new("solo2", false);
+        assert_eq!(f.set_real(K, 0.25), 0);
+        assert_eq!(f.init(), 0);
+        (0..100).flat_map(|i| run2(&f, i)).collect::<Vec<u64>>()
+    };
+    let a = F3::new("a3");
+    let b = common::Fmu::<Toy>::new("b2", false);
+    assert_eq!(a.set_f64(K, 3.0), fmi3OK);
+    assert_eq!(b.set_real(K, 0.25), 0);
+    assert_eq!(a.init(), fmi3OK);
+    assert_eq!(b.init(), 0);
+    let (mut ra, mut rb) = (Vec::new(), Vec::new());
+    for i in 0..100 {
+        ra.extend(run(&a, i as f64 * 0.01, 1, 0.01));
+        rb.extend(run2(&b, i));
+    }
+    assert_eq!(ra, solo3);
+    assert_eq!(rb, solo2);
+    assert_ne!(ra, rb);
+}
