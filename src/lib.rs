@@ -1,4 +1,4 @@
-//! # eha — electro-hydraulic 2-DOF arm, its controllers, and their FMI 2.0 Co-Simulation wrappers
+//! # eha — electro-hydraulic 2-DOF arm, its controllers, and their FMI 2.0 / 3.0 Co-Simulation wrappers
 //!
 //! Design source: Guo, Yin, Yu, Jiang, *Coupled-disturbance-observer-based position tracking control
 //! for a cascade electro-hydraulic system*, ISA Transactions (2017). Equation numbers in the docs
@@ -18,8 +18,8 @@
 //! * [`control`] — the four controllers behind one [`control::Controller`] trait. They see only
 //!   measurements, demands and *nominal* parameters, never the plant's true loads, and never
 //!   import the plant.
-//! * [`fmi2`] — the model-agnostic FMI 2.0 Co-Simulation layer (ABI types, state machine,
-//!   argument checks, logging, FMU state, modelDescription generation): the workspace crate
+//! * [`fmi2`] — the model-agnostic FMI 2.0 and FMI 3.0 Co-Simulation layer (ABI types, state
+//!   machine, argument checks, logging, FMU state, modelDescription generation): the workspace crate
 //!   `eha-fmi2` (`src/fmi2/`), which cannot see this crate. It lends the models its
 //!   [`fmi2::StateVisitor`].
 //! * [`fmu`] — the two FMU models (`EhaController`, `EhaArmPlant`): variable tables mapping value
@@ -38,7 +38,7 @@ pub mod arm_model;
 pub mod control;
 pub mod demand_table;
 mod enumeration;
-/// The FMI 2.0 layer (the `eha-fmi2` crate), re-exported so that `eha::fmi2::...` paths work.
+/// The FMI 2.0 / 3.0 layer (the `eha-fmi2` crate), re-exported so that `eha::fmi2::...` paths work.
 pub use eha_fmi2 as fmi2;
 /// Exports one model's fmi2 symbols (see [`eha_fmi2::export_fmi2!`]).
 pub use eha_fmi2::export_fmi2;
