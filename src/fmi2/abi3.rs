@@ -8,7 +8,8 @@
 //!
 //! # The FMI 3.0 Co-Simulation states, mapped
 //! Instantiated, InitializationMode and Terminated are the FMI 2.0 states of the same name;
-//! StepMode is FMI 2.0's StepComplete. The FMU declares `hasEventMode="false"` and has no
+//! StepMode is FMI 2.0's StepComplete. Unlike FMI 2.0, the getters also work in Instantiated
+//! (they answer the start values or the values set, [`state::GET3`]). The FMU declares `hasEventMode="false"` and has no
 //! structural parameters, so EventMode, ConfigurationMode, ReconfigurationMode and
 //! IntermediateUpdateMode are never entered: fmi3EnterEventMode, fmi3EnterStepMode,
 //! fmi3EnterConfigurationMode and fmi3ExitConfigurationMode answer fmi3Error with the reason.
@@ -624,7 +625,7 @@ unsafe fn get_values<M: Model, K: Channel3>(
 ) -> fmi3Status {
     // SAFETY: forwarded contract.
     unsafe {
-        guard::<M>(c, fname, state::GET, |inst| {
+        guard::<M>(c, fname, state::GET3, |inst| {
             inst.trace(format_args!("{fname}(nValueReferences={nvr})"));
             if let Some(s) = count_mismatch(inst, fname, nvr, n_values) {
                 return s;
@@ -744,7 +745,7 @@ pub unsafe extern "C" fn get_float64<M: Model>(
     }
     // SAFETY: forwarded contract; `vr` is non-NULL with `nvr` elements (checked above).
     unsafe {
-        guard::<M>(c, FNAME, state::GET, |inst| {
+        guard::<M>(c, FNAME, state::GET3, |inst| {
             if let Some(s) = count_mismatch(inst, FNAME, nvr, n_values) {
                 return s;
             }
@@ -892,7 +893,7 @@ pub unsafe fn no_such_type<M: Model>(
     vr: *const fmi3ValueReference,
     nvr: usize,
 ) -> fmi3Status {
-    let mask = if set { state::SET } else { state::GET };
+    let mask = if set { state::SET } else { state::GET3 };
     // SAFETY: forwarded contract.
     unsafe {
         guard::<M>(c, fname, mask, |inst| {

@@ -98,6 +98,9 @@ pub const INITIALIZATION: u16 = INIT;
 pub const TERMINATE: u16 = SC | SF;
 /// fmi2GetReal/Integer/Boolean/String and fmi2GetDirectionalDerivative.
 pub const GET: u16 = INIT | SC | SF | SCAN | TERM | ERR;
+/// fmi3Get{VariableType}: FMI 3.0 also allows it in Instantiated, where it answers the start
+/// values or the values set (FMI 3.0 §3.3, state Instantiated).
+pub const GET3: u16 = GET | INST;
 /// fmi2SetReal/Integer/Boolean/String and fmi2SetRealInputDerivatives (per-variable rules apply).
 pub const SET: u16 = INST | INIT | SC;
 /// fmi2Get/Set/FreeFMUstate, fmi2SerializedFMUstateSize, fmi2(De)SerializeFMUstate.

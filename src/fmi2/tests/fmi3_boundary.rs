@@ -333,8 +333,11 @@ fn the_state_machine_is_enforced_with_the_state_named() {
         &["fmi3DoStep", "illegal call sequence", "Instantiated"]
     ));
     assert_eq!(f.reset(), fmi3OK);
-    assert_eq!(f.f64s(&[X]).0, fmi3Error, "no Get in Instantiated");
+    // FMI 3.0 allows Get in Instantiated: the start values, or the values set.
+    assert_eq!(f.set_f64(K, 3.0), fmi3OK);
+    assert_eq!(f.get_f64s(&[K, TAU]), [3.0, 0.5]);
     assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(f.get_f64s(&[K]), [2.0]);
     assert_eq!(f.exit(), fmi3Error);
     assert_eq!(f.reset(), fmi3OK);
     assert_eq!(unsafe { a::terminate::<Toy>(f.c) }, fmi3Error);
@@ -500,10 +503,10 @@ fn references_types_counts_and_values_are_checked_and_nothing_is_stored() {
     let mut m = 0i64;
     assert_eq!(
         unsafe { a::get_int64::<Toy>(f.c, &MODE, 1, &mut m, 1) },
-        fmi3Error,
-        "not in Instantiated"
+        fmi3OK,
+        "the start value in Instantiated"
     );
-    assert_eq!(f.reset(), fmi3OK);
+    assert_eq!(m, 2);
     assert_eq!(unsafe { a::set_int64::<Toy>(f.c, &MODE, 1, &1, 1) }, fmi3OK);
     assert_eq!(
         unsafe { a::set_int64::<Toy>(f.c, &MODE, 1, &(1i64 << 40), 1) },
