@@ -240,6 +240,37 @@ pub const fn flatten_params<C, const N: usize>(groups: &[&[ParamSpec<C>]]) -> [P
     out
 }
 
+/// Number of groups in `fields` (one list of groups per field of a `tunables!` struct), the
+/// length of [`flatten_groups`]'s table.
+pub const fn groups_len<C>(fields: &[&[&[ParamSpec<C>]]]) -> usize {
+    let mut n = 0;
+    let mut f = 0;
+    while f < fields.len() {
+        n += fields[f].len();
+        f += 1;
+    }
+    n
+}
+
+/// The groups of `fields` in order, as one list (`N` must be [`groups_len`]`(fields)`).
+pub const fn flatten_groups<C: 'static, const N: usize>(
+    fields: &[&[&'static [ParamSpec<C>]]],
+) -> [&'static [ParamSpec<C>]; N] {
+    assert!(N == groups_len(fields), "N must be groups_len(fields)");
+    let mut out: [&'static [ParamSpec<C>]; N] = [&[]; N];
+    let (mut i, mut f) = (0, 0);
+    while f < fields.len() {
+        let mut g = 0;
+        while g < fields[f].len() {
+            out[i] = fields[f][g];
+            i += 1;
+            g += 1;
+        }
+        f += 1;
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -104,64 +104,130 @@
 
 use nalgebra::Matrix2;
 
+use super::bench;
+use super::config::ControllerConfig;
 use super::equivalent_mass::{DesignInertia, EquivalentMass, MassModel};
 use super::nominal::NominalActuator;
 use super::observer::CoupledDisturbanceObserver;
-use super::{saturate, ControlOutput, Controller, DerivativeMethod};
+use super::tunables::tunables;
+use super::{saturate, ControlOutput, Controller, ControllerKind, DerivativeMethod, Preset};
 use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
 
 /// Smallest radicand of g_i2 as a fraction of p_s: keeps α_i3 = …/g_i2 finite if the measured
 /// load pressure ever exceeds the supply pressure ([reading 3](crate::readings)).
 const MIN_RADICAND_FRACTION: f64 = 1e-2;
 
-/// Gains and design settings of the backstepping controller with its disturbance observer.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BacksteppingGains {
-    /// `k[i] = [k_i1, k_i2, k_i3, k_i4]` (1/s, in the scaled coordinates of the module docs), eq. (17).
-    pub k: [[f64; 4]; 2],
-    /// Observer gain matrix Kd (1/s), eq. (46): `d̂_i = Σ_j Kd_ij·(x̂_j2 − x_j2)`.
-    pub kd: Matrix2<f64>,
-    /// k of tanh(k·x_i4), Remark 3 (1/V, on the volt-equivalent spool).
-    pub tanh_k: f64,
-    /// Time constant τ of the DSC filters (s), used with [`DerivativeMethod::Dsc`].
-    pub dsc_time_constant: f64,
-    /// Smallest DSC time constant in sampling periods: the filters use
-    /// τ_eff = max(τ, n·h) with h the sampling period (0: τ alone). Lets one setting serve 10 kHz
-    /// (τ governs) and 1 kHz (n·h governs), since a DSC filter faster than a couple of samples
-    /// differentiates the sensor noise.
-    pub dsc_min_periods: f64,
-    /// Smallest time constant 1/k_i4 of the spool loop in sampling periods: the law uses
-    /// k_i4,eff = min(k_i4, 1/(n·h)) (0: k_i4 alone). The discrete spool loop
-    /// x4\[k+1\] − x4\[k\] ≈ −h·k_i4·(T_sv,nominal/T_sv)·z4 oscillates as h·k_i4 approaches 1 on a
-    /// valve faster than modelled; the cap lets one gain serve 10 kHz and 1 kHz.
-    pub spool_gain_min_periods: f64,
-    /// Position unit σ_y of the design coordinates (m).
-    pub position_scale: f64,
-    /// Pressure unit σ_p of the design coordinates (Pa).
-    pub pressure_scale: f64,
-    /// Gain L_p (1/s) of the pressure-stage observer (module docs, "Pressure-stage observer");
-    /// 0 switches it off (the paper's design).
-    pub pressure_observer_gain: f64,
-    /// Gain L_s (1/s) of the spool-stage observer (module docs); 0 switches it off.
-    pub spool_observer_gain: f64,
+tunables! {
+    /// Gains and design settings of the backstepping controller with its disturbance observer.
+    ///
+    /// Presets: `paper` the paper's gains (Section 4.2): k_i1..k_i4 = 5000, 500, 50, 10;
+    /// Kd11 = Kd22 = 100, Kd12 = 10, Kd21 = −10; with the scaling of the module docs (m, MPa, V),
+    /// tanh k = 10 /V, τ_DSC = 0.5 ms. `bench`: see [`bench`](mod@bench) and
+    /// [`bench::BACKSTEPPING_GAINS`]. `coupled_arm`, designed on the coupled plant:
+    ///
+    /// * design mass = equivalent mass (`arm_inertia_fraction = 1`), scaling m / MPa / V as in the
+    ///   paper reading (the couplings g_i1 ≈ 0.5…2.5 (m/s²)/MPa on the shoulder, g_i2 ≈ 560 MPa/(s·V));
+    /// * k_i1 = k_i2 = 120 /s: the position-to-pressure stiffness (m_i/A_p)·k_i1·k_i2 is then ~1 bar per
+    ///   10 µm on the shoulder (the paper's 5000·500 would be ~1.6 bar per µm). At 1 kHz the limit is
+    ///   k_i1 = k_i2 ≈ 200 (limit cycle at 250); 120 keeps a margin of ~1.7 and still gives max|e| of
+    ///   a few µm at 10 kHz;
+    /// * k_i3 = k_i4 = 150 /s damp the pressure–spool pair (−k·… ± 560j in the design coordinates);
+    ///   100 was too little at 1 kHz (saturation ~10 %), 300 starts to chatter at 1 kHz;
+    /// * Kd11 = Kd22 = 300 /s (observer three times faster than the paper's), Kd12 = −Kd21 = 30 /s in
+    ///   the paper's 1:10 ratio; cross gains of 0 … ±100 change max|e| by < 0.001 mm (the posture-
+    ///   dependent coupling is not something a constant cross gain follows);
+    /// * DSC time constant 5 ms (only with `derivative_method = dsc`): the setting for noisy sensors at
+    ///   10 kHz, where the one-sample difference amplifies 1 µm of position noise by ~1/h² into volts.
+    ///   Measured with 1 µm / 0.05 bar noise and `velocity_source = estimated`, `dsc`: 0.008 / 0.034 mm
+    ///   (case 1), 0.010 / 0.073 mm (case 2), no saturation. The same setting at 1 kHz saturates
+    ///   (the estimator's 1000 rad/s is then e^{−1} per sample); at 1 kHz with noise use
+    ///   k_i1 = k_i2 = 60, `dsc` with τ = 2 ms and velocity_estimator_bandwidth = 300: measured
+    ///   0.020 / 0.062 mm (case 1), 0.022 / 0.099 mm (case 2), no saturation.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct BacksteppingGains in ControllerConfig.backstepping, presets(preset, kind) {
+        /// `k[i] = [k_i1, k_i2, k_i3, k_i4]` (1/s, in the scaled coordinates of the module docs), eq. (17).
+        #[fmu("1/s", 1e-9, 1e7, [
+            ("k11", [[0][0]], "Backstepping gain k_11 of actuator 1, eq. (17) (scaled coordinates)"),
+            ("k12", [[0][1]], "Backstepping gain k_12 of actuator 1, eq. (17) (scaled coordinates)"),
+            ("k13", [[0][2]], "Backstepping gain k_13 of actuator 1, eq. (17) (scaled coordinates)"),
+            ("k14", [[0][3]], "Backstepping gain k_14 of actuator 1, eq. (17) (scaled coordinates)"),
+            ("k21", [[1][0]], "Backstepping gain k_21 of actuator 2, eq. (17) (scaled coordinates)"),
+            ("k22", [[1][1]], "Backstepping gain k_22 of actuator 2, eq. (17) (scaled coordinates)"),
+            ("k23", [[1][2]], "Backstepping gain k_23 of actuator 2, eq. (17) (scaled coordinates)"),
+            ("k24", [[1][3]], "Backstepping gain k_24 of actuator 2, eq. (17) (scaled coordinates)"),
+        ])]
+        #[preset(
+            Paper => [[5000.0, 500.0, 50.0, 10.0]; 2],
+            CoupledArm => [[120.0, 120.0, 150.0, 150.0], [120.0, 120.0, 150.0, 150.0]],
+            Bench => bench::BACKSTEPPING_GAINS,
+        )]
+        pub k: [[f64; 4]; 2],
+        /// Observer gain matrix Kd (1/s), eq. (46): `d̂_i = Σ_j Kd_ij·(x̂_j2 − x_j2)`.
+        #[fmu("1/s", -1e6, 1e6, [
+            ("Kd11", [[(0, 0)]], "Disturbance-observer gain Kd_11, eq. (46)"),
+            ("Kd12", [[(0, 1)]], "Disturbance-observer cross gain Kd_12, eq. (46) (ignored by hdob_backstepping)"),
+            ("Kd21", [[(1, 0)]], "Disturbance-observer cross gain Kd_21, eq. (46) (ignored by hdob_backstepping)"),
+            ("Kd22", [[(1, 1)]], "Disturbance-observer gain Kd_22, eq. (46)"),
+        ])]
+        #[preset(
+            Paper => Matrix2::new(100.0, 10.0, -10.0, 100.0),
+            CoupledArm | Bench => Matrix2::new(300.0, 30.0, -30.0, 300.0),
+        )]
+        pub kd: Matrix2<f64>,
+        /// k of tanh(k*x_i4) replacing sgn(x_i4) in g_i2, Remark 3 (spool in volt-equivalent units)
+        #[fmu("tanh_k", "1/V", 1e-3, 1e6)]
+        #[preset(_ => 10.0)]
+        pub tanh_k: f64,
+        /// Time constant of the dynamic-surface filters on alpha_i2, alpha_i3 (derivative_method =
+        /// dsc), Remark 4
+        #[fmu("dsc_time_constant", "s", 1e-7, 1.0)]
+        #[preset(Paper => 5e-4, CoupledArm => 5e-3, Bench => 1e-3)]
+        pub dsc_time_constant: f64,
+        /// Smallest time constant of the backstepping DSC filters in sampling periods: tau_eff =
+        /// max(dsc_time_constant, n*h) (0: dsc_time_constant alone; bench: {bench})
+        ///
+        /// Lets one setting serve 10 kHz (τ governs) and 1 kHz (n·h governs), since a DSC filter
+        /// faster than a couple of samples differentiates the sensor noise.
+        #[fmu("dsc_min_periods", "1", 0.0, 1e6)]
+        #[preset(Bench => bench::DSC_MIN_PERIODS, _ => 0.0)]
+        pub dsc_min_periods: f64,
+        /// Smallest time constant 1/k_i4 of the backstepping law's spool loop in sampling periods
+        /// n: it uses min(k_i4, 1/(n*h)) (0: k_i4 at every rate; bench: {bench}, i.e. k_14 =
+        /// {bench:k14} at 10 kHz, 500 at 1 kHz)
+        ///
+        /// The discrete spool loop x4\[k+1\] − x4\[k\] ≈ −h·k_i4·(T_sv,nominal/T_sv)·z4
+        /// oscillates as h·k_i4 approaches 1 on a valve faster than modelled; the cap lets one
+        /// gain serve 10 kHz and 1 kHz.
+        #[fmu("spool_gain_min_periods", "1", 0.0, 1e6)]
+        #[preset(Bench => bench::SPOOL_GAIN_MIN_PERIODS, _ => 0.0)]
+        pub spool_gain_min_periods: f64,
+        /// Position unit of the backstepping design coordinates (eq. 17 is unit-dependent)
+        #[fmu("bs_position_scale", "m", 1e-6, 1e3)]
+        #[preset(_ => 1.0)]
+        pub position_scale: f64,
+        /// Pressure unit of the backstepping design coordinates (eq. 17 is unit-dependent)
+        #[fmu("bs_pressure_scale", "Pa", 1.0, 1e9)]
+        #[preset(_ => 1e6)]
+        pub pressure_scale: f64,
+        /// Gain L_p of the backstepping law's pressure-stage observer of the model error in the
+        /// load-pressure equation (0: off, as in the paper; bench: {bench})
+        ///
+        /// See the module docs, "Pressure-stage observer".
+        #[fmu("pressure_observer_gain", "1/s", 0.0, 1e6)]
+        #[preset(Bench => bench::PRESSURE_OBSERVER_GAIN, _ => 0.0)]
+        pub pressure_observer_gain: f64,
+        /// Gain L_s of the backstepping law's spool-stage observer of the model error in the
+        /// servo-valve equation (0: off, as in the paper)
+        #[fmu("spool_observer_gain", "1/s", 0.0, 1e6)]
+        #[preset(Bench => bench::SPOOL_OBSERVER_GAIN, _ => 0.0)]
+        pub spool_observer_gain: f64,
+    }
 }
 
 impl BacksteppingGains {
-    /// The paper's gains (Section 4.2): k_i1..k_i4 = 5000, 500, 50, 10; Kd11 = Kd22 = 100, Kd12 = 10,
-    /// Kd21 = −10; with the scaling of the module docs (m, MPa, V), tanh k = 10 /V, τ_DSC = 0.5 ms.
+    /// The paper's gains (Section 4.2).
     pub fn paper() -> Self {
-        Self {
-            k: [[5000.0, 500.0, 50.0, 10.0]; 2],
-            kd: Matrix2::new(100.0, 10.0, -10.0, 100.0),
-            tanh_k: 10.0,
-            dsc_time_constant: 5e-4,
-            dsc_min_periods: 0.0,
-            spool_gain_min_periods: 0.0,
-            position_scale: 1.0,
-            pressure_scale: 1e6,
-            pressure_observer_gain: 0.0,
-            spool_observer_gain: 0.0,
-        }
+        Self::preset(Preset::Paper, ControllerKind::CdobBackstepping)
     }
 }
 

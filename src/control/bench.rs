@@ -41,7 +41,7 @@
 //! * **Lower position and velocity gains** than `coupled_arm` (k_i1 = k_i2 = 80 1/s against
 //!   120): (m_i/A_p)·k_i1·k_i2 is the design's position-to-pressure stiffness, and with a few
 //!   hundred kilograms of reflected mass 1 µm of noise must not become tenths of a bar. A stiffer
-//!   shoulder spool loop (k_14, [`backstepping_gains`]), because a valve slower than modelled
+//!   shoulder spool loop (k_14, [`BACKSTEPPING_GAINS`]), because a valve slower than modelled
 //!   weakens exactly that loop; capped in sampling periods ([`SPOOL_GAIN_MIN_PERIODS`]) because
 //!   at 1 kHz the uncapped gain limit-cycles on a valve faster than modelled.
 //! * **Two stage observers** in the backstepping cascade ([`PRESSURE_OBSERVER_GAIN`],
@@ -51,7 +51,7 @@
 //!   and time-constant errors in the valve equation. The spool observer is fed the voltage
 //!   actually applied (after saturation), so it cannot wind up. Theorem 2 does not cover them;
 //!   their error enters the cascade like the CDOB's, as a bounded input.
-//! * **The disturbance observer on the nominal arm model** ([`mass_model`]: the 2×2 reflected
+//! * **The disturbance observer on the nominal arm model** ([`OBSERVER_ARM_MODEL`]: the 2×2 reflected
 //!   inertia and the arm's gravity, Coriolis and centrifugal forces): what the decoupled observer
 //!   must otherwise track is dominated by those posture-dependent loads, and under noise its
 //!   bandwidth is limited, so modelling them leaves it only the model error. The observer's cross
@@ -74,7 +74,7 @@
 //!   overshoot. Its delay ignores rail touches of sensor noise, so feasible plants run as without
 //!   it. Off for flatness + PIDOB, whose error integral and open-loop valve inversion do not take
 //!   the offset reference.
-//! * **Flatness + PIDOB** ([`flatness_gains`]): the paper's law with other numbers, no spool
+//! * **Flatness + PIDOB** (the `coupled_arm` design of [`FlatnessGains`](super::flatness::FlatnessGains)): the paper's law with other numbers, no spool
 //!   feedback added. It inverts the valve open-loop, so on a valve faster than modelled its
 //!   pressure loop over-shoots the cancellation: a stiffer pressure gain
 //!   ([`FLATNESS_PRESSURE_GAIN`]) holds the pressure against that residual, and a slower velocity
@@ -85,12 +85,6 @@
 //! `target/robustness/report.md`; `eha-observer`: `target/observer/observer.md`) and of the
 //! validation (`target/validation/results.md`, the bench rows), all written by `build/main.sh`.
 //! The constants below say what was measured when each was chosen.
-
-use nalgebra::Matrix2;
-
-use super::backstepping::BacksteppingGains;
-use super::equivalent_mass::EquivalentMass;
-use super::flatness::FlatnessGains;
 
 /// Bandwidth of the model-aided velocity estimator (rad/s) at 10 kHz (capped at 1 kHz, see
 /// [`VELOCITY_MIN_PERIODS`]). 400 rather than 300: the estimator's lag sits inside the
@@ -162,8 +156,8 @@ pub const SPOOL_OBSERVER_GAIN: f64 = 300.0;
 /// Duration of the start-up ramp-in of the demand (s): the metrics window starts at 1 s.
 pub const STARTUP_RAMP_TIME: f64 = 1.0;
 
-/// Backstepping and observer gains of the `bench` preset (scaled coordinates m / MPa / V, see
-/// [`super::backstepping`]): k_i = 80, 80, 150, 900 (shoulder) / 150 (elbow) 1/s;
+/// Backstepping gains k_i1…k_i4 of the `bench` preset (1/s, scaled coordinates m / MPa / V, see
+/// [`super::backstepping`]): k_i = 80, 80, 150, 900 (shoulder) / 150 (elbow) 1/s, with the observer gains
 /// Kd = [300 30; −30 300] 1/s, which satisfies Theorem 2 (Kd_ii = 300 > 1/(4·k_i2) = 0.003;
 /// Kd12 = −Kd21; −Kd Hurwitz with eigenvalues −300 ± 30j and diagonally dominant); DSC time
 /// constant 1 ms. The shoulder's spool gain k_14 = 900 (was 300): the spool loop is what a
@@ -173,31 +167,8 @@ pub const STARTUP_RAMP_TIME: f64 = 1.0;
 /// Measured over the 200 Monte Carlo plants (case 2, 10 kHz, realistic sensing) with the
 /// velocity estimator at 400 rad/s: plants saturating on more than 2 % of the time while
 /// feasible 66 → 20, worst max|e| over the feasible plants 0.33 → 0.18 mm (`eha-robustness`).
-pub fn backstepping_gains() -> BacksteppingGains {
-    BacksteppingGains {
-        k: [[80.0, 80.0, 150.0, 900.0], [80.0, 80.0, 150.0, 150.0]],
-        kd: Matrix2::new(300.0, 30.0, -30.0, 300.0),
-        tanh_k: 10.0,
-        dsc_min_periods: DSC_MIN_PERIODS,
-        spool_gain_min_periods: SPOOL_GAIN_MIN_PERIODS,
-        dsc_time_constant: 1e-3,
-        position_scale: 1.0,
-        pressure_scale: 1e6,
-        spool_observer_gain: SPOOL_OBSERVER_GAIN,
-        pressure_observer_gain: PRESSURE_OBSERVER_GAIN,
-    }
-}
-
-/// Flatness + PIDOB gains of the `bench` preset: [`FlatnessGains::coupled_arm`] (triple pole of
-/// the error dynamics at 80 rad/s, DSC 1 ms) with the pressure gain [`FLATNESS_PRESSURE_GAIN`];
-/// the law's velocity estimate runs at [`FLATNESS_VELOCITY_BANDWIDTH`]. Both are the paper's law
-/// (eq. 51–54) with other numbers: no spool feedback is added.
-pub fn flatness_gains() -> FlatnessGains {
-    FlatnessGains {
-        k3: FLATNESS_PRESSURE_GAIN,
-        ..FlatnessGains::coupled_arm()
-    }
-}
+pub const BACKSTEPPING_GAINS: [[f64; 4]; 2] =
+    [[80.0, 80.0, 150.0, 900.0], [80.0, 80.0, 150.0, 150.0]];
 
 /// The flatness law's pressure-error gain k3 (1/s, eq. 53) in the `bench` preset (coupled_arm:
 /// 300). Why (the limit cycle of flatness + PIDOB on the robustness envelope): the law inverts
@@ -224,18 +195,12 @@ pub const FLATNESS_PRESSURE_GAIN: f64 = 1200.0;
 /// 0.343 / 0.250 / 0.228 / 0.247 mm (120 rad/s: worst infeasible plant 7.92 against 7.23 mm).
 pub const FLATNESS_VELOCITY_BANDWIDTH: f64 = 150.0;
 
-/// The design-mass and observer model of the `bench` preset: the equivalent mass of
-/// `coupled_arm`, and the disturbance observer on the nominal arm model (`observer_coupling =
-/// observer_bias = 1`: the 2×2 reflected inertia and the arm's gravity, Coriolis and
-/// centrifugal forces, see [`super::backstepping`]), which leaves the observer only the model
-/// error. Measured against the diagonal observer (case 2, realistic sensing; `eha-robustness`):
-/// nominal plant 0.016 / 0.039 → 0.013 / 0.032 mm at 10 kHz, 0.021 / 0.074 → 0.017 / 0.061 mm at
-/// 1 kHz; over the 164 feasible Monte Carlo plants at 10 kHz p95 0.127 → 0.118 mm, plants on the
-/// rail more than 2 % of the time 21 → 15, but the worst 0.184 → 0.240 mm.
-pub fn mass_model() -> EquivalentMass {
-    EquivalentMass {
-        observer_coupling: 1.0,
-        observer_bias: 1.0,
-        ..EquivalentMass::coupled_arm()
-    }
-}
+/// The weight of the nominal arm model in the disturbance observer of the `bench` preset
+/// (`observer_coupling = observer_bias = 1`: the 2×2 reflected inertia and the arm's gravity,
+/// Coriolis and centrifugal forces, see [`super::backstepping`]), on the equivalent mass of
+/// `coupled_arm`; it leaves the observer only the model error. Measured against the diagonal
+/// observer (case 2, realistic sensing; `eha-robustness`): nominal plant 0.016 / 0.039 → 0.013 /
+/// 0.032 mm at 10 kHz, 0.021 / 0.074 → 0.017 / 0.061 mm at 1 kHz; over the 164 feasible Monte
+/// Carlo plants at 10 kHz p95 0.127 → 0.118 mm, plants on the rail more than 2 % of the time
+/// 21 → 15, but the worst 0.184 → 0.240 mm.
+pub const OBSERVER_ARM_MODEL: f64 = 1.0;

@@ -25,65 +25,111 @@
 
 use nalgebra::Matrix2;
 
+use super::config::ControllerConfig;
 use super::nominal::NominalActuator;
+use super::tunables::tunables;
+use super::{ControllerKind, Preset};
+use crate::arm_model::geometry::mount_parameter;
 use crate::arm_model::{ArmModel, MountGeometry};
-use crate::params::{ArmParams, ROD_MASS};
+use crate::params::{arm_parameter, rod_mass_parameter, ArmParams, ROD_MASS};
 use crate::types::Vec2;
 
-/// The design-mass model (see the module docs). SI units.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EquivalentMass {
-    /// w ∈ [0, 1]: fraction of the equivalent mass in the design mass (1).
-    pub arm_inertia_fraction: f64,
-    /// Moving mass of each cylinder's rod and piston, m_rod,i (kg).
-    pub rod_mass: Vec2,
-    /// w_c ∈ [0, 1]: weight of the inertia coupling feed-forward `w_c·N_ij(y)·ÿ_jd` (N) that the
-    /// backstepping law and its observer add to actuator i's model (j ≠ i, ÿ_jd the other
-    /// actuator's demanded acceleration). 0 leaves the coupling to the observer.
-    pub coupling_feedforward: f64,
-    /// w_o ∈ [0, 1]: weight of the off-diagonal inertia in the disturbance observer's model,
-    /// which then runs on the 2×2 inertia `M_o(y) = diag(m_model) + w_o·N_12(y)·(1 − I)` instead
-    /// of the diagonal alone (see [`super::backstepping`], "Coupled observer model"): the coupling
-    /// `N_12·ÿ_j` is then modelled with the other actuator's *estimated* acceleration instead of
-    /// being left to the observer. 0: the diagonal model (the paper's structure).
-    pub observer_coupling: f64,
-    /// w_b ∈ [0, 1]: weight of the arm's bias forces `b(y, ẏ) = R⁻¹·(C·θ̇ + G − M·R⁻¹·Ṙ·θ̇)`
-    /// (gravity, Coriolis and centrifugal loads of the nominal arm at the measured positions and
-    /// the velocity in use) in the disturbance observer's model: the observer then only estimates
-    /// what the nominal arm model does not explain. 0: left to the observer (the paper's structure).
-    pub observer_bias: f64,
-    /// Bandwidth (rad/s) of the first-order low-pass on the known coupling part of the observer's
-    /// residual (with `observer_coupling` or `observer_bias` > 0): that part is computed from the *measured* forces,
-    /// and unfiltered the other actuator's pressure noise would reach the pressure demand through
-    /// the off-diagonal inertia. 0: unfiltered.
-    pub observer_coupling_bandwidth: f64,
-    /// Nominal arm parameters (Table 2).
-    pub arm: ArmParams,
-    /// Nominal cylinder-to-joint mount geometry.
-    pub geometry: MountGeometry,
+tunables! {
+    /// The design-mass model (see the module docs). SI units. Presets: `paper` the lumped mass
+    /// (w = 0); `coupled_arm` the equivalent mass with Table 2 and the default mount (w = 1);
+    /// `bench` that with the observer on the nominal arm model
+    /// ([`bench::OBSERVER_ARM_MODEL`](super::bench::OBSERVER_ARM_MODEL)).
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct EquivalentMass in ControllerConfig.mass_model, presets(preset, kind) {
+        /// Weight w of the equivalent mass m_rod,i + [R^-1 M R^-1]_ii in the design mass (0:
+        /// lumped m_i as in the paper, 1: equivalent mass)
+        #[fmu("arm_inertia_fraction", "1", 0.0, 1.0)]
+        #[preset(Paper => 0.0, CoupledArm | Bench => 1.0)]
+        pub arm_inertia_fraction: f64,
+        /// Moving mass of each cylinder's rod and piston, m_rod,i (kg).
+        #[fmu(rows [&[
+            rod_mass_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", mass_model.rod_mass[0]),
+            rod_mass_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", mass_model.rod_mass[1]),
+        ]])]
+        #[preset(_ => Vec2::new(ROD_MASS, ROD_MASS))]
+        pub rod_mass: Vec2,
+        /// Weight of the inertia coupling feed-forward [R^-1 M R^-1]_12 * y_ref_der2 of the other
+        /// actuator in the backstepping model and observer (0: left to the observer)
+        ///
+        /// w_c ∈ [0, 1]: the feed-forward `w_c·N_ij(y)·ÿ_jd` (N) that the backstepping law and its
+        /// observer add to actuator i's model (j ≠ i, ÿ_jd the other actuator's demanded
+        /// acceleration).
+        #[fmu("coupling_feedforward", "1", 0.0, 1.0)]
+        #[preset(_ => 0.0)]
+        pub coupling_feedforward: f64,
+        /// Weight w_o of the off-diagonal reflected inertia [R^-1 M R^-1]_12 in the disturbance
+        /// observer's model (eq. 47 on the 2x2 inertia [m_1, w_o*N_12; w_o*N_12, m_2]): the
+        /// coupling N_12 times the other actuator's estimated acceleration is modelled instead of
+        /// left to the observer (0: diagonal model; excludes coupling_feedforward)
+        ///
+        /// The observer then runs on `M_o(y) = diag(m_model) + w_o·N_12(y)·(1 − I)` instead of the
+        /// diagonal alone (see [`super::backstepping`], "Coupled observer model"); 0 is the
+        /// paper's structure.
+        #[fmu("observer_coupling", "1", 0.0, 1.0)]
+        #[preset(Bench => super::bench::OBSERVER_ARM_MODEL, _ => 0.0)]
+        pub observer_coupling: f64,
+        /// Weight w_b of the nominal arm's bias forces R^-1 (C dtheta + G - M R^-1 dR dtheta)
+        /// (gravity, Coriolis, centrifugal; at the measured positions and the velocity in use) in
+        /// the disturbance observer's model (0: left to the observer)
+        ///
+        /// The observer then only estimates what the nominal arm model does not explain; 0 is
+        /// the paper's structure.
+        #[fmu("observer_bias", "1", 0.0, 1.0)]
+        #[preset(Bench => super::bench::OBSERVER_ARM_MODEL, _ => 0.0)]
+        pub observer_bias: f64,
+        /// Bandwidth of the low-pass on the observer's known coupling term (from the measured
+        /// forces, observer_coupling > 0), which keeps the other actuator's pressure noise out of
+        /// the pressure demand (0: unfiltered)
+        ///
+        /// A first-order low-pass on the known coupling part of the observer's residual (with
+        /// `observer_coupling` or `observer_bias` > 0): that part is computed from the
+        /// *measured* forces, and unfiltered the other actuator's pressure noise would reach the
+        /// pressure demand through the off-diagonal inertia.
+        #[fmu("observer_coupling_bandwidth", "rad/s", 0.0, 1e7)]
+        #[preset(_ => DEFAULT_OBSERVER_COUPLING_BANDWIDTH)]
+        pub observer_coupling_bandwidth: f64,
+        /// Nominal arm parameters (Table 2).
+        #[fmu(rows [&[
+            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_mass, mass_model.arm),
+            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", disc_mass, mass_model.arm),
+            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", upper_arm_inertia, mass_model.arm),
+            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_inertia, mass_model.arm),
+            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_with_load_inertia, mass_model.arm),
+            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", upper_arm_length, mass_model.arm),
+            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_centroid, mass_model.arm),
+        ]])]
+        #[preset(_ => ArmParams::default())]
+        pub arm: ArmParams,
+        /// Nominal cylinder-to-joint mount geometry.
+        #[fmu(rows [&[
+            mount_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", rod_pin_radius, mass_model.geometry.mounts[0]),
+            mount_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", barrel_pin_radius, mass_model.geometry.mounts[0]),
+            mount_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", mid_length, mass_model.geometry.mounts[0]),
+            mount_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", mid_angle, mass_model.geometry.mounts[0]),
+            mount_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", rod_pin_radius, mass_model.geometry.mounts[1]),
+            mount_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", barrel_pin_radius, mass_model.geometry.mounts[1]),
+            mount_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", mid_length, mass_model.geometry.mounts[1]),
+            mount_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", mid_angle, mass_model.geometry.mounts[1]),
+        ]])]
+        #[preset(_ => MountGeometry::default())]
+        pub geometry: MountGeometry,
+    }
 }
 
 impl EquivalentMass {
     /// The paper's lumped-mass model: w = 0.
     pub fn lumped() -> Self {
-        Self {
-            arm_inertia_fraction: 0.0,
-            rod_mass: Vec2::new(ROD_MASS, ROD_MASS),
-            coupling_feedforward: 0.0,
-            observer_coupling: 0.0,
-            observer_bias: 0.0,
-            observer_coupling_bandwidth: DEFAULT_OBSERVER_COUPLING_BANDWIDTH,
-            arm: ArmParams::default(),
-            geometry: MountGeometry::default(),
-        }
+        Self::preset(Preset::Paper, ControllerKind::CdobBackstepping)
     }
 
     /// The equivalent-mass model with Table 2 and the default mount: w = 1.
     pub fn coupled_arm() -> Self {
-        Self {
-            arm_inertia_fraction: 1.0,
-            ..Self::lumped()
-        }
+        Self::preset(Preset::CoupledArm, ControllerKind::CdobBackstepping)
     }
 
     /// Checks what the parameter table's ranges (checked by `ControllerConfig::validate` first)

@@ -39,76 +39,33 @@
 //! replaces it every sample (the coupled-arm preset feeds the posture-dependent equivalent mass,
 //! [reading 6](crate::readings) and the `coupled_arm` preset there).
 
+use super::bench;
+use super::config::ControllerConfig;
 use super::nominal::NominalActuator;
-use super::{saturate, ControlOutput, Controller, DerivativeMethod};
+use super::tunables::tunables;
+use super::{saturate, ControlOutput, Controller, ControllerKind, DerivativeMethod, Preset};
 use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
 
-/// Gains of the flatness controller and its PIDOB (eq. 51–54), shared by both actuators.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FlatnessGains {
-    /// PIDOB proportional gain k_p (1/s), eq. (51). Paper: 30.
-    pub kp: f64,
-    /// PIDOB integral gain k_i (1/s²), eq. (51). Paper: 300.
-    pub ki: f64,
-    /// Integral tracking gain k0 (1/s³), eq. (53). Paper: 100.
-    pub k0: f64,
-    /// Position gain k1 (1/s²), eq. (53). Paper: 5000.
-    pub k1: f64,
-    /// Velocity-error gain k2 (1/s), eq. (53). Paper: 500.
-    pub k2: f64,
-    /// Pressure-error gain k3 (1/s), eq. (53). Paper: 50.
-    pub k3: f64,
-    /// Velocity virtual-control gain k1v (1/s), eq. (53). Paper: 100.
-    pub k1v: f64,
-    /// Time constant τ (s) of the dynamic-surface filters on x*_i3, x*_i4 (used with
-    /// [`DerivativeMethod::Dsc`]; Remark 4). Not in the paper; default 0.2 ms (τ → 0 is the
-    /// backward difference).
-    pub dsc_time_constant: f64,
-    /// Spool scale ε (m) of the tanh replacing sgn(x_v) in the orifice radicand. Not in the
-    /// paper; default 1e-5 m (0.2 % of the 5 mm full opening).
-    pub sign_spool_scale: f64,
-    /// Lower bound of the orifice pressure drop p_s − sgn(x_v)·p_L, as a fraction of p_s (-).
-    /// Not in the paper; default 0.05.
-    pub min_pressure_drop_fraction: f64,
-}
-
-impl Default for FlatnessGains {
-    /// The paper's gains (Section 4.2).
-    fn default() -> Self {
-        Self {
-            kp: 30.0,
-            ki: 300.0,
-            k0: 100.0,
-            k1: 5000.0,
-            k2: 500.0,
-            k3: 50.0,
-            k1v: 100.0,
-            dsc_time_constant: 2e-4,
-            sign_spool_scale: 1e-5,
-            min_pressure_drop_fraction: 0.05,
-        }
-    }
-}
-
-impl FlatnessGains {
-    /// The paper's gains (same as `Default`).
-    pub fn paper() -> Self {
-        Self::default()
-    }
-
-    /// Gains designed for the physically coupled arm, to be used with the posture-dependent
-    /// equivalent mass fed through [`FlatnessPidob::set_mass`] every sample ([`crate::readings`], the `coupled_arm` preset)
-    /// and [`DerivativeMethod::Dsc`].
+tunables! {
+    /// Gains of the flatness controller and its PIDOB (eq. 51–54), shared by both actuators.
     ///
-    /// Error dynamics with a triple pole at λ = 80 rad/s: k1v = λ, k2 = 2λ, k1 = 3λ² − k2·k1v,
-    /// k0 = λ³ (so s³ + 3λs² + 3λ²s + λ³; k0 now gives real integral action against gravity
-    /// and leakage, whereas the paper's k0 = 100 puts the integral pole at 0.002 rad/s). Only the
-    /// polynomial matters, not the split between k1v and k2 (checked: identical results).
-    /// The pressure loop is faster, k3 = 300 1/s, and the DSC filters slower, τ = 1 ms, than
-    /// with the paper's gains: with a few hundred kilograms of reflected mass the velocity
-    /// channel m·(k1v + k2)/A_p turns 0.1 mm/s of velocity noise into ~0.1 bar of pressure
-    /// demand, which the paper's 0.2 ms differentiation would pass to the valve. Chosen by a
-    /// grid search over λ ∈ 60…130 rad/s, τ ∈ 0.2…1.5 ms, k3 ∈ 50…900 1/s on the coupled
+    /// Presets: `paper` the paper's (Section 4.2); `coupled_arm` the paper's too, used with the
+    /// equivalent mass (which that preset's `arm_inertia_fraction = 1` feeds to the law every
+    /// sample; measured on the coupled arm: max|e| 0.003 / 0.015 mm (case 1 / case 2) at 10 kHz
+    /// and 0.012 / 0.053 mm at 1 kHz, no saturation; lowering k1, k2, k1v only made it worse);
+    /// `bench` the design for the coupled arm below ([`Self::coupled_arm`], used with the
+    /// equivalent mass fed through [`FlatnessPidob::set_mass`] every sample and
+    /// [`DerivativeMethod::Dsc`]) with a stiffer pressure loop ([`bench::FLATNESS_PRESSURE_GAIN`]).
+    ///
+    /// The design for the coupled arm: error dynamics with a triple pole at λ = [`COUPLED_ARM_POLE`]: k1v = λ,
+    /// k2 = 2λ, k1 = 3λ² − k2·k1v, k0 = λ³ (so s³ + 3λs² + 3λ²s + λ³; k0 now gives real integral
+    /// action against gravity and leakage, whereas the paper's k0 = 100 puts the integral pole at
+    /// 0.002 rad/s). Only the polynomial matters, not the split between k1v and k2 (checked:
+    /// identical results). The pressure loop is faster, k3 = 300 1/s, and the DSC filters slower,
+    /// τ = 1 ms, than with the paper's gains: with a few hundred kilograms of reflected mass the
+    /// velocity channel m·(k1v + k2)/A_p turns 0.1 mm/s of velocity noise into ~0.1 bar of
+    /// pressure demand, which the paper's 0.2 ms differentiation would pass to the valve. Chosen
+    /// by a grid search over λ ∈ 60…130 rad/s, τ ∈ 0.2…1.5 ms, k3 ∈ 50…900 1/s on the coupled
     /// plant, cases 1 and 2, 10 kHz and 1 kHz, with true velocity and with the velocity
     /// estimated from a position with 1 µm RMS noise (plus 0.05 bar on the pressures): λ = 100
     /// or k3 ≥ 600 lose stability in case 2; τ ≤ 0.5 ms saturates with noise.
@@ -123,21 +80,84 @@ impl FlatnessGains {
     /// (noise: 1 µm RMS on positions, 0.05 bar RMS on pressures; velocity from
     /// [`VelocityEstimatorParams::coupled_arm`](crate::control::velocity_estimator::VelocityEstimatorParams::coupled_arm));
     /// max|u| 8.6 V (10 V peaks with noise), saturated ≤ 0.01 % of the time.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct FlatnessGains in ControllerConfig.flatness, presets(preset, kind) {
+        /// PIDOB proportional gain k_p, eq. (51) (paper: {paper})
+        #[fmu("kp", "1/s", -1e9, 1e9)]
+        #[preset(_ => 30.0)]
+        pub kp: f64,
+        /// PIDOB integral gain k_i, eq. (51) (paper: {paper})
+        #[fmu("ki", "1/s2", -1e9, 1e9)]
+        #[preset(_ => 300.0)]
+        pub ki: f64,
+        /// Flatness integral tracking gain k0, eq. (53) (paper: {paper})
+        #[fmu("k0", "1/s3", -1e12, 1e12)]
+        #[preset(Paper | CoupledArm => 100.0, Bench => COUPLED_ARM_POLE.powi(3))]
+        pub k0: f64,
+        /// Flatness position gain k1, eq. (53) (paper: {paper})
+        #[fmu("k1", "1/s2", -1e12, 1e12)]
+        #[preset(
+            Paper | CoupledArm => 5000.0,
+            Bench => 3.0 * COUPLED_ARM_POLE * COUPLED_ARM_POLE - (2.0 * COUPLED_ARM_POLE) * COUPLED_ARM_POLE,
+        )]
+        pub k1: f64,
+        /// Flatness velocity-error gain k2, eq. (53) (paper: {paper})
+        #[fmu("k2", "1/s", -1e9, 1e9)]
+        #[preset(Paper | CoupledArm => 500.0, Bench => 2.0 * COUPLED_ARM_POLE)]
+        pub k2: f64,
+        /// Flatness pressure-error gain k3, eq. (53) (paper: {paper}; bench: {bench})
+        #[fmu("k3", "1/s", -1e9, 1e9)]
+        #[preset(Paper | CoupledArm => 50.0, Bench => bench::FLATNESS_PRESSURE_GAIN)]
+        pub k3: f64,
+        /// Flatness velocity virtual-control gain k1v, eq. (53) (paper: {paper})
+        #[fmu("k1v", "1/s", -1e9, 1e9)]
+        #[preset(Paper | CoupledArm => 100.0, Bench => COUPLED_ARM_POLE)]
+        pub k1v: f64,
+        /// Time constant of the flatness controller's dynamic-surface filters on x*_i3, x*_i4
+        /// (derivative_method = dsc), Remark 4
+        ///
+        /// Not in the paper; τ → 0 is the backward difference.
+        #[fmu("flatness_dsc_time_constant", "s", 1e-7, 1.0)]
+        #[preset(Paper | CoupledArm => 2e-4, Bench => 1e-3)]
+        pub dsc_time_constant: f64,
+        /// Spool scale of the tanh replacing sgn(x_v) in the flatness law's orifice radicand,
+        /// eq. (53)
+        ///
+        /// Not in the paper; 1e-5 m is 0.2 % of the 5 mm full opening.
+        #[fmu("flatness_sign_spool_scale", "m", 1e-9, 1e-1)]
+        #[preset(_ => 1e-5)]
+        pub sign_spool_scale: f64,
+        /// Lower bound of p_s - sgn(x_v)*p_L in eq. (53), as a fraction of p_s
+        ///
+        /// Not in the paper.
+        #[fmu("flatness_min_pressure_drop_fraction", "1", 1e-6, 1.0)]
+        #[preset(_ => 0.05)]
+        pub min_pressure_drop_fraction: f64,
+    }
+}
+
+/// The pole λ (rad/s) of the `coupled_arm` flatness design's error dynamics, (s + λ)³.
+pub const COUPLED_ARM_POLE: f64 = 80.0;
+
+impl Default for FlatnessGains {
+    /// The paper's gains (Section 4.2).
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+impl FlatnessGains {
+    /// The paper's gains (Section 4.2; same as `Default`).
+    pub fn paper() -> Self {
+        Self::preset(Preset::Paper, ControllerKind::FlatnessPidob)
+    }
+
+    /// The gains designed for the physically coupled arm (see the type's docs): the `bench`
+    /// preset's with the pressure gain k3 = 300 1/s.
     pub fn coupled_arm() -> Self {
-        let lambda: f64 = 80.0;
-        let k1v = lambda;
-        let k2 = 2.0 * lambda;
         Self {
-            kp: 30.0,
-            ki: 300.0,
-            k0: lambda.powi(3),
-            k1: 3.0 * lambda * lambda - k2 * k1v,
-            k2,
             k3: 300.0,
-            k1v,
-            dsc_time_constant: 1e-3,
-            sign_spool_scale: 1e-5,
-            min_pressure_drop_fraction: 0.05,
+            ..Self::preset(Preset::Bench, ControllerKind::FlatnessPidob)
         }
     }
 

@@ -49,7 +49,9 @@
 
 use nalgebra::{Complex, DMatrix, SMatrix, SVector};
 
-use super::{saturate, ControlOutput, Controller};
+use super::config::ControllerConfig;
+use super::tunables::tunables;
+use super::{saturate, ControlOutput, Controller, ControllerKind, Preset};
 use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
 
 type M4 = SMatrix<f64, 4, 4>;
@@ -65,56 +67,91 @@ pub enum HinfCoefficientOrder {
     AsPrinted = 2,
 }
 
-/// Coefficients of the H∞ controller of eq. (50), one set shared by both actuators.
-///
-/// `n_k`, `d_k` are the paper's symbols; which power of s each multiplies is set by
-/// [`Self::coefficient_order`]. The numerator acts on the error expressed in units of
-/// [`Self::error_unit`] and yields volts.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HinfGains {
-    /// n0 of eq. (50) (V per error unit · s^k): 3.5. Multiplies s⁴ in the adopted reading.
-    pub n0: f64,
-    /// n1 of eq. (50): 3145.2. Multiplies s³ in the adopted reading.
-    pub n1: f64,
-    /// n2 of eq. (50): 112.4. Multiplies s² in either reading.
-    pub n2: f64,
-    /// n3 of eq. (50): 1.0. Multiplies s¹ in the adopted reading.
-    pub n3: f64,
-    /// n4 of eq. (50): 0.032. Multiplies s⁰ in the adopted reading (DC gain n4/d4 V/mm).
-    pub n4: f64,
-    /// d0 of eq. (50) (s^k): 37.8. Multiplies s⁴ in the adopted reading.
-    pub d0: f64,
-    /// d1 of eq. (50): 2427.5. Multiplies s³ in the adopted reading.
-    pub d1: f64,
-    /// d2 of eq. (50): 823.6. Multiplies s² in either reading.
-    pub d2: f64,
-    /// d3 of eq. (50): 53.7. Multiplies s¹ in the adopted reading.
-    pub d3: f64,
-    /// d4 of eq. (50): 1. Multiplies s⁰ in the adopted reading.
-    pub d4: f64,
-    /// Which power of s each coefficient multiplies ([reading 10](crate::readings)).
-    pub coefficient_order: HinfCoefficientOrder,
-    /// Unit of the tracking error fed to N(s)/D(s), in metres (m): 1e-3, i.e. millimetres.
-    pub error_unit: f64,
+tunables! {
+    /// Coefficients of the H∞ controller of eq. (50), one set shared by both actuators.
+    ///
+    /// `n_k`, `d_k` are the paper's symbols; which power of s each multiplies is set by
+    /// [`Self::coefficient_order`]. The numerator acts on the error expressed in units of
+    /// [`Self::error_unit`] and yields volts (n_k: V per error unit · s^k, d_k: s^k). Presets:
+    /// `paper` the paper's coefficients with the adopted reading (ascending powers, error in mm);
+    /// `coupled_arm` and `bench` [`Self::synthesised`].
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct HinfGains in ControllerConfig.hinf, presets(preset, kind) {
+        /// H-infinity numerator coefficient n0 of eq. (50) (paper: {paper}; multiplies s^4 in the adopted ascending reading)
+        ///
+        /// The paper's value 3.5. Multiplies s⁴ in the adopted reading.
+        #[fmu("hinf_n0", "", -1e9, 1e9)]
+        #[preset(Paper => 3.5, CoupledArm | Bench => Self::synthesised().n0)]
+        pub n0: f64,
+        /// H-infinity numerator coefficient n1 of eq. (50) (paper: {paper})
+        ///
+        /// The paper's value 3145.2. Multiplies s³ in the adopted reading.
+        #[fmu("hinf_n1", "", -1e9, 1e9)]
+        #[preset(Paper => 3145.2, CoupledArm | Bench => Self::synthesised().n1)]
+        pub n1: f64,
+        /// H-infinity numerator coefficient n2 of eq. (50) (paper: {paper})
+        ///
+        /// The paper's value 112.4. Multiplies s² in either reading.
+        #[fmu("hinf_n2", "", -1e9, 1e9)]
+        #[preset(Paper => 112.4, CoupledArm | Bench => Self::synthesised().n2)]
+        pub n2: f64,
+        /// H-infinity numerator coefficient n3 of eq. (50) (paper: {paper})
+        ///
+        /// The paper's value 1.0. Multiplies s¹ in the adopted reading.
+        #[fmu("hinf_n3", "", -1e9, 1e9)]
+        #[preset(Paper => 1.0, CoupledArm | Bench => Self::synthesised().n3)]
+        pub n3: f64,
+        /// H-infinity numerator coefficient n4 of eq. (50) (paper: {paper}; multiplies s^0 in the adopted reading)
+        ///
+        /// The paper's value 0.032. Multiplies s⁰ in the adopted reading (DC gain n4/d4 V/mm).
+        #[fmu("hinf_n4", "", -1e9, 1e9)]
+        #[preset(Paper => 0.032, CoupledArm | Bench => Self::synthesised().n4)]
+        pub n4: f64,
+        /// H-infinity denominator coefficient d0 of eq. (50) (paper: {paper}; multiplies s^4 in the adopted reading)
+        ///
+        /// The paper's value 37.8. Multiplies s⁴ in the adopted reading.
+        #[fmu("hinf_d0", "", -1e9, 1e9)]
+        #[preset(Paper => 37.8, CoupledArm | Bench => Self::synthesised().d0)]
+        pub d0: f64,
+        /// H-infinity denominator coefficient d1 of eq. (50) (paper: {paper})
+        ///
+        /// The paper's value 2427.5. Multiplies s³ in the adopted reading.
+        #[fmu("hinf_d1", "", -1e9, 1e9)]
+        #[preset(Paper => 2427.5, CoupledArm | Bench => Self::synthesised().d1)]
+        pub d1: f64,
+        /// H-infinity denominator coefficient d2 of eq. (50) (paper: {paper})
+        ///
+        /// The paper's value 823.6. Multiplies s² in either reading.
+        #[fmu("hinf_d2", "", -1e9, 1e9)]
+        #[preset(Paper => 823.6, CoupledArm | Bench => Self::synthesised().d2)]
+        pub d2: f64,
+        /// H-infinity denominator coefficient d3 of eq. (50) (paper: {paper})
+        ///
+        /// The paper's value 53.7. Multiplies s¹ in the adopted reading.
+        #[fmu("hinf_d3", "", -1e9, 1e9)]
+        #[preset(Paper => 53.7, CoupledArm | Bench => Self::synthesised().d3)]
+        pub d3: f64,
+        /// H-infinity denominator coefficient d4 of eq. (50) (paper: {paper}; multiplies s^0 in the adopted reading)
+        ///
+        /// The paper's value 1. Multiplies s⁰ in the adopted reading.
+        #[fmu("hinf_d4", "", -1e9, 1e9)]
+        #[preset(Paper => 1.0, CoupledArm | Bench => Self::synthesised().d4)]
+        pub d4: f64,
+        /// Which power of s each coefficient multiplies ([reading 10](crate::readings)).
+        #[preset(_ => HinfCoefficientOrder::Ascending)]
+        pub coefficient_order: HinfCoefficientOrder,
+        /// Unit of the tracking error fed to the H-infinity transfer function of eq. (50) (1e-3:
+        /// millimetres)
+        #[fmu("hinf_error_unit", "m", 1e-9, 1e3)]
+        #[preset(_ => 1e-3)]
+        pub error_unit: f64,
+    }
 }
 
 impl Default for HinfGains {
     /// The paper's coefficients with the adopted reading (ascending powers, error in mm).
     fn default() -> Self {
-        Self {
-            n0: 3.5,
-            n1: 3145.2,
-            n2: 112.4,
-            n3: 1.0,
-            n4: 0.032,
-            d0: 37.8,
-            d1: 2427.5,
-            d2: 823.6,
-            d3: 53.7,
-            d4: 1.0,
-            coefficient_order: HinfCoefficientOrder::Ascending,
-            error_unit: 1e-3,
-        }
+        Self::preset(Preset::Paper, ControllerKind::RobustHinf)
     }
 }
 

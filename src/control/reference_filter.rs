@@ -22,6 +22,9 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::config::ControllerConfig;
+use super::tunables::tunables;
+use super::{ControllerKind, Preset};
 use crate::types::{Demand, StateVisitor, Vec2, VisitState};
 
 /// A discrete tracking observer of an N-fold integrator chain (see the module docs).
@@ -220,17 +223,24 @@ impl<const N: usize> VisitState for ChainObserver<N> {
     }
 }
 
-/// Parameters of the [`CommandFilter`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CommandFilterParams {
-    /// Bandwidth ω_f (rad/s) of the fourth-order tracking observer: all poles at e^{−ω_f·dt}.
-    /// Default 200 rad/s (see the module docs for the resulting lag).
-    pub bandwidth: f64,
+tunables! {
+    /// Parameters of the [`CommandFilter`].
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct CommandFilterParams in ControllerConfig.command_filter, presets(preset, kind) {
+        /// Bandwidth of the command filter deriving y_ref_der, y_ref_der2 from y_ref
+        /// (reference_source = filtered)
+        ///
+        /// ω_f of the fourth-order tracking observer: all poles at e^{−ω_f·dt} (see the module
+        /// docs for the resulting lag).
+        #[fmu("command_filter_bandwidth", "rad/s", 1e-3, 1e7)]
+        #[preset(_ => 200.0)]
+        pub bandwidth: f64,
+    }
 }
 
 impl Default for CommandFilterParams {
     fn default() -> Self {
-        Self { bandwidth: 200.0 }
+        Self::preset(Preset::Paper, ControllerKind::CdobBackstepping)
     }
 }
 

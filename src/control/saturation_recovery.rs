@@ -36,35 +36,52 @@
 //! residuals of measured signals with the applied voltage, and need no anti-windup), and
 //! allocates nothing.
 
+use super::config::ControllerConfig;
+use super::tunables::tunables;
 use super::ControlOutput;
 use crate::types::{Demand, StateVisitor, Vec2, VisitState};
 
-/// The governor's settings (the controller FMU's `saturation_recovery_*` parameters).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SaturationRecoveryParams {
-    /// ω (rad/s) of the return to the demand; 0: off.
-    pub bandwidth: f64,
-    /// t_c (s): how long the command must stay on the rail before the reference is captured.
-    pub delay: f64,
-    /// Longest sampling period (s) at which the governor works; at longer periods the demand
-    /// passes through (0: every period). The bench preset's 1 ms covers the two rates it is
-    /// measured at, 10 kHz and 1 kHz. A loop that limit-cycles puts the valve on the rail in
-    /// ~10 ms stints, which the governor cannot tell from a stretch the valve cannot follow:
-    /// before the velocity estimator assumed the lighter mass (`bench::VELOCITY_MODEL_WEIGHT`)
-    /// and the DSC filters two sampling periods, the 1 kHz loop did so on feasible plants and
-    /// the governor raised the feasible Monte Carlo p95 there from 0.42 to 0.67 mm, so it was off
-    /// at 1 kHz (2e-4 s); without those limit cycles it changes no feasible plant's p95 or worst
-    /// (0.221 / 0.330 mm) and takes the 1 kHz Monte Carlo from 196 to 200 stable plants (measured by
-    /// `eha-robustness`, see `target/robustness/report.md`).
-    pub max_period: f64,
+tunables! {
+    /// The governor's settings (the controller FMU's `saturation_recovery_*` parameters). The
+    /// `bench` preset's for the backstepping laws (why: [`crate::control::bench`]; measured by
+    /// `eha-robustness`); off otherwise.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct SaturationRecoveryParams in ControllerConfig.saturation_recovery, presets(preset, kind) {
+        /// Bandwidth omega of the saturation-recovery reference governor: after the valve command
+        /// has been on the rail towards the demand for saturation_recovery_delay, the law tracks
+        /// the plant's own position (with the demand's velocity and acceleration), and once off
+        /// the rail the offset xi returns to 0 as xi'' = -omega^2 xi - 2 omega xi' without
+        /// crossing it (0: off; bench: {bench} for CDOB/HDOB, {bench:flatness_pidob} for the other
+        /// laws)
+        ///
+        /// The governor serves the backstepping laws; the flatness law integrates its error
+        /// conditionally (anti-windup of its own) and got worse with it (bench, case 2, 10 kHz,
+        /// Monte Carlo: stable 92.5 → 83 %).
+        #[fmu("saturation_recovery_bandwidth", "rad/s", 0.0, 1e6)]
+        #[preset(Bench if matches!(kind, CdobBackstepping | HdobBackstepping) => 20.0, _ => 0.0)]
+        pub bandwidth: f64,
+        /// Time the valve command must stay on the rail before the saturation-recovery governor
+        /// captures the reference (shorter rail touches, e.g. from sensor noise, change nothing)
+        #[fmu("saturation_recovery_delay", "s", 0.0, 1e3)]
+        #[preset(Bench if matches!(kind, CdobBackstepping | HdobBackstepping) => 0.01, _ => 0.0)]
+        pub delay: f64,
+        /// Longest sampling period at which the saturation-recovery governor works; at longer
+        /// periods the demand passes through (0: every period; bench: {bench}, i.e. 10 kHz and
+        /// 1 kHz; a loop that limit-cycles puts the valve on the rail in stints the governor
+        /// cannot tell from a stretch the valve cannot follow)
+        ///
+        /// A limit cycle puts the valve on the rail in ~10 ms stints: before the velocity
+        /// estimator assumed the lighter mass (`bench::VELOCITY_MODEL_WEIGHT`) and the DSC filters
+        /// two sampling periods, the 1 kHz loop did so on feasible plants and the governor raised
+        /// the feasible Monte Carlo p95 there from 0.42 to 0.67 mm, so it was off at 1 kHz
+        /// (2e-4 s); without those limit cycles it changes no feasible plant's p95 or worst
+        /// (0.221 / 0.330 mm) and takes the 1 kHz Monte Carlo from 196 to 200 stable plants
+        /// (measured by `eha-robustness`, see `target/robustness/report.md`).
+        #[fmu("saturation_recovery_max_period", "s", 0.0, 1e3)]
+        #[preset(Bench if matches!(kind, CdobBackstepping | HdobBackstepping) => 1e-3, _ => 0.0)]
+        pub max_period: f64,
+    }
 }
-
-/// The `bench` preset's governor (why: [`crate::control::bench`]; measured by `eha-robustness`).
-pub const BENCH: SaturationRecoveryParams = SaturationRecoveryParams {
-    bandwidth: 20.0,
-    delay: 0.01,
-    max_period: 1e-3,
-};
 
 impl SaturationRecoveryParams {
     /// Off: the demand passes through.

@@ -45,8 +45,12 @@
 //! for which a heavier plant over-reports instead, which is benign. `mass_error_sets_the_fast_gain`
 //! measures the effect.
 
+use super::bench;
+use super::config::ControllerConfig;
 use super::nominal::NominalActuator;
 use super::reference_filter::ChainObserver;
+use super::tunables::tunables;
+use super::{ControllerKind, Preset};
 use crate::types::{Measurement, StateVisitor, Vec2, VisitState};
 
 /// What the velocity observer assumes about the acceleration.
@@ -62,27 +66,51 @@ pub enum VelocityModel {
     Hydraulic = 2,
 }
 
-/// Parameters of the [`VelocityEstimator`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct VelocityEstimatorParams {
-    /// Bandwidth ω_v (rad/s) of the third-order tracking observer: all poles at e^{−ω_v·dt}.
-    /// Default 500 rad/s.
-    pub bandwidth: f64,
-    /// Acceleration model used by [`VelocityEstimator::step_measured`]. Default kinematic.
-    pub model: VelocityModel,
-    /// Smallest pole time constant in sampling periods n: the observer runs at
-    /// min(ω_v, 1/(n·dt)) (0: ω_v at every rate, the default). The `bench` preset's cap
-    /// (see [`crate::control::bench`]) keeps 1 kHz from passing √10 times the 10 kHz noise.
-    pub min_periods: f64,
+tunables! {
+    /// Parameters of the [`VelocityEstimator`].
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct VelocityEstimatorParams in ControllerConfig.velocity_estimator, presets(preset, kind) {
+        /// Bandwidth of the velocity estimator from the measured positions and load pressures
+        /// (velocity_source = estimated; bench: {bench} with the backstepping laws,
+        /// {bench:flatness_pidob} with flatness)
+        ///
+        /// ω_v of the third-order tracking observer: all poles at e^{−ω_v·dt}. The presets:
+        /// `paper` 500 rad/s, `coupled_arm` [`COUPLED_ARM_BANDWIDTH`], `bench`
+        /// [`bench::VELOCITY_BANDWIDTH`] and [`bench::FLATNESS_VELOCITY_BANDWIDTH`].
+        #[fmu("velocity_estimator_bandwidth", "rad/s", 1e-3, 1e7)]
+        #[preset(
+            Paper => 500.0,
+            CoupledArm => COUPLED_ARM_BANDWIDTH,
+            Bench if kind == FlatnessPidob => bench::FLATNESS_VELOCITY_BANDWIDTH,
+            Bench => bench::VELOCITY_BANDWIDTH,
+        )]
+        pub bandwidth: f64,
+        /// Acceleration model used by [`VelocityEstimator::step_measured`]. Kinematic in every
+        /// preset (the controllers weigh the hydraulic model in with
+        /// `velocity_estimator_model_weight`).
+        #[preset(_ => VelocityModel::Kinematic)]
+        pub model: VelocityModel,
+        /// Smallest pole time constant of the velocity estimator in sampling periods n: it runs
+        /// at min(velocity_estimator_bandwidth, 1/(n*h)) (0: the bandwidth at every rate; bench:
+        /// {bench}, i.e. 200 rad/s at 1 kHz)
+        ///
+        /// The `bench` preset's cap ([`bench::VELOCITY_MIN_PERIODS`]) keeps 1 kHz from passing
+        /// √10 times the 10 kHz noise.
+        #[fmu("velocity_estimator_min_periods", "1", 0.0, 1e6)]
+        #[preset(Bench => bench::VELOCITY_MIN_PERIODS, _ => 0.0)]
+        pub min_periods: f64,
+    }
 }
 
+/// Bandwidth of the (model-aided) velocity estimator in the `coupled_arm` preset (rad/s). With
+/// 1 µm / 0.05 bar sensor noise at 10 kHz, 1000 rad/s gave 0.008 / 0.033 mm (case 1) against
+/// 0.15 mm and saturation with 300 rad/s, whose lag eats the position loop's phase margin.
+pub const COUPLED_ARM_BANDWIDTH: f64 = 1000.0;
+
 impl Default for VelocityEstimatorParams {
+    /// The `paper` preset's: kinematic at 500 rad/s.
     fn default() -> Self {
-        Self {
-            bandwidth: 500.0,
-            model: VelocityModel::Kinematic,
-            min_periods: 0.0,
-        }
+        Self::preset(Preset::Paper, ControllerKind::CdobBackstepping)
     }
 }
 

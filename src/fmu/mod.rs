@@ -15,9 +15,13 @@
 //! changes or a variable is not recorded.
 //!
 //! # Adding a variable
-//! Add one line to the FMU's `OWN` table (the next free value reference) or a row anywhere in
-//! its `ParamSpec` catalogue (it takes the next free value reference), then regenerate the
-//! committed files: `EHA_REGENERATE=1 cargo test --test model_description`.
+//! A controller parameter is a field of a settings struct declared with
+//! [`tunables!`](crate::control::tunables) (its doc comment, `#[fmu(name, unit, min, max)]` and
+//! `#[preset(...)]`), used in the law; it takes the next free value reference. Another
+//! variable is one line in the FMU's `OWN` table (the next free value reference below
+//! [`table::PARAMETER_VR_BASE`]) or, for the plant, a row of its `ParamSpec` catalogue. Then
+//! regenerate the committed files: `EHA_REGENERATE=1 cargo test --test model_description` (the
+//! test fails, saying so, until they are).
 //!
 //! # Adding an FMU
 //! 1. A model file here: a struct implementing [`crate::fmi2::Model`], with its `OWN` table built
