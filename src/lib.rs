@@ -48,4 +48,5 @@ pub mod plant;
 /// The paper's readings adopted, numbered (documentation only).
 pub mod readings;
 pub mod rng;
+pub mod tunables;
 pub mod types;

@@ -109,8 +109,8 @@ use super::config::ControllerConfig;
 use super::equivalent_mass::{DesignInertia, EquivalentMass, MassModel};
 use super::nominal::NominalActuator;
 use super::observer::CoupledDisturbanceObserver;
-use super::tunables::tunables;
 use super::{saturate, ControlOutput, Controller, ControllerKind, DerivativeMethod, Preset};
+use crate::tunables::tunables;
 use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
 
 /// Smallest radicand of g_i2 as a fraction of p_s: keeps α_i3 = …/g_i2 finite if the measured

@@ -2,7 +2,7 @@
 //! tunable Real parameters that the controller FMU exposes.
 //!
 //! Every setting is declared once, as a field of `ControllerConfig` or of one of its settings
-//! structs (each in the file of the law it belongs to), with [`tunables!`](super::tunables):
+//! structs (each in the file of the law it belongs to), with [`tunables!`](crate::tunables):
 //! its doc comment is the FMU description, and its attributes give the FMU name, unit, range and
 //! its value in each preset. [`ControllerConfig::parameters`] and [`ControllerConfig::new`] are
 //! generated from those declarations.
@@ -32,10 +32,10 @@ use super::nominal::NominalActuator;
 use super::reference_filter::CommandFilterParams;
 use super::saturation_recovery::SaturationRecoveryParams;
 use super::theorem2;
-use super::tunables::{first_paragraph, tunables};
 use super::velocity_estimator::VelocityEstimatorParams;
 use super::{ControllerKind, DerivativeMethod, Preset, ReferenceSource, VelocitySource};
 use crate::params::{hydraulic_parameters, table1};
+use crate::tunables::{first_paragraph, tunables};
 use crate::types::{param_spec, ParamSpec};
 
 tunables! {

@@ -27,11 +27,11 @@ use nalgebra::Matrix2;
 
 use super::config::ControllerConfig;
 use super::nominal::NominalActuator;
-use super::tunables::tunables;
 use super::{ControllerKind, Preset};
 use crate::arm_model::geometry::mount_parameter;
 use crate::arm_model::{ArmModel, MountGeometry};
 use crate::params::{arm_parameter, rod_mass_parameter, ArmParams, ROD_MASS};
+use crate::tunables::tunables;
 use crate::types::Vec2;
 
 tunables! {

@@ -42,8 +42,8 @@
 use super::bench;
 use super::config::ControllerConfig;
 use super::nominal::NominalActuator;
-use super::tunables::tunables;
 use super::{saturate, ControlOutput, Controller, ControllerKind, DerivativeMethod, Preset};
+use crate::tunables::tunables;
 use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
 
 tunables! {

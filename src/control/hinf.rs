@@ -50,8 +50,8 @@
 use nalgebra::{Complex, DMatrix, SMatrix, SVector};
 
 use super::config::ControllerConfig;
-use super::tunables::tunables;
 use super::{saturate, ControlOutput, Controller, ControllerKind, Preset};
+use crate::tunables::tunables;
 use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
 
 type M4 = SMatrix<f64, 4, 4>;

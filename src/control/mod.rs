@@ -20,7 +20,7 @@
 //! * [`config`]: [`config::ControllerConfig`], every gain and nominal parameter with its presets, and
 //!   the parameter catalogue the controller FMU's variable table is generated from; each setting
 //!   is declared once, as a field with its FMU name, unit, range, description and preset values
-//!   ([`tunables`]).
+//!   ([`tunables`](crate::tunables)).
 //! * [`any`]: [`any::AnyController`], enum dispatch over the laws plus the shared pre-processing
 //!   (filtered reference, estimated velocity); no heap allocation per step.
 
@@ -38,7 +38,6 @@ pub mod config;
 pub mod equivalent_mass;
 pub mod observer;
 pub mod theorem2;
-pub mod tunables;
 
 pub use any::AnyController;
 pub use config::ControllerConfig;

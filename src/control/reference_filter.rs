@@ -23,8 +23,8 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::config::ControllerConfig;
-use super::tunables::tunables;
 use super::{ControllerKind, Preset};
+use crate::tunables::tunables;
 use crate::types::{Demand, StateVisitor, Vec2, VisitState};
 
 /// A discrete tracking observer of an N-fold integrator chain (see the module docs).

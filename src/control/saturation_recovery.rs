@@ -37,8 +37,8 @@
 //! allocates nothing.
 
 use super::config::ControllerConfig;
-use super::tunables::tunables;
 use super::ControlOutput;
+use crate::tunables::tunables;
 use crate::types::{Demand, StateVisitor, Vec2, VisitState};
 
 tunables! {

@@ -49,8 +49,8 @@ use super::bench;
 use super::config::ControllerConfig;
 use super::nominal::NominalActuator;
 use super::reference_filter::ChainObserver;
-use super::tunables::tunables;
 use super::{ControllerKind, Preset};
+use crate::tunables::tunables;
 use crate::types::{Measurement, StateVisitor, Vec2, VisitState};
 
 /// What the velocity observer assumes about the acceleration.

@@ -16,7 +16,7 @@
 //!
 //! # Adding a variable
 //! A controller parameter is a field of a settings struct declared with
-//! [`tunables!`](crate::control::tunables) (its doc comment, `#[fmu(name, unit, min, max)]` and
+//! [`tunables!`](crate::tunables) (its doc comment, `#[fmu(name, unit, min, max)]` and
 //! `#[preset(...)]`), used in the law; it takes the next free value reference. Another
 //! variable is one line in the FMU's `OWN` table (the next free value reference below
 //! [`table::PARAMETER_VR_BASE`]) or, for the plant, a row of its `ParamSpec` catalogue. Then

@@ -12,11 +12,14 @@ use super::table::{
     enumeration, input, model_info, output, parse_registry, registry_len, with_catalogue,
     with_real_types, Registry,
 };
+use std::borrow::Cow;
+
 use crate::fmi2::{
-    positions, positions_len, Dependencies, Model, ModelInfo, TypeDefinition, Variability,
+    positions, positions_len, Access, Dependencies, Model, ModelInfo, TypeDefinition, Variability,
     Variable, VariableTable,
 };
 use crate::plant::{LoadModel, Plant, PlantConfig, PlantOutputs};
+use crate::tunables::first_paragraph;
 use crate::types::{Demand, StateVisitor, Vec2, VisitState};
 
 static TYPES: [TypeDefinition; 8] = with_real_types([LoadModel::TYPE]);
@@ -127,6 +130,15 @@ impl Model for EhaArmPlant {
 
     fn type_definitions() -> &'static [TypeDefinition] {
         &TYPES
+    }
+
+    fn variable_description(v: &Variable<Self>) -> Cow<'static, str> {
+        match v.access {
+            Access::RealAt { index, .. } => Cow::Owned(first_paragraph(
+                PlantConfig::parameters()[index].description,
+            )),
+            _ => Cow::Borrowed(v.description),
+        }
     }
 
     fn new() -> Self {

@@ -8,7 +8,8 @@ use crate::params::{
     arm_parameter, hydraulic_parameters, rod_mass_parameter, table1, ArmParams, HydraulicParams,
     ROD_MASS,
 };
-use crate::types::{flatten_params, params_len, ParamSpec, Vec2};
+use crate::tunables::tunables;
+use crate::types::{param_spec, ParamSpec, Vec2};
 
 fmi_enumeration! {
     /// Which load acts on the cylinders (FMU parameter `load_model`, an Enumeration).
@@ -48,51 +49,97 @@ impl Default for EndStop {
     }
 }
 
-/// Every parameter of the plant. SI units.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlantConfig {
-    /// Table 1 hydraulics, one set per actuator (0: shoulder, 1: elbow).
-    pub hydraulics: [HydraulicParams; 2],
-    /// Table 2 arm.
-    pub arm: ArmParams,
-    /// Cylinder-to-joint mounts.
-    pub geometry: MountGeometry,
-    /// End stops per cylinder.
-    pub end_stops: [EndStop; 2],
-    /// Rod + piston mass per cylinder (kg), used by the coupled load model. Default 0.4 kg: a
-    /// 16 mm steel rod of ~0.2 m (0.32 kg) plus the 25 mm piston and the rod eye.
-    pub rod_mass: Vec2,
-    /// Which load model acts on the rods.
-    pub load_model: LoadModel,
-    /// Largest RK4 substep (s). Default 50 µs (two substeps per 10 kHz control period, 20 per
-    /// 1 kHz one): the convergence test in `tests/physics.rs` shows a scaled error of ~2e-9
-    /// against a 16× finer step, and the stiffest mode (the paper model's 1.5 kg on an end stop)
-    /// stays inside RK4's stability region, see [`PlantConfig::stiffest_rate`].
-    pub internal_step: f64,
-    /// Start position y_i(0) from mid-stroke (m); the plant starts at rest with the pressure that
-    /// holds gravity there.
-    pub start_position: Vec2,
-    /// Pressure drop below which the orifice root sqrt(Δp) is replaced by a C¹ linear core (Pa);
-    /// see [`super::actuator::signed_root`]. Default 1 bar.
-    pub valve_transition_pressure: f64,
-    /// Servo-amplifier input limit (V): valve voltages are clipped at ±this. Default u_max = 10 V.
-    pub voltage_limit: f64,
-}
-
-impl Default for PlantConfig {
-    fn default() -> Self {
-        Self {
-            hydraulics: [HydraulicParams::default(); 2],
-            arm: ArmParams::default(),
-            geometry: MountGeometry::default(),
-            end_stops: [EndStop::default(); 2],
-            rod_mass: Vec2::new(ROD_MASS, ROD_MASS),
-            load_model: LoadModel::Coupled,
-            internal_step: 50e-6,
-            start_position: Vec2::zeros(),
-            valve_transition_pressure: 1e5,
-            voltage_limit: table1::U_MAX,
-        }
+tunables! {
+    /// Every parameter of the plant. SI units.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct PlantConfig in PlantConfig, default {
+        /// Table 1 hydraulics, one set per actuator (0: shoulder, 1: elbow).
+        #[fmu(rows [
+            &hydraulic_parameters!(PlantConfig, "1", "", hydraulics[0]),
+            &hydraulic_parameters!(PlantConfig, "2", "", hydraulics[1]),
+        ])]
+        #[default([HydraulicParams::default(); 2])]
+        pub hydraulics: [HydraulicParams; 2],
+        /// Table 2 arm.
+        #[fmu(rows [&[
+            arm_parameter!(PlantConfig, "; also the paper's lumped mass of actuator 1 in eq. (2)", upper_arm_mass, arm),
+            arm_parameter!(PlantConfig, "; also the paper's lumped mass of actuator 2 in eq. (2)", forearm_mass, arm),
+            arm_parameter!(PlantConfig, "", disc_mass, arm),
+            arm_parameter!(PlantConfig, "", upper_arm_inertia, arm),
+            arm_parameter!(PlantConfig, "", forearm_inertia, arm),
+            arm_parameter!(PlantConfig, "", forearm_with_load_inertia, arm),
+            arm_parameter!(PlantConfig, "", upper_arm_length, arm),
+            arm_parameter!(PlantConfig, "", upper_arm_centroid, arm),
+            arm_parameter!(PlantConfig, "", forearm_centroid, arm),
+            arm_parameter!(PlantConfig, "", upper_arm_centroid_angle, arm),
+            arm_parameter!(PlantConfig, "", gravity, arm),
+        ]])]
+        #[default(ArmParams::default())]
+        pub arm: ArmParams,
+        /// Cylinder-to-joint mounts.
+        #[fmu(rows [&[
+            mount_parameter!(PlantConfig, "1", "", rod_pin_radius, geometry.mounts[0]),
+            mount_parameter!(PlantConfig, "1", "", barrel_pin_radius, geometry.mounts[0]),
+            mount_parameter!(PlantConfig, "1", "", mid_length, geometry.mounts[0]),
+            mount_parameter!(PlantConfig, "1", "", mid_angle, geometry.mounts[0]),
+            mount_parameter!(PlantConfig, "2", "", rod_pin_radius, geometry.mounts[1]),
+            mount_parameter!(PlantConfig, "2", "", barrel_pin_radius, geometry.mounts[1]),
+            mount_parameter!(PlantConfig, "2", "", mid_length, geometry.mounts[1]),
+            mount_parameter!(PlantConfig, "2", "", mid_angle, geometry.mounts[1]),
+        ]])]
+        #[default(MountGeometry::default())]
+        pub geometry: MountGeometry,
+        /// End stops per cylinder.
+        #[fmu(rows [&[
+            param_spec!(PlantConfig, [end_stops[0].limit], "end_stop1", "m", "End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 1)", (0.001, 1.0)),
+            param_spec!(PlantConfig, [end_stops[0].stiffness], "end_stop_stiffness1", "N/m", "End-stop contact stiffness (actuator 1)", (1000.0, 10000000000.0)),
+            param_spec!(PlantConfig, [end_stops[0].damping], "end_stop_damping1", "N.s/m", "End-stop contact damping (ramped in over the first 0.1 mm) (actuator 1)", (0.0, 10000000.0)),
+            param_spec!(PlantConfig, [end_stops[1].limit], "end_stop2", "m", "End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 2)", (0.001, 1.0)),
+            param_spec!(PlantConfig, [end_stops[1].stiffness], "end_stop_stiffness2", "N/m", "End-stop contact stiffness (actuator 2)", (1000.0, 10000000000.0)),
+            param_spec!(PlantConfig, [end_stops[1].damping], "end_stop_damping2", "N.s/m", "End-stop contact damping (ramped in over the first 0.1 mm) (actuator 2)", (0.0, 10000000.0)),
+        ]])]
+        #[default([EndStop::default(); 2])]
+        pub end_stops: [EndStop; 2],
+        /// Rod + piston mass per cylinder (kg), used by the coupled load model. Default 0.4 kg: a
+        /// 16 mm steel rod of ~0.2 m (0.32 kg) plus the 25 mm piston and the rod eye.
+        #[fmu(rows [&[
+            rod_mass_parameter!(PlantConfig, "1", "", rod_mass[0]),
+            rod_mass_parameter!(PlantConfig, "2", "", rod_mass[1]),
+        ]])]
+        #[default(Vec2::new(ROD_MASS, ROD_MASS))]
+        pub rod_mass: Vec2,
+        /// Which load model acts on the rods (the FMU's Enumeration `load_model`).
+        #[default(LoadModel::Coupled)]
+        pub load_model: LoadModel,
+        /// Largest RK4 substep inside one plant step (the step is split into equal substeps)
+        ///
+        /// Default 50 µs (two substeps per 10 kHz control period, 20 per 1 kHz one): the
+        /// convergence test in `tests/physics.rs` shows a scaled error of ~2e-9 against a 16×
+        /// finer step, and the stiffest mode (the paper model's 1.5 kg on an end stop) stays
+        /// inside RK4's stability region, see [`PlantConfig::stiffest_rate`].
+        #[fmu("internal_step", "s", 1e-7, 1e-3)]
+        #[default(50e-6)]
+        pub internal_step: f64,
+        /// Start position y_i(0) from mid-stroke (m); the plant starts at rest with the pressure
+        /// that holds gravity there.
+        #[fmu("m", -1.0, 1.0, [
+            ("y1_start", [[0]], "Initial position of cylinder 1 from mid-stroke (starts at rest, pressure holding gravity)"),
+            ("y2_start", [[1]], "Initial position of cylinder 2 from mid-stroke (starts at rest, pressure holding gravity)"),
+        ])]
+        #[default(Vec2::zeros())]
+        pub start_position: Vec2,
+        /// Pressure drop below which the orifice root is replaced by its C1 linearised core
+        ///
+        /// See [`super::actuator::signed_root`]. Default 1 bar.
+        #[fmu("valve_transition_pressure", "Pa", 1.0, 1e7)]
+        #[default(1e5)]
+        pub valve_transition_pressure: f64,
+        /// Servo amplifier input limit: the valve voltages are clipped at +-voltage_limit
+        ///
+        /// Default u_max = 10 V.
+        #[fmu("voltage_limit", "V", 0.1, 1000.0)]
+        #[default(table1::U_MAX)]
+        pub voltage_limit: f64,
     }
 }
 
@@ -101,72 +148,16 @@ impl Default for PlantConfig {
 /// bound near a dead point.
 pub const MIN_MOMENT_ARM_FRACTION: f64 = 0.25;
 
-macro_rules! p {
-    ($name:literal, $unit:literal, $desc:literal, $min:expr, $max:expr, $($field:tt)+) => {
-        ParamSpec {
-            name: $name,
-            unit: $unit,
-            description: $desc,
-            min: $min,
-            max: $max,
-            get: |c: &PlantConfig| c.$($field)+,
-            set: |c: &mut PlantConfig, v: f64| c.$($field)+ = v,
-        }
-    };
-}
-
-/// Every scalar parameter. The order is free: the plant FMU takes each parameter's value
-/// reference from its registry by name.
-const GROUPS: &[&[ParamSpec<PlantConfig>]] = &[
-    &hydraulic_parameters!(PlantConfig, "1", "", hydraulics[0]),
-    &hydraulic_parameters!(PlantConfig, "2", "", hydraulics[1]),
-    &[
-        arm_parameter!(PlantConfig, "; also the paper's lumped mass of actuator 1 in eq. (2)", upper_arm_mass, arm),
-        arm_parameter!(PlantConfig, "; also the paper's lumped mass of actuator 2 in eq. (2)", forearm_mass, arm),
-        arm_parameter!(PlantConfig, "", disc_mass, arm),
-        arm_parameter!(PlantConfig, "", upper_arm_inertia, arm),
-        arm_parameter!(PlantConfig, "", forearm_inertia, arm),
-        arm_parameter!(PlantConfig, "", forearm_with_load_inertia, arm),
-        arm_parameter!(PlantConfig, "", upper_arm_length, arm),
-        arm_parameter!(PlantConfig, "", upper_arm_centroid, arm),
-        arm_parameter!(PlantConfig, "", forearm_centroid, arm),
-        arm_parameter!(PlantConfig, "", upper_arm_centroid_angle, arm),
-        arm_parameter!(PlantConfig, "", gravity, arm),
-        mount_parameter!(PlantConfig, "1", "", rod_pin_radius, geometry.mounts[0]),
-        mount_parameter!(PlantConfig, "1", "", barrel_pin_radius, geometry.mounts[0]),
-        mount_parameter!(PlantConfig, "1", "", mid_length, geometry.mounts[0]),
-        mount_parameter!(PlantConfig, "1", "", mid_angle, geometry.mounts[0]),
-        p!("end_stop1", "m", "End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 1)", 0.001, 1.0, end_stops[0].limit),
-        p!("end_stop_stiffness1", "N/m", "End-stop contact stiffness (actuator 1)", 1000.0, 10000000000.0, end_stops[0].stiffness),
-        p!("end_stop_damping1", "N.s/m", "End-stop contact damping (ramped in over the first 0.1 mm) (actuator 1)", 0.0, 10000000.0, end_stops[0].damping),
-        rod_mass_parameter!(PlantConfig, "1", "", rod_mass[0]),
-        mount_parameter!(PlantConfig, "2", "", rod_pin_radius, geometry.mounts[1]),
-        mount_parameter!(PlantConfig, "2", "", barrel_pin_radius, geometry.mounts[1]),
-        mount_parameter!(PlantConfig, "2", "", mid_length, geometry.mounts[1]),
-        mount_parameter!(PlantConfig, "2", "", mid_angle, geometry.mounts[1]),
-        p!("end_stop2", "m", "End stops at +-end_stop from mid-stroke (default 32 mm, outside the +-29 mm demand range) (actuator 2)", 0.001, 1.0, end_stops[1].limit),
-        p!("end_stop_stiffness2", "N/m", "End-stop contact stiffness (actuator 2)", 1000.0, 10000000000.0, end_stops[1].stiffness),
-        p!("end_stop_damping2", "N.s/m", "End-stop contact damping (ramped in over the first 0.1 mm) (actuator 2)", 0.0, 10000000.0, end_stops[1].damping),
-        rod_mass_parameter!(PlantConfig, "2", "", rod_mass[1]),
-        p!("y1_start", "m", "Initial position of cylinder 1 from mid-stroke (starts at rest, pressure holding gravity)", -1.0, 1.0, start_position[0]),
-        p!("y2_start", "m", "Initial position of cylinder 2 from mid-stroke (starts at rest, pressure holding gravity)", -1.0, 1.0, start_position[1]),
-        p!("internal_step", "s", "Largest RK4 substep inside one plant step (the step is split into equal substeps)", 1e-7, 1e-3, internal_step),
-        p!("valve_transition_pressure", "Pa", "Pressure drop below which the orifice root is replaced by its C1 linearised core", 1.0, 1e7, valve_transition_pressure),
-        p!("voltage_limit", "V", "Servo amplifier input limit: the valve voltages are clipped at +-voltage_limit", 0.1, 1000.0, voltage_limit),
-    ],
-];
-static PARAMETERS: [ParamSpec<PlantConfig>; params_len(GROUPS)] = flatten_params(GROUPS);
-
 impl PlantConfig {
     /// Every scalar parameter with its FMU name, SI unit, description and legal range.
     /// (`load_model` is an enumeration and not in this table.)
     pub const fn parameters() -> &'static [ParamSpec<PlantConfig>] {
-        &PARAMETERS
+        Self::PARAMETERS
     }
 
     /// Looks a parameter up by its FMU name.
     pub fn parameter(name: &str) -> Option<&'static ParamSpec<PlantConfig>> {
-        PARAMETERS.iter().find(|p| p.name == name)
+        Self::PARAMETERS.iter().find(|p| p.name == name)
     }
 
     /// Cross-checks the whole configuration: every scalar finite and within its range, and
@@ -178,7 +169,7 @@ impl PlantConfig {
     ///   inside RK4's stability region: internal_step·[`Self::stiffest_rate`] ≤ 2.5 (RK4's
     ///   real-axis limit is 2.79).
     pub fn validate(&self) -> Result<(), String> {
-        for p in &PARAMETERS {
+        for p in Self::PARAMETERS {
             let v = (p.get)(self);
             if !v.is_finite() || v < p.min || v > p.max {
                 return Err(format!(

@@ -62,54 +62,80 @@ macro_rules! tunables {
             $($fields:tt)*
         }
     ) => {
-        $crate::control::tunables::tunables!(
-            @field { [$(#[$sattr])*] [$vis] $name $config [$($seg)*] $p $k } [] $($fields)*
+        $crate::tunables::tunables!(
+            @field { [$(#[$sattr])*] [$vis] $name $config [$($seg)*] presets $p $k } [] $($fields)*
         );
     };
 
-    // A parameter (scalar, elements or shared rows) with its presets.
+    // A struct with one default instead of presets: `#[default(value)]` on each field.
+    (
+        $(#[$sattr:meta])*
+        $vis:vis struct $name:ident in $config:ident $(. $seg:ident)*, default {
+            $($fields:tt)*
+        }
+    ) => {
+        $crate::tunables::tunables!(
+            @field { [$(#[$sattr])*] [$vis] $name $config [$($seg)*] default } [] $($fields)*
+        );
+    };
+
+    // A parameter (scalar, elements or shared rows) with its presets (or its default).
     (@field $head:tt [$($done:tt)*]
         $(#[doc = $doc:literal])* #[fmu $spec:tt] #[preset $arms:tt]
         $fvis:vis $field:ident : $ty:ty $(, $($rest:tt)*)?) => {
-        $crate::control::tunables::tunables!(
+        $crate::tunables::tunables!(
             @field $head [$($done)* {[$fvis] $field ($ty) [$($doc)*] fmu $spec $arms}] $($($rest)*)?
         );
     };
-    // A nested struct declared with `tunables!`: its rows and its presets.
+    (@field $head:tt [$($done:tt)*]
+        $(#[doc = $doc:literal])* #[fmu $spec:tt] #[default $arms:tt]
+        $fvis:vis $field:ident : $ty:ty $(, $($rest:tt)*)?) => {
+        $crate::tunables::tunables!(
+            @field $head [$($done)* {[$fvis] $field ($ty) [$($doc)*] fmu $spec $arms}] $($($rest)*)?
+        );
+    };
+    // A nested struct declared with `tunables!`: its rows and its presets (or its default).
     (@field $head:tt [$($done:tt)*]
         $(#[doc = $doc:literal])* #[group]
         $fvis:vis $field:ident : $ty:ty $(, $($rest:tt)*)?) => {
-        $crate::control::tunables::tunables!(
+        $crate::tunables::tunables!(
             @field $head [$($done)* {[$fvis] $field ($ty) [$($doc)*] group () ()}] $($($rest)*)?
         );
     };
-    // A setting that is not a Real parameter: presets only.
+    // A setting that is not a Real parameter: presets (or a default) only.
     (@field $head:tt [$($done:tt)*]
         $(#[doc = $doc:literal])* #[preset $arms:tt]
         $fvis:vis $field:ident : $ty:ty $(, $($rest:tt)*)?) => {
-        $crate::control::tunables::tunables!(
+        $crate::tunables::tunables!(
+            @field $head [$($done)* {[$fvis] $field ($ty) [$($doc)*] none () $arms}] $($($rest)*)?
+        );
+    };
+    (@field $head:tt [$($done:tt)*]
+        $(#[doc = $doc:literal])* #[default $arms:tt]
+        $fvis:vis $field:ident : $ty:ty $(, $($rest:tt)*)?) => {
+        $crate::tunables::tunables!(
             @field $head [$($done)* {[$fvis] $field ($ty) [$($doc)*] none () $arms}] $($($rest)*)?
         );
     };
     (@field $head:tt [$($done:tt)*]) => {
-        $crate::control::tunables::tunables!(@emit $head $($done)*);
+        $crate::tunables::tunables!(@emit $head $($done)*);
     };
 
-    (@emit { [$(#[$sattr:meta])*] [$vis:vis] $name:ident $config:ident $path:tt $p:ident $k:ident }
+    (@emit { [$(#[$sattr:meta])*] [$vis:vis] $name:ident $config:ident $path:tt $($mode:tt)+ }
         $({[$fvis:vis] $field:ident ($ty:ty) [$($doc:literal)*] $what:ident $spec:tt $arms:tt})*) => {
         $(#[$sattr])*
         $vis struct $name {
             $(
                 $(#[doc = $doc])*
-                #[doc = $crate::control::tunables::tunables!(@doc $what $spec)]
+                #[doc = $crate::tunables::tunables!(@doc $what $spec)]
                 $fvis $field: $ty,
             )*
         }
 
         impl $name {
-            /// This struct's rows of the controller FMU's parameter table: the groups of each field.
+            /// This struct's rows of its FMU's parameter table: the groups of each field.
             const FIELD_GROUPS: &'static [&'static [&'static [$crate::types::ParamSpec<$config>]]] = &[
-                $( $crate::control::tunables::tunables!(
+                $( $crate::tunables::tunables!(
                     @rows $config $path $field ($ty) [$($doc)*] $what $spec
                 ), )*
             ];
@@ -119,13 +145,22 @@ macro_rules! tunables {
                     { $crate::types::groups_len($name::FIELD_GROUPS) },
                 >($name::FIELD_GROUPS);
 
-            /// This struct's controller FMU parameters, in field order.
+            /// This struct's FMU parameters (rows of its configuration's table), in field order.
             pub const PARAMETERS: &'static [$crate::types::ParamSpec<$config>] =
                 &$crate::types::flatten_params::<
                     $config,
                     { $crate::types::params_len($name::PARAMETER_GROUPS) },
                 >($name::PARAMETER_GROUPS);
 
+        }
+
+        $crate::tunables::tunables!(
+            @constructor $name ($($mode)+) $({$field ($ty) $what $arms})*
+        );
+    };
+
+    (@constructor $name:ident (presets $p:ident $k:ident) $({$field:ident ($ty:ty) $what:ident $arms:tt})*) => {
+        impl $name {
             /// The values of preset `preset` for the law `kind` (each field's `#[preset]`).
             #[allow(unused_variables, clippy::match_single_binding)]
             pub fn preset(
@@ -137,12 +172,28 @@ macro_rules! tunables {
                 #[allow(unused_imports)]
                 use $crate::control::Preset::*;
                 Self {
-                    $( $field: $crate::control::tunables::tunables!(
+                    $( $field: $crate::tunables::tunables!(
                         @preset $p $k ($ty) $what $arms
                     ), )*
                 }
             }
         }
+    };
+    (@constructor $name:ident (default) $({$field:ident ($ty:ty) $what:ident $arms:tt})*) => {
+        impl Default for $name {
+            /// Each field's `#[default]`.
+            fn default() -> Self {
+                Self {
+                    $( $field: $crate::tunables::tunables!(@default ($ty) $what $arms), )*
+                }
+            }
+        }
+    };
+    (@default ($ty:ty) group ()) => {
+        <$ty as Default>::default()
+    };
+    (@default ($ty:ty) $what:ident ($value:expr)) => {
+        $value
     };
 
     // One parameter per element of an array-like field.
@@ -155,8 +206,8 @@ macro_rules! tunables {
             description: $desc,
             min: $min,
             max: $max,
-            get: $crate::control::tunables::tunables!(@get $config $path $field [$($at)+]),
-            set: $crate::control::tunables::tunables!(@set $config $path $field [$($at)+]),
+            get: $crate::tunables::tunables!(@get $config $path $field [$($at)+]),
+            set: $crate::tunables::tunables!(@set $config $path $field [$($at)+]),
         }),+]]
     };
     (@get $config:ident [$($seg:ident)*] $field:ident [$($at:tt)*]) => {
