@@ -268,8 +268,21 @@ fn blank_instance_names_are_refused_and_hash_is_escaped() {
             f.messages()
         );
     }
+    // Text from the environment in a message: the resource location of a refused instance.
+    let f = Ctl::try_new_with_resources(
+        "arm#1",
+        c"{00000000-0000-0000-0000-000000000000}",
+        fmi2CoSimulation,
+        true,
+        Some(c"file:///tmp/arm#1/resources"),
+    );
+    assert!(f.c.is_null());
+    assert!(
+        f.logged(fmi2Error, &["'file:///tmp/arm##1/resources'"]),
+        "{:?}",
+        f.messages()
+    );
     let f = Ctl::new("arm#1", true);
-    assert!(f.logged(fmi2OK, &["'arm##1'"]), "{:?}", f.messages());
     assert_eq!(f.debug_logging(true, &["log#%x"]), fmi2Error);
     assert!(f.logged(fmi2Error, &["'log##%%x'"]), "{:?}", f.messages());
     for e in f.messages() {

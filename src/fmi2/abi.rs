@@ -271,11 +271,8 @@ pub unsafe extern "C" fn instantiate<M: Model>(
             scratch: vec![0.0; real_outputs.len()],
             real_outputs,
         });
-        inst.trace(format_args!(
-            "fmi2Instantiate: instance '{}' of {} created",
-            name.to_string_lossy(),
-            M::info().model_identifier
-        ));
+        // No trace of fmi2Instantiate: loggingOn enables the status categories only, and
+        // logCalls can be named only once the instance exists (see `log`).
         Box::into_raw(inst) as fmi2Component
     }));
     r.unwrap_or(std::ptr::null_mut())

@@ -123,6 +123,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Logs a message through the filter (no allocation).
+    #[inline(always)]
     pub fn log(&self, status: fmi2Status, category: Category, args: fmt::Arguments<'_>) {
         self.logger.log(&self.name, status, category, args);
     }
@@ -136,9 +137,13 @@ impl<M: Model> Instance<M> {
         fmi2Error
     }
 
-    /// Traces a call in category logCalls (formatting only happens when enabled).
+    /// Traces a call in category logCalls: one branch while the trace is off (the default,
+    /// also with `loggingOn = fmi2True`), formatting only when it is on.
+    #[inline(always)]
     pub fn trace(&self, args: fmt::Arguments<'_>) {
-        self.log(fmi2OK, Category::Calls, args);
+        if self.logger.traces() {
+            self.logger.send(&self.name, fmi2OK, Category::Calls, args);
+        }
     }
 
     /// Whether `p` is an FMU state owned by this instance.

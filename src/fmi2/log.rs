@@ -12,9 +12,30 @@
 //! * fmi2Error and fmi2Fatal messages are always sent: the standard ties these return codes to
 //!   a logger call that has shown the message to the user.
 //! * fmi2Warning and fmi2Discard messages are sent while debug logging is off (for the same
-//!   reason), and, while it is on with a category list, only if their category is listed.
-//! * Debug messages (the `logCalls` trace) are sent only while debug logging is on and their
-//!   category is enabled (`SetDebugLogging(c, true, 0, NULL)` enables every category).
+//!   reason), and, while it is on, only if their category is enabled.
+//! * Debug messages (the `logCalls` trace of every call with its arguments) are sent only while
+//!   their category is enabled.
+//!
+//! Which categories are enabled:
+//! * `loggingOn = fmi2True` at fmi2Instantiate enables the status categories only
+//!   ([`LogMask::STATUS`]: logStatusWarning, logStatusDiscard, logStatusError, logStatusFatal),
+//!   not `logCalls`. §2.1.5 says only that debug logging "is enabled" there, not which
+//!   categories; many importers (libcosim, OMSimulator) pass fmi2True by default, and a trace
+//!   of every fmi2Get/Set/DoStep that nobody asked for costs several times the step itself.
+//!   `loggingOn = fmi2False` disables every category (warnings, discards and errors are still
+//!   sent, as above).
+//! * fmi2SetDebugLogging(c, fmi2True, n > 0, categories) enables exactly the listed categories
+//!   (`logAll` names all of them): naming `logCalls` is how an importer asks for the trace.
+//! * fmi2SetDebugLogging(c, fmi2True, 0, NULL) enables every category, `logCalls` included:
+//!   §2.1.5 says "If loggingOn = fmi2True and nCategories = 0, then all debug messages shall be
+//!   output" (the Reference-FMUs do the same: every category of theirs on).
+//! * fmi2SetDebugLogging(c, fmi2False, 0, NULL) disables every category;
+//!   fmi2SetDebugLogging(c, fmi2False, n > 0, categories) disables the listed ones.
+//! * fmi2Reset restores the categories given at instantiation.
+//!
+//! Cost: with a category disabled a message costs one test of a bit in the mask; the formatting
+//! and the call of the environment's logger are out of line ([`Logger::log`] inlines only the
+//! filter), so the `logCalls` trace of fmi2Get/Set/DoStep is one branch when it is off.
 
 use super::types::*;
 use std::ffi::CStr;
@@ -78,8 +99,12 @@ impl LogMask {
     pub const ALL: LogMask = LogMask(0b1_1111);
     /// None (debug logging off).
     pub const NONE: LogMask = LogMask(0);
+    /// The status categories (logStatusWarning, logStatusDiscard, logStatusError,
+    /// logStatusFatal): what `loggingOn = fmi2True` at instantiation enables.
+    pub const STATUS: LogMask = LogMask(0b0_1111);
 
     /// Whether `c` is enabled.
+    #[inline(always)]
     pub fn has(self, c: Category) -> bool {
         self.0 & (1 << c as u8) != 0
     }
@@ -203,13 +228,14 @@ pub struct Logger {
 }
 
 impl Logger {
-    /// A logger calling `f` with `env`; `logging_on` enables every category.
+    /// A logger calling `f` with `env`; `logging_on` enables the status categories
+    /// ([`LogMask::STATUS`]), not `logCalls` (see the module docs).
     pub fn new(f: LoggerFn, env: fmi2ComponentEnvironment, logging_on: bool) -> Self {
         Self {
             f,
             env,
             mask: if logging_on {
-                LogMask::ALL
+                LogMask::STATUS
             } else {
                 LogMask::NONE
             },
@@ -217,6 +243,7 @@ impl Logger {
     }
 
     /// Whether a message of `status` in `category` passes the filter (see the module docs).
+    #[inline(always)]
     pub fn enabled(&self, status: fmi2Status, category: Category) -> bool {
         match status {
             fmi2Error | fmi2Fatal => true,
@@ -225,7 +252,15 @@ impl Logger {
         }
     }
 
-    /// Formats and sends one message (no allocation).
+    /// Whether the `logCalls` trace is on (one test of a bit).
+    #[inline(always)]
+    pub fn traces(&self) -> bool {
+        self.mask.has(Category::Calls)
+    }
+
+    /// Formats and sends one message (no allocation) if it passes the filter; only the filter
+    /// is inlined, the formatting is out of line ([`Logger::send`]).
+    #[inline(always)]
     pub fn log(
         &self,
         instance_name: &CStr,
@@ -233,9 +268,21 @@ impl Logger {
         category: Category,
         args: fmt::Arguments<'_>,
     ) {
-        if !self.enabled(status, category) {
-            return;
+        if self.enabled(status, category) {
+            self.send(instance_name, status, category, args);
         }
+    }
+
+    /// Formats and sends one message, unfiltered (no allocation).
+    #[cold]
+    #[inline(never)]
+    pub fn send(
+        &self,
+        instance_name: &CStr,
+        status: fmi2Status,
+        category: Category,
+        args: fmt::Arguments<'_>,
+    ) {
         let mut m = MessageBuf::new();
         let _ = fmt::write(&mut m, args);
         // SAFETY: `f` is the environment's logger given at instantiation; every string argument
@@ -288,6 +335,69 @@ mod tests {
                 assert_eq!(body.iter().filter(|&&b| b == c).count() % 2, 0);
             }
         }
+    }
+
+    extern "C" fn ignore(
+        _: fmi2ComponentEnvironment,
+        _: fmi2String,
+        _: fmi2Status,
+        _: fmi2String,
+        _: fmi2String,
+    ) {
+    }
+
+    fn logger(logging_on: bool) -> Logger {
+        type Fixed =
+            extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
+        let f: Fixed = ignore;
+        // SAFETY: the same argument passing as the variadic type when no variadic argument is
+        // passed (the layer never passes one); these tests only filter, nothing is sent.
+        let f = unsafe { std::mem::transmute::<Fixed, LoggerFn>(f) };
+        Logger::new(f, std::ptr::null_mut(), logging_on)
+    }
+
+    #[test]
+    fn logging_on_enables_the_status_categories_not_the_trace() {
+        let on = logger(true);
+        assert_eq!(on.mask, LogMask::STATUS);
+        assert!(!on.traces());
+        assert!(!on.enabled(fmi2OK, Category::Calls));
+        for (status, category) in [
+            (fmi2Warning, Category::Warning),
+            (fmi2Discard, Category::Discard),
+            (fmi2Error, Category::Error),
+            (fmi2Fatal, Category::Fatal),
+        ] {
+            assert!(on.enabled(status, category), "{category:?}");
+        }
+    }
+
+    #[test]
+    fn logging_off_still_sends_warnings_discards_and_errors_but_no_trace() {
+        let off = logger(false);
+        assert_eq!(off.mask, LogMask::NONE);
+        assert!(!off.traces());
+        assert!(!off.enabled(fmi2OK, Category::Calls));
+        assert!(off.enabled(fmi2Warning, Category::Warning));
+        assert!(off.enabled(fmi2Discard, Category::Discard));
+        assert!(off.enabled(fmi2Error, Category::Error));
+        assert!(off.enabled(fmi2Fatal, Category::Fatal));
+    }
+
+    #[test]
+    fn the_trace_is_on_only_with_logcalls_in_the_mask() {
+        let mut l = logger(true);
+        l.mask = Category::mask_of(b"logCalls").unwrap();
+        assert!(l.traces() && l.enabled(fmi2OK, Category::Calls));
+        // Only the listed categories: a warning is filtered, an error is not.
+        assert!(!l.enabled(fmi2Warning, Category::Warning));
+        assert!(l.enabled(fmi2Error, Category::Error));
+        l.mask = LogMask::ALL;
+        assert!(l.traces());
+        assert_eq!(
+            LogMask(LogMask::STATUS.0 | 1 << Category::Calls as u8),
+            LogMask::ALL
+        );
     }
 
     #[test]

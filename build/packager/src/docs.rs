@@ -445,7 +445,17 @@ pub fn page<M: Model>(p: &Page<M>) -> String {
          <code>fmi2GetRealOutputDerivatives</code> and asynchronous stepping are not provided: they answer \
          <code>fmi2Error</code> with a logged reason, as the flags above declare. Each call is checked \
          against the FMI 2.0 state machine; messages go through the environment's logger under these \
-         categories (enable them with <code>fmi2SetDebugLogging</code>; errors are always reported):</p>\n\
+         categories. Errors are always reported; warnings and discards also while debug logging is \
+         off. <code>loggingOn = fmi2True</code> at <code>fmi2Instantiate</code> enables the status \
+         categories (<code>logStatusWarning</code>, <code>logStatusDiscard</code>, \
+         <code>logStatusError</code>, <code>logStatusFatal</code>), not <code>logCalls</code>: the \
+         trace of every call costs more than the call, and many importers pass \
+         <code>fmi2True</code> by default. The trace is on once an importer names \
+         <code>logCalls</code> (or <code>logAll</code>) in <code>fmi2SetDebugLogging</code>, which \
+         then enables exactly the listed categories; <code>fmi2SetDebugLogging(c, fmi2True, 0, \
+         NULL)</code> enables every category, <code>logCalls</code> included (FMI 2.0 section 2.1.5: \
+         \"all debug messages shall be output\"); <code>fmi2Reset</code> restores the \
+         categories of instantiation.</p>\n\
          <table>\n",
     );
     for (name, desc) in LOG_CATEGORIES {

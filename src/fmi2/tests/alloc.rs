@@ -68,6 +68,12 @@ fn call_tracing_formats_on_the_stack() {
         );
         assert_eq!(eha_fmi2::abi::enter_initialization_mode::<Toy>(c), fmi2OK);
         assert_eq!(eha_fmi2::abi::exit_initialization_mode::<Toy>(c), fmi2OK);
+        // loggingOn = fmi2True enables the status categories only: the trace is asked for.
+        let calls = [c"logCalls".as_ptr()];
+        assert_eq!(
+            eha_fmi2::abi::set_debug_logging::<Toy>(c, 1, 1, calls.as_ptr()),
+            fmi2OK
+        );
     }
     counter.store(0, Ordering::Relaxed);
     let (allocs, _) = counted(|| {

@@ -524,6 +524,87 @@ fn logging_honours_set_debug_logging_and_escapes_percent() {
 }
 
 #[test]
+fn logging_on_sends_status_messages_but_no_trace_until_logcalls_is_named() {
+    let calls = |f: &F| {
+        f.messages()
+            .into_iter()
+            .filter(|e| e.category == "logCalls")
+            .map(|e| e.message)
+            .collect::<Vec<_>>()
+    };
+    let f = F::new("toy", true);
+    assert_eq!(f.set_real(TAU, 0.005), fmi2OK);
+    assert_eq!(f.init(), fmi2Warning);
+    assert!(
+        f.logged(fmi2Warning, &["fmi2ExitInitializationMode", "below 1%%"]),
+        "warnings are sent with loggingOn = fmi2True"
+    );
+    assert_eq!(f.set_real(U, 0.5), fmi2OK);
+    assert_eq!(f.step(0.0, 0.1), fmi2OK);
+    assert_eq!(f.get_reals(&[X, Y]).len(), 2);
+    assert!(calls(&f).is_empty(), "no trace unasked: {:?}", calls(&f));
+    assert_eq!(f.step(5.0, 0.1), fmi2Error);
+    assert!(f.logged(fmi2Error, &["fmi2DoStep", "does not continue"]));
+    assert!(calls(&f).is_empty());
+    // A discarded step is reported too.
+    let f = F::new("toy", true);
+    assert_eq!(f.set_integer(FAIL_AT, 1), fmi2OK);
+    assert_eq!(f.init(), fmi2OK);
+    assert_eq!(f.step(0.0, 0.1), fmi2Discard);
+    assert!(f.logged(fmi2Discard, &["fmi2DoStep", "failure requested at step 1"]));
+    assert!(calls(&f).is_empty());
+
+    // Naming logCalls turns the trace on (and only it: the listed categories are the filter).
+    let f = F::new("toy", true);
+    assert_eq!(f.init(), fmi2OK);
+    assert_eq!(f.debug_logging(true, &["logCalls"]), fmi2OK);
+    f.clear();
+    assert_eq!(f.set_real(U, 0.5), fmi2OK);
+    assert_eq!(f.step(0.0, 0.1), fmi2OK);
+    f.get_reals(&[X]);
+    let trace = calls(&f);
+    assert_eq!(trace.len(), 3, "{trace:?}");
+    assert!(trace[0].starts_with("fmi2SetReal(nvr=1)"), "{trace:?}");
+    assert!(trace[1].starts_with("fmi2DoStep(currentCommunicationPoint=0"));
+    assert!(trace[2].starts_with("fmi2GetReal(nvr=1)"));
+    // Reset restores the categories of instantiation: no trace.
+    assert_eq!(f.reset(), fmi2OK);
+    assert_eq!(f.init(), fmi2OK);
+    f.clear();
+    assert_eq!(f.step(0.0, 0.1), fmi2OK);
+    assert!(calls(&f).is_empty());
+
+    // nCategories = 0 with loggingOn = fmi2True: "all debug messages shall be output" (FMI 2.0
+    // §2.1.5), the trace included; with fmi2False: none, and errors are still sent.
+    assert_eq!(f.debug_logging(true, &[]), fmi2OK);
+    f.clear();
+    assert_eq!(f.step(0.1, 0.1), fmi2OK);
+    assert_eq!(calls(&f).len(), 1);
+    assert_eq!(f.debug_logging(false, &[]), fmi2OK);
+    f.clear();
+    assert_eq!(f.step(0.2, 0.1), fmi2OK);
+    assert!(f.messages().is_empty());
+    assert_eq!(f.step(9.0, 0.1), fmi2Error);
+    assert!(f.logged(fmi2Error, &["fmi2DoStep"]));
+
+    // loggingOn = fmi2False: no trace either, errors sent; the trace only when named.
+    let f = F::new("toy", false);
+    assert_eq!(f.init(), fmi2OK);
+    assert_eq!(f.step(0.0, 0.1), fmi2OK);
+    assert!(f.messages().is_empty());
+    assert_eq!(
+        f.debug_logging(true, &["logStatusWarning", "logCalls"]),
+        fmi2OK
+    );
+    assert_eq!(f.step(0.1, 0.1), fmi2OK);
+    assert_eq!(calls(&f).len(), 2, "the SetDebugLogging call and the step");
+    assert_eq!(f.debug_logging(false, &["logCalls"]), fmi2OK);
+    f.clear();
+    assert_eq!(f.step(0.2, 0.1), fmi2OK);
+    assert!(f.messages().is_empty());
+}
+
+#[test]
 fn fmu_state_round_trip_is_bit_exact() {
     let f = ready();
     run(&f, 0.0, 50, 0.01);

@@ -688,6 +688,32 @@ pub fn boundary_suite<M: Model>(d: &Drive) {
     }
     assert_eq!(g.deserialize(&bytes[..bytes.len() - 8]).0, fmi2Error);
 
+    // Logging: loggingOn = fmi2True sends the status categories, not the logCalls trace, until
+    // an importer names logCalls in fmi2SetDebugLogging.
+    let calls = |f: &Fmu<M>| {
+        f.messages()
+            .iter()
+            .filter(|e| e.category == "logCalls")
+            .count()
+    };
+    let l = Fmu::<M>::new("logged", true);
+    init_ok(&l);
+    run_drive(&l, d, 0.0, 3);
+    assert_eq!(calls(&l), 0, "a trace nobody asked for: {:?}", l.messages());
+    assert_eq!(l.step(1.0, d.h), fmi2Error);
+    assert!(l.logged(fmi2Error, &["fmi2DoStep", "does not continue"]));
+    assert_eq!(l.reset(), fmi2OK);
+    init_ok(&l);
+    assert_eq!(l.debug_logging(true, &["logCalls"]), fmi2OK);
+    l.clear();
+    run_drive(&l, d, 0.0, 2);
+    assert_eq!(
+        calls(&l),
+        6,
+        "SetReal, DoStep, GetReal per step: {:?}",
+        l.messages()
+    );
+
     // Two interleaved instances with different parameters equal their solo runs.
     let solo = |v: Option<f64>| {
         let f = Fmu::<M>::new("solo", false);
