@@ -46,10 +46,12 @@
 //! `fmi2LastSuccessfulTime` = t, and from then on `fmi2GetReal` answers the outputs of the last
 //! successful step; `fmi2GetReal` never answers `fmi2OK` with a non-finite value. No panic
 //! crosses the boundary (a caught panic answers `fmi2Fatal`). `fmi2DoStep` allocates nothing and
-//! takes no lock. Log messages are printf-safe and FMI-escaped ([`log`]). FMU states serialize
-//! with a format version, length and checksum ([`serialize`]); a truncated or corrupted buffer,
-//! or one whose values the model refuses, is rejected, and every state an FMU hands out restores,
-//! in the same or a fresh instance, bit for bit. Directional and input/output derivatives are
+//! takes no lock. Log messages are printf-safe and FMI-escaped; `loggingOn` enables the status
+//! categories, the `logCalls` trace is on only when fmi2SetDebugLogging asks for it, and costs a
+//! branch when off ([`log`]). FMU states serialize with a format version, length and checksum
+//! ([`serialize`]); a truncated or corrupted buffer, or one whose values the model refuses, is
+//! rejected, and every state an FMU hands out restores, in the same or a fresh instance, bit for
+//! bit. Directional and input/output derivatives are
 //! not provided (declared absent; the functions answer `fmi2Error` with a logged reason).
 
 #![deny(unsafe_op_in_unsafe_fn)]

@@ -400,6 +400,45 @@ mod tests {
         );
     }
 
+    /// Counts how often it is formatted.
+    struct Counted<'a>(&'a std::cell::Cell<u32>);
+
+    impl fmt::Display for Counted<'_> {
+        fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            self.0.set(self.0.get() + 1);
+            f.write_str("x")
+        }
+    }
+
+    #[test]
+    fn a_filtered_message_is_never_formatted() {
+        let n = std::cell::Cell::new(0);
+        let on = logger(true);
+        on.log(
+            c"i",
+            fmi2OK,
+            Category::Calls,
+            format_args!("{}", Counted(&n)),
+        );
+        assert_eq!(n.get(), 0, "the trace is off: nothing formatted");
+        let mut l = logger(false);
+        l.log(
+            c"i",
+            fmi2OK,
+            Category::Calls,
+            format_args!("{}", Counted(&n)),
+        );
+        assert_eq!(n.get(), 0);
+        l.mask = LogMask::ALL;
+        l.log(
+            c"i",
+            fmi2OK,
+            Category::Calls,
+            format_args!("{}", Counted(&n)),
+        );
+        assert_eq!(n.get(), 1, "the trace is on: formatted once");
+    }
+
     #[test]
     fn category_names_parse() {
         assert_eq!(Category::mask_of(b"logAll"), Some(LogMask::ALL));
