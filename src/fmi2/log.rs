@@ -3,9 +3,9 @@
 //! Messages are formatted in Rust into a fixed stack buffer (truncated beyond
 //! [`MESSAGE_CAPACITY`] bytes, marked with "..."), every '%' is doubled because the logger is
 //! printf-like, every '#' is doubled because FMI 2.0 §2.1.5 reserves it for value references
-//! (`#r12#`: none of our messages uses one, so every '#' is literal text, e.g. from an instance
-//! name or a category name the environment passed), interior NULs are replaced, and the string
-//! is passed with no variadic arguments.
+//! (`#r12#`: none of our messages uses one, so every '#' is literal text, e.g. from a resource
+//! location or a category name the environment passed), interior NULs are replaced, and the
+//! string is passed with no variadic arguments.
 //!
 //! Filtering (decided from FMI 2.0 §2.1.3/§2.1.5; the FMU's `documentation/index.html` lists
 //! the categories):
