@@ -140,18 +140,17 @@ macro_rules! tunables {
                 ), )*
             ];
             const PARAMETER_GROUPS: &'static [&'static [$crate::types::ParamSpec<$config>]] =
-                &$crate::types::flatten_groups::<
-                    $config,
-                    { $crate::types::groups_len($name::FIELD_GROUPS) },
-                >($name::FIELD_GROUPS);
+                &$crate::types::flatten::<_, { $crate::types::flat_len($name::FIELD_GROUPS) }>(
+                    $name::FIELD_GROUPS,
+                    &[],
+                );
 
             /// This struct's FMU parameters (rows of its configuration's table), in field order.
             pub const PARAMETERS: &'static [$crate::types::ParamSpec<$config>] =
-                &$crate::types::flatten_params::<
-                    $config,
-                    { $crate::types::params_len($name::PARAMETER_GROUPS) },
-                >($name::PARAMETER_GROUPS);
-
+                &$crate::types::flatten::<_, { $crate::types::flat_len($name::PARAMETER_GROUPS) }>(
+                    $name::PARAMETER_GROUPS,
+                    $crate::types::first_of($name::PARAMETER_GROUPS),
+                );
         }
 
         $crate::tunables::tunables!(

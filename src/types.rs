@@ -203,72 +203,45 @@ impl<C> Clone for ParamSpec<C> {
 }
 impl<C> Copy for ParamSpec<C> {}
 
-/// Number of parameters in `groups`, the length of [`flatten_params`]'s table: a catalogue is
-/// written as groups (rows of its own, shared catalogues such as
+/// Number of elements in `lists`, the length of [`flatten`]'s array: a table is written as
+/// lists (a `tunables!` struct's fields, the rows of shared catalogues such as
 /// `params::hydraulic_parameters!`) and no count is kept by hand.
-pub const fn params_len<C>(groups: &[&[ParamSpec<C>]]) -> usize {
+pub const fn flat_len<T>(lists: &[&[T]]) -> usize {
     let mut n = 0;
-    let mut g = 0;
-    while g < groups.len() {
-        n += groups[g].len();
-        g += 1;
+    let mut l = 0;
+    while l < lists.len() {
+        n += lists[l].len();
+        l += 1;
     }
     n
 }
 
-/// The parameters of `groups` in order, as one table (`N` must be [`params_len`]`(groups)`).
-pub const fn flatten_params<C, const N: usize>(groups: &[&[ParamSpec<C>]]) -> [ParamSpec<C>; N] {
-    assert!(
-        N == params_len(groups) && N > 0,
-        "N must be params_len(groups)"
-    );
-    let mut first = 0;
-    while groups[first].is_empty() {
-        first += 1;
-    }
-    let mut out = [groups[first][0]; N];
-    let (mut i, mut g) = (0, 0);
-    while g < groups.len() {
+/// The elements of `lists` in order, as one array (`N` must be [`flat_len`]`(lists)`; `fill`
+/// is overwritten).
+pub const fn flatten<T: Copy, const N: usize>(lists: &[&[T]], fill: T) -> [T; N] {
+    assert!(N == flat_len(lists), "N must be flat_len(lists)");
+    let mut out = [fill; N];
+    let (mut i, mut l) = (0, 0);
+    while l < lists.len() {
         let mut j = 0;
-        while j < groups[g].len() {
-            out[i] = groups[g][j];
+        while j < lists[l].len() {
+            out[i] = lists[l][j];
             i += 1;
             j += 1;
         }
-        g += 1;
+        l += 1;
     }
     out
 }
 
-/// Number of groups in `fields` (one list of groups per field of a `tunables!` struct), the
-/// length of [`flatten_groups`]'s table.
-pub const fn groups_len<C>(fields: &[&[&[ParamSpec<C>]]]) -> usize {
-    let mut n = 0;
-    let mut f = 0;
-    while f < fields.len() {
-        n += fields[f].len();
-        f += 1;
+/// The first element of `lists` (a compile-time error if there is none): the `fill` of
+/// [`flatten`] for a table of parameters.
+pub const fn first_of<T: Copy>(lists: &[&[T]]) -> T {
+    let mut l = 0;
+    while lists[l].is_empty() {
+        l += 1;
     }
-    n
-}
-
-/// The groups of `fields` in order, as one list (`N` must be [`groups_len`]`(fields)`).
-pub const fn flatten_groups<C: 'static, const N: usize>(
-    fields: &[&[&'static [ParamSpec<C>]]],
-) -> [&'static [ParamSpec<C>]; N] {
-    assert!(N == groups_len(fields), "N must be groups_len(fields)");
-    let mut out: [&'static [ParamSpec<C>]; N] = [&[]; N];
-    let (mut i, mut f) = (0, 0);
-    while f < fields.len() {
-        let mut g = 0;
-        while g < fields[f].len() {
-            out[i] = fields[f][g];
-            i += 1;
-            g += 1;
-        }
-        f += 1;
-    }
-    out
+    lists[l][0]
 }
 
 #[cfg(test)]
