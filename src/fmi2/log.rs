@@ -413,29 +413,21 @@ mod tests {
     #[test]
     fn a_filtered_message_is_never_formatted() {
         let n = std::cell::Cell::new(0);
-        let on = logger(true);
-        on.log(
-            c"i",
-            fmi2OK,
-            Category::Calls,
-            format_args!("{}", Counted(&n)),
-        );
+        let trace = |l: &Logger| {
+            l.log(
+                c"i",
+                fmi2OK,
+                Category::Calls,
+                format_args!("{}", Counted(&n)),
+            )
+        };
+        trace(&logger(true));
         assert_eq!(n.get(), 0, "the trace is off: nothing formatted");
         let mut l = logger(false);
-        l.log(
-            c"i",
-            fmi2OK,
-            Category::Calls,
-            format_args!("{}", Counted(&n)),
-        );
+        trace(&l);
         assert_eq!(n.get(), 0);
         l.mask = LogMask::ALL;
-        l.log(
-            c"i",
-            fmi2OK,
-            Category::Calls,
-            format_args!("{}", Counted(&n)),
-        );
+        trace(&l);
         assert_eq!(n.get(), 1, "the trace is on: formatted once");
     }
 
