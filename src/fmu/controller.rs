@@ -22,8 +22,8 @@
 use std::borrow::Cow;
 
 use super::table::{
-    enumeration, input, model_info, output, parse_registry, registry_len, with_catalogue,
-    with_real_types, Registry,
+    catalogue_description, enumeration, input, model_info, output, parse_registry, registry_len,
+    with_catalogue, with_real_types, Registry,
 };
 use crate::control::{
     AnyController, ControlOutput, Controller, ControllerConfig, ControllerKind, DerivativeMethod,
@@ -187,12 +187,11 @@ impl Model for EhaController {
     }
 
     fn variable_description(v: &Variable<Self>) -> Cow<'static, str> {
-        match v.access {
-            Access::RealAt { index, .. } => Cow::Owned(ControllerConfig::describe(
-                &ControllerConfig::parameters()[index],
-            )),
-            _ => Cow::Borrowed(v.description),
-        }
+        catalogue_description(
+            v,
+            ControllerConfig::parameters(),
+            ControllerConfig::describe,
+        )
     }
 
     fn new() -> Self {

@@ -9,13 +9,13 @@
 //! the start equilibrium (at rest at `y1_start`, `y2_start`, the pressures holding gravity).
 
 use super::table::{
-    enumeration, input, model_info, output, parse_registry, registry_len, with_catalogue,
-    with_real_types, Registry,
+    catalogue_description, enumeration, input, model_info, output, parse_registry, registry_len,
+    with_catalogue, with_real_types, Registry,
 };
 use std::borrow::Cow;
 
 use crate::fmi2::{
-    positions, positions_len, Access, Dependencies, Model, ModelInfo, TypeDefinition, Variability,
+    positions, positions_len, Dependencies, Model, ModelInfo, TypeDefinition, Variability,
     Variable, VariableTable,
 };
 use crate::plant::{LoadModel, Plant, PlantConfig, PlantOutputs};
@@ -133,12 +133,9 @@ impl Model for EhaArmPlant {
     }
 
     fn variable_description(v: &Variable<Self>) -> Cow<'static, str> {
-        match v.access {
-            Access::RealAt { index, .. } => Cow::Owned(first_paragraph(
-                PlantConfig::parameters()[index].description,
-            )),
-            _ => Cow::Borrowed(v.description),
-        }
+        catalogue_description(v, PlantConfig::parameters(), |p| {
+            first_paragraph(p.description)
+        })
     }
 
     fn new() -> Self {

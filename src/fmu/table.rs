@@ -6,6 +6,8 @@
 use crate::fmi2::{
     Access, Dependencies, ModelInfo, TypeDefinition, VarType, Variability, Variable,
 };
+use std::borrow::Cow;
+
 use crate::types::ParamSpec;
 
 /// Lowest value reference of a catalogue parameter. An FMU's own variables (inputs, outputs,
@@ -352,6 +354,20 @@ pub const fn with_catalogue<M, C, const K: usize, const N: usize>(
         j += 1;
     }
     out
+}
+
+/// The description of `v` for the modelDescription: a catalogue parameter's rendered by
+/// `render` (its doc comment's first paragraph, with any preset placeholders filled), any other
+/// variable's as declared.
+pub(crate) fn catalogue_description<M, C>(
+    v: &Variable<M>,
+    catalogue: &'static [ParamSpec<C>],
+    render: fn(&ParamSpec<C>) -> String,
+) -> Cow<'static, str> {
+    match v.access {
+        Access::RealAt { index, .. } => Cow::Owned(render(&catalogue[index])),
+        _ => Cow::Borrowed(v.description),
+    }
 }
 
 #[cfg(test)]
