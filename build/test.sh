@@ -4,8 +4,8 @@
 # win64 DLLs' test; the packaging tools come with package_fmus), then:
 #   1. cargo fmt --check and cargo clippy -D warnings over the whole workspace,
 #   2. packages the FMUs (the one packaging command, into target/fmu),
-#   3. cargo test --workspace: unit, boundary and ABI tests, and the rust-fmi importer loading
-#      the packaged FMUs in closed loop,
+#   3. cargo test --workspace (all but the benchmark crate): unit, boundary and ABI tests, and the
+#      rust-fmi importer loading the packaged FMUs in closed loop,
 #   4. pytest tests/python: fmpy validation and simulation of each FMU, archive layout, exported
 #      symbols, reproducibility, and the fmpy closed loop of the validation program.
 # Stops at the first failure with a non-zero exit code.
@@ -30,8 +30,10 @@ step "packaging the FMUs (target/fmu)"
 package_fmus "$root"
 export EHA_FMU_DIR="$root/target/fmu"
 
-step "cargo test --workspace"
-cargo test --workspace --locked
+# The benchmarks (eha-bench) are compiled by clippy above and run by `cargo bench -p eha-bench`;
+# the test command does not build criterion in the test profile.
+step "cargo test --workspace (without the benchmarks)"
+cargo test --workspace --exclude eha-bench --locked
 
 step "Python environment (target/venv)"
 ensure_venv "$root"

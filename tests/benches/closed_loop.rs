@@ -5,9 +5,8 @@
 //! the `closed-loop` binary does. One iteration is the whole run, building the plant and the
 //! controller included.
 
-// The benchmarks' shared settings (period, controller list, criterion settings) are the root
-// crate's, `tests/benches/common`, so that every figure is measured alike.
-#[path = "../../benches/common/mod.rs"]
+// The benchmarks' shared settings (period, controller list, criterion settings), so that every
+// figure is measured alike.
 mod common;
 
 use common::*;
