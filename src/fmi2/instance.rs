@@ -151,8 +151,3 @@ impl<M: Model> Instance<M> {
         !p.is_null() && self.snapshots.iter().any(|&s| s as fmi2FMUstate == p)
     }
 }
-
-// The checks moved to `check` (so that `baked` need not use this module); kept here by name.
-pub use super::check::{
-    check_boolean, check_integer, check_real, check_settable, lookup, real_in_range, settable,
-};
