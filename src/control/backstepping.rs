@@ -105,7 +105,6 @@
 use nalgebra::Matrix2;
 
 use super::bench;
-use super::config::ControllerConfig;
 use super::equivalent_mass::{DesignInertia, EquivalentMass, MassModel};
 use super::nominal::NominalActuator;
 use super::observer::CoupledDisturbanceObserver;
@@ -144,7 +143,7 @@ tunables! {
     ///   k_i1 = k_i2 = 60, `dsc` with τ = 2 ms and velocity_estimator_bandwidth = 300: measured
     ///   0.020 / 0.062 mm (case 1), 0.022 / 0.099 mm (case 2), no saturation.
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct BacksteppingGains in ControllerConfig.backstepping, presets(preset, kind) {
+    pub struct BacksteppingGains, presets(preset: Preset, kind: ControllerKind) {
         /// `k[i] = [k_i1, k_i2, k_i3, k_i4]` (1/s, in the scaled coordinates of the module docs), eq. (17).
         #[fmu("1/s", 1e-9, 1e7, [
             ("k11", [[0][0]], "Backstepping gain k_11 of actuator 1, eq. (17) (scaled coordinates)"),

@@ -35,13 +35,13 @@ use super::theorem2;
 use super::velocity_estimator::VelocityEstimatorParams;
 use super::{ControllerKind, DerivativeMethod, Preset, ReferenceSource, VelocitySource};
 use crate::params::{hydraulic_parameters, table1};
-use crate::tunables::{first_paragraph, tunables};
+use crate::tunables::{first_paragraph, tunables, Tunable};
 use crate::types::{param_spec, ParamSpec};
 
 tunables! {
     /// Every setting of the controllers (SI units unless stated).
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct ControllerConfig in ControllerConfig, presets(preset, kind) {
+    pub struct ControllerConfig, presets(preset: Preset, kind: ControllerKind) {
         /// Which control law runs.
         #[preset(_ => kind)]
         pub kind: ControllerKind,

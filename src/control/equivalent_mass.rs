@@ -25,7 +25,6 @@
 
 use nalgebra::Matrix2;
 
-use super::config::ControllerConfig;
 use super::nominal::NominalActuator;
 use super::{ControllerKind, Preset};
 use crate::arm_model::geometry::mount_parameter;
@@ -40,7 +39,7 @@ tunables! {
     /// `bench` that with the observer on the nominal arm model
     /// ([`bench::OBSERVER_ARM_MODEL`](super::bench::OBSERVER_ARM_MODEL)).
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct EquivalentMass in ControllerConfig.mass_model, presets(preset, kind) {
+    pub struct EquivalentMass, presets(preset: Preset, kind: ControllerKind) {
         /// Weight w of the equivalent mass m_rod,i + [R^-1 M R^-1]_ii in the design mass (0:
         /// lumped m_i as in the paper, 1: equivalent mass)
         #[fmu("arm_inertia_fraction", "1", 0.0, 1.0)]
@@ -48,8 +47,8 @@ tunables! {
         pub arm_inertia_fraction: f64,
         /// Moving mass of each cylinder's rod and piston, m_rod,i (kg).
         #[fmu(rows [&[
-            rod_mass_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", mass_model.rod_mass[0]),
-            rod_mass_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", mass_model.rod_mass[1]),
+            rod_mass_parameter!(EquivalentMass, "1", "; nominal value of the equivalent-mass model", rod_mass[0]),
+            rod_mass_parameter!(EquivalentMass, "2", "; nominal value of the equivalent-mass model", rod_mass[1]),
         ]])]
         #[preset(_ => Vec2::new(ROD_MASS, ROD_MASS))]
         pub rod_mass: Vec2,
@@ -95,26 +94,26 @@ tunables! {
         pub observer_coupling_bandwidth: f64,
         /// Nominal arm parameters (Table 2).
         #[fmu(rows [&[
-            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_mass, mass_model.arm),
-            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", disc_mass, mass_model.arm),
-            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", upper_arm_inertia, mass_model.arm),
-            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_inertia, mass_model.arm),
-            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_with_load_inertia, mass_model.arm),
-            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", upper_arm_length, mass_model.arm),
-            arm_parameter!(ControllerConfig, "; nominal value of the equivalent-mass model", forearm_centroid, mass_model.arm),
+            arm_parameter!(EquivalentMass, "; nominal value of the equivalent-mass model", forearm_mass, arm),
+            arm_parameter!(EquivalentMass, "; nominal value of the equivalent-mass model", disc_mass, arm),
+            arm_parameter!(EquivalentMass, "; nominal value of the equivalent-mass model", upper_arm_inertia, arm),
+            arm_parameter!(EquivalentMass, "; nominal value of the equivalent-mass model", forearm_inertia, arm),
+            arm_parameter!(EquivalentMass, "; nominal value of the equivalent-mass model", forearm_with_load_inertia, arm),
+            arm_parameter!(EquivalentMass, "; nominal value of the equivalent-mass model", upper_arm_length, arm),
+            arm_parameter!(EquivalentMass, "; nominal value of the equivalent-mass model", forearm_centroid, arm),
         ]])]
         #[preset(_ => ArmParams::default())]
         pub arm: ArmParams,
         /// Nominal cylinder-to-joint mount geometry.
         #[fmu(rows [&[
-            mount_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", rod_pin_radius, mass_model.geometry.mounts[0]),
-            mount_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", barrel_pin_radius, mass_model.geometry.mounts[0]),
-            mount_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", mid_length, mass_model.geometry.mounts[0]),
-            mount_parameter!(ControllerConfig, "1", "; nominal value of the equivalent-mass model", mid_angle, mass_model.geometry.mounts[0]),
-            mount_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", rod_pin_radius, mass_model.geometry.mounts[1]),
-            mount_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", barrel_pin_radius, mass_model.geometry.mounts[1]),
-            mount_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", mid_length, mass_model.geometry.mounts[1]),
-            mount_parameter!(ControllerConfig, "2", "; nominal value of the equivalent-mass model", mid_angle, mass_model.geometry.mounts[1]),
+            mount_parameter!(EquivalentMass, "1", "; nominal value of the equivalent-mass model", rod_pin_radius, geometry.mounts[0]),
+            mount_parameter!(EquivalentMass, "1", "; nominal value of the equivalent-mass model", barrel_pin_radius, geometry.mounts[0]),
+            mount_parameter!(EquivalentMass, "1", "; nominal value of the equivalent-mass model", mid_length, geometry.mounts[0]),
+            mount_parameter!(EquivalentMass, "1", "; nominal value of the equivalent-mass model", mid_angle, geometry.mounts[0]),
+            mount_parameter!(EquivalentMass, "2", "; nominal value of the equivalent-mass model", rod_pin_radius, geometry.mounts[1]),
+            mount_parameter!(EquivalentMass, "2", "; nominal value of the equivalent-mass model", barrel_pin_radius, geometry.mounts[1]),
+            mount_parameter!(EquivalentMass, "2", "; nominal value of the equivalent-mass model", mid_length, geometry.mounts[1]),
+            mount_parameter!(EquivalentMass, "2", "; nominal value of the equivalent-mass model", mid_angle, geometry.mounts[1]),
         ]])]
         #[preset(_ => MountGeometry::default())]
         pub geometry: MountGeometry,

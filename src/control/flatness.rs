@@ -40,7 +40,6 @@
 //! [reading 6](crate::readings) and the `coupled_arm` preset there).
 
 use super::bench;
-use super::config::ControllerConfig;
 use super::nominal::NominalActuator;
 use super::{saturate, ControlOutput, Controller, ControllerKind, DerivativeMethod, Preset};
 use crate::tunables::tunables;
@@ -81,7 +80,7 @@ tunables! {
     /// [`VelocityEstimatorParams::coupled_arm`](crate::control::velocity_estimator::VelocityEstimatorParams::coupled_arm));
     /// max|u| 8.6 V (10 V peaks with noise), saturated ≤ 0.01 % of the time.
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct FlatnessGains in ControllerConfig.flatness, presets(preset, kind) {
+    pub struct FlatnessGains, presets(preset: Preset, kind: ControllerKind) {
         /// PIDOB proportional gain k_p, eq. (51) (paper: {paper})
         #[fmu("kp", "1/s", -1e9, 1e9)]
         #[preset(_ => 30.0)]

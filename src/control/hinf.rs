@@ -49,7 +49,6 @@
 
 use nalgebra::{Complex, DMatrix, SMatrix, SVector};
 
-use super::config::ControllerConfig;
 use super::{saturate, ControlOutput, Controller, ControllerKind, Preset};
 use crate::tunables::tunables;
 use crate::types::{Demand, Measurement, StateVisitor, Vec2, VisitState};
@@ -76,7 +75,7 @@ tunables! {
     /// `paper` the paper's coefficients with the adopted reading (ascending powers, error in mm);
     /// `coupled_arm` and `bench` [`Self::synthesised`].
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct HinfGains in ControllerConfig.hinf, presets(preset, kind) {
+    pub struct HinfGains, presets(preset: Preset, kind: ControllerKind) {
         /// H-infinity numerator coefficient n0 of eq. (50) (paper: {paper}; multiplies s^4 in the adopted ascending reading)
         ///
         /// The paper's value 3.5. Multiplies s⁴ in the adopted reading.

@@ -22,7 +22,6 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::config::ControllerConfig;
 use super::{ControllerKind, Preset};
 use crate::tunables::tunables;
 use crate::types::{Demand, StateVisitor, Vec2, VisitState};
@@ -226,7 +225,7 @@ impl<const N: usize> VisitState for ChainObserver<N> {
 tunables! {
     /// Parameters of the [`CommandFilter`].
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct CommandFilterParams in ControllerConfig.command_filter, presets(preset, kind) {
+    pub struct CommandFilterParams, presets(preset: Preset, kind: ControllerKind) {
         /// Bandwidth of the command filter deriving y_ref_der, y_ref_der2 from y_ref
         /// (reference_source = filtered)
         ///

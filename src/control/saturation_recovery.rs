@@ -36,8 +36,7 @@
 //! residuals of measured signals with the applied voltage, and need no anti-windup), and
 //! allocates nothing.
 
-use super::config::ControllerConfig;
-use super::ControlOutput;
+use super::{ControlOutput, ControllerKind, Preset};
 use crate::tunables::tunables;
 use crate::types::{Demand, StateVisitor, Vec2, VisitState};
 
@@ -46,7 +45,7 @@ tunables! {
     /// `bench` preset's for the backstepping laws (why: [`crate::control::bench`]; measured by
     /// `eha-robustness`); off otherwise.
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct SaturationRecoveryParams in ControllerConfig.saturation_recovery, presets(preset, kind) {
+    pub struct SaturationRecoveryParams, presets(preset: Preset, kind: ControllerKind) {
         /// Bandwidth omega of the saturation-recovery reference governor: after the valve command
         /// has been on the rail towards the demand for saturation_recovery_delay, the law tracks
         /// the plant's own position (with the demand's velocity and acceleration), and once off

@@ -46,7 +46,6 @@
 //! measures the effect.
 
 use super::bench;
-use super::config::ControllerConfig;
 use super::nominal::NominalActuator;
 use super::reference_filter::ChainObserver;
 use super::{ControllerKind, Preset};
@@ -69,7 +68,7 @@ pub enum VelocityModel {
 tunables! {
     /// Parameters of the [`VelocityEstimator`].
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct VelocityEstimatorParams in ControllerConfig.velocity_estimator, presets(preset, kind) {
+    pub struct VelocityEstimatorParams, presets(preset: Preset, kind: ControllerKind) {
         /// Bandwidth of the velocity estimator from the measured positions and load pressures
         /// (velocity_source = estimated; bench: {bench} with the backstepping laws,
         /// {bench:flatness_pidob} with flatness)

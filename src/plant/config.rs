@@ -8,7 +8,7 @@ use crate::params::{
     arm_parameter, hydraulic_parameters, rod_mass_parameter, table1, ArmParams, HydraulicParams,
     ROD_MASS,
 };
-use crate::tunables::tunables;
+use crate::tunables::{tunables, Tunable};
 use crate::types::{param_spec, ParamSpec, Vec2};
 
 fmi_enumeration! {
@@ -52,7 +52,7 @@ impl Default for EndStop {
 tunables! {
     /// Every parameter of the plant. SI units.
     #[derive(Clone, Copy, Debug, PartialEq)]
-    pub struct PlantConfig in PlantConfig, default {
+    pub struct PlantConfig, default {
         /// Table 1 hydraulics, one set per actuator (0: shoulder, 1: elbow).
         #[fmu(rows [
             &hydraulic_parameters!(PlantConfig, "1", "", hydraulics[0]),
