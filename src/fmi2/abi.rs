@@ -332,11 +332,8 @@ pub(crate) fn create_instance<M: Model>(
         scratch: vec![0.0; real_outputs.len()],
         real_outputs,
     });
-    inst.trace(format_args!(
-        "{fname}: instance '{}' of {} created",
-        name.to_string_lossy(),
-        M::info().model_identifier
-    ));
+    // No trace of the instantiation: loggingOn enables the status categories only, and
+    // logCalls can be named only once the instance exists (see `log`).
     Some(inst)
 }
 

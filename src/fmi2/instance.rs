@@ -129,6 +129,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Logs a message through the filter (no allocation).
+    #[inline(always)]
     pub fn log(&self, status: fmi2Status, category: Category, args: fmt::Arguments<'_>) {
         self.logger.log(&self.name, status, category, args);
     }
@@ -142,9 +143,13 @@ impl<M: Model> Instance<M> {
         fmi2Error
     }
 
-    /// Traces a call in category logCalls (formatting only happens when enabled).
+    /// Traces a call in category logCalls: one branch while the trace is off (the default,
+    /// also with `loggingOn = fmi2True`), formatting only when it is on.
+    #[inline(always)]
     pub fn trace(&self, args: fmt::Arguments<'_>) {
-        self.log(fmi2OK, Category::Calls, args);
+        if self.logger.traces() {
+            self.logger.send(&self.name, fmi2OK, Category::Calls, args);
+        }
     }
 
     /// Whether `p` is an FMU state owned by this instance.
@@ -152,8 +157,3 @@ impl<M: Model> Instance<M> {
         !p.is_null() && self.snapshots.iter().any(|&s| s as fmi2FMUstate == p)
     }
 }
-
-// The checks moved to `check` (so that `baked` need not use this module); kept here by name.
-pub use super::check::{
-    check_boolean, check_integer, check_real, check_settable, lookup, real_in_range, settable,
-};

@@ -9,14 +9,17 @@
 //! the start equilibrium (at rest at `y1_start`, `y2_start`, the pressures holding gravity).
 
 use super::table::{
-    enumeration, input, model_info, output, parse_registry, registry_len, with_catalogue,
-    with_real_types, Registry,
+    catalogue_description, enumeration, input, model_info, output, parse_registry, registry_len,
+    with_catalogue, with_real_types, Registry,
 };
+use std::borrow::Cow;
+
 use crate::fmi2::{
     positions, positions_len, Dependencies, Model, ModelInfo, TypeDefinition, Variability,
     Variable, VariableTable,
 };
 use crate::plant::{LoadModel, Plant, PlantConfig, PlantOutputs};
+use crate::tunables::first_paragraph;
 use crate::types::{Demand, StateVisitor, Vec2, VisitState};
 
 static TYPES: [TypeDefinition; 8] = with_real_types([LoadModel::TYPE]);
@@ -127,6 +130,12 @@ impl Model for EhaArmPlant {
 
     fn type_definitions() -> &'static [TypeDefinition] {
         &TYPES
+    }
+
+    fn variable_description(v: &Variable<Self>) -> Cow<'static, str> {
+        catalogue_description(v, PlantConfig::parameters(), |p| {
+            first_paragraph(p.description)
+        })
     }
 
     fn new() -> Self {
