@@ -8,6 +8,7 @@
 //! * [`robustness`] — the robustness envelope and the Monte Carlo (issue 8): perturbed plants,
 //!   realistic sensing, the true plant's inverse (feasibility, capacity bound), verdicts.
 //! * [`observer_study`] — the observer structures under realistic sensing (issue 8, item 4).
+//! * [`valve`] — valve activity: the command above 50 Hz, rail time caused by noise (issue 19).
 //!
 //! The analysis binaries (`src/bin/`): `eha-closed-loop` (the results table), `eha-robustness`
 //! (the envelope and the Monte Carlo, run by `build/main.sh`), `eha-observer` (the observer
@@ -18,3 +19,4 @@
 pub mod observer_study;
 pub mod robustness;
 pub mod sim;
+pub mod valve;

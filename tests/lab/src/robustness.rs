@@ -47,7 +47,7 @@
 //! fault, not the valve's). *End stop*: any sample in end-stop contact over the whole run,
 //! start-up included.
 
-use crate::sim::{self, ClosedLoopConfig, RunResult, SensorNoise, SimError};
+use crate::sim::{self, ClosedLoopConfig, NoiseChannels, RunResult, SensorNoise, SimError};
 use eha::control::{ControllerConfig, ControllerKind, Preset, VelocitySource};
 use eha::plant::inverse::{CapacityBound, Feasibility, InversePlant};
 use eha::plant::{LoadModel, PlantConfig};
@@ -797,6 +797,8 @@ pub struct Job {
     /// Controller parameters set over the `bench` preset's values, by FMU name
     /// ([`ControllerConfig::parameter`]), in order: the study's variants (`eha-robustness --set`).
     pub settings: Vec<(&'static str, f64)>,
+    /// The noisy channels of the realistic sensing (`eha-robustness --noise`; default all).
+    pub noise_channels: NoiseChannels,
 }
 
 /// Runs `jobs` of `duration` (s) each over `threads` worker threads; results in job order.
@@ -818,6 +820,9 @@ pub fn run_jobs_recorded(
             config(j.kind, j.case, j.rate_hz, &j.perturbation, j.seed, duration)
                 .map(|mut c| {
                     c.record_every = record_every;
+                    if let Some(nz) = c.noise.as_mut() {
+                        nz.channels = j.noise_channels;
+                    }
                     if j.exact_sensing {
                         c.noise = None;
                         c.controller.velocity_source = VelocitySource::Measured;
@@ -950,7 +955,36 @@ const METRIC_COLUMNS: &str =
 max_abs_y1_mm,max_abs_y2_mm,stop_samples,rms_obs1_m_s2,rms_obs2_m_s2,stable,end_stop,status,\
 u_req1_V,u_req2_V,u_req_over1_pct,u_req_over2_pct,feasible,feasible_with_margin,\
 settled_pct,settled_max_e_mm,settled_sat_pct,chatters,\
-bound_max_e1_mm,bound_max_e2_mm,excess_max_e1_mm,excess_max_e2_mm";
+bound_max_e1_mm,bound_max_e2_mm,excess_max_e1_mm,excess_max_e2_mm,\
+hf_rms1_V,hf_rms2_V,hf_pp1_V,hf_pp2_V,noise_rail1_pct,noise_rail2_pct";
+
+/// The valve-activity columns of a run ([`crate::valve`]; empty where unknown or not
+/// applicable).
+fn valve_cells(r: &Run) -> String {
+    let cell = |x: f64| {
+        if x.is_nan() {
+            String::new()
+        } else {
+            format!("{x}")
+        }
+    };
+    match &r.result {
+        Ok(res) => {
+            let [a, b] = &res.metrics;
+            [
+                a.hf_rms_voltage,
+                b.hf_rms_voltage,
+                a.hf_pp_voltage,
+                b.hf_pp_voltage,
+                a.noise_rail_pct,
+                b.noise_rail_pct,
+            ]
+            .map(cell)
+            .join(",")
+        }
+        Err(_) => ",,,,,".into(),
+    }
+}
 
 /// The feasibility columns of a run: required peak voltages, shares above the limit, verdicts.
 fn feasibility_cells(r: &Run) -> String {
@@ -1072,6 +1106,8 @@ pub fn to_csv(runs: &[Run]) -> String {
         s.push_str(&recovery_cells(r));
         s.push(',');
         s.push_str(&bound_cells(r));
+        s.push(',');
+        s.push_str(&valve_cells(r));
         s.push('\n');
     }
     s

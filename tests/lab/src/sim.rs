@@ -9,7 +9,9 @@
 //! duration) (default [1, 10) s), per actuator: max|e| and RMS e (mm) with e = y_d − y on the *true*
 //! position, max|u| (V), the percentage of samples at which the controller saturated, max|d|
 //! (m/s²) of the plant's disturbance d_i = F_L,i/m_i, the RMS observer error d̂ − d (m/s²), max|p_L|
-//! (bar), and the percentage of samples in end-stop contact.
+//! (bar), and the percentage of samples in end-stop contact; and the valve activity of
+//! [`crate::valve`]: the RMS and peak-to-peak of u above 50 Hz (V), the peak voltage the true
+//! plant needs over the window (V) and the rail time caused by noise (%).
 
 use eha::control::{AnyController, Controller, ControllerConfig};
 use eha::plant::{LoadModel, Plant, PlantConfig, PlantError};
@@ -51,7 +53,9 @@ impl DemandSource {
 /// draws, positions first: y1, pL1, y2, pL2), then each noisy position is quantised to the nearest
 /// multiple of `position_quantum` (an encoder's count). Velocities and spool positions are passed
 /// through unchanged: a controller meant for a rig estimates the velocity
-/// (`velocity_source = estimated`) and never reads it.
+/// (`velocity_source = estimated`) and never reads it. [`SensorNoise::channels`] switches
+/// channels off (for finding where noise enters): an off channel still draws its number, so the
+/// other channels see the same noise, but adds nothing and is not quantised.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SensorNoise {
     /// RMS of the position noise (m). Default 1 µm.
@@ -62,6 +66,73 @@ pub struct SensorNoise {
     pub position_quantum: f64,
     /// Seed of the deterministic generator.
     pub seed: u64,
+    /// Which channels are noisy and quantised. Default all.
+    pub channels: NoiseChannels,
+}
+
+/// The noisy channels of [`SensorNoise`], per actuator (index 0: actuator 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseChannels {
+    /// Position y_i: noise, then quantisation.
+    pub position: [bool; 2],
+    /// Load pressure p_L,i: noise.
+    pub pressure: [bool; 2],
+}
+
+impl Default for NoiseChannels {
+    fn default() -> Self {
+        Self {
+            position: [true; 2],
+            pressure: [true; 2],
+        }
+    }
+}
+
+impl NoiseChannels {
+    /// The list [`Self::parse`] reads back: `all`, `none` or the noisy channels (`y1,pL1,…`).
+    pub fn name(&self) -> String {
+        if *self == Self::default() {
+            return "all".into();
+        }
+        let on: Vec<&str> = [
+            (self.position[0], "y1"),
+            (self.pressure[0], "pL1"),
+            (self.position[1], "y2"),
+            (self.pressure[1], "pL2"),
+        ]
+        .into_iter()
+        .filter_map(|(on, n)| on.then_some(n))
+        .collect();
+        if on.is_empty() {
+            "none".into()
+        } else {
+            on.join(",")
+        }
+    }
+
+    /// From a list such as `y1,pL2` (`all` for every channel, `none` for none).
+    pub fn parse(s: &str) -> Result<Self, String> {
+        let mut c = Self {
+            position: [false; 2],
+            pressure: [false; 2],
+        };
+        for name in s.split(',').map(str::trim) {
+            match name {
+                "all" => c = Self::default(),
+                "none" => {}
+                "y1" => c.position[0] = true,
+                "y2" => c.position[1] = true,
+                "pL1" => c.pressure[0] = true,
+                "pL2" => c.pressure[1] = true,
+                other => {
+                    return Err(format!(
+                        "noise channel {other:?} (y1, y2, pL1, pL2, all, none)"
+                    ))
+                }
+            }
+        }
+        Ok(c)
+    }
 }
 
 impl Default for SensorNoise {
@@ -71,6 +142,7 @@ impl Default for SensorNoise {
             pressure_rms: 5e3,
             position_quantum: 1e-6,
             seed: 0x5eed_ea4a,
+            channels: NoiseChannels::default(),
         }
     }
 }
@@ -80,8 +152,14 @@ impl SensorNoise {
     pub fn measure(&self, exact: &Measurement, rng: &mut NormalRng) -> Measurement {
         let mut m = *exact;
         for i in 0..2 {
-            m.position[i] += self.position_rms * rng.normal();
-            m.load_pressure[i] += self.pressure_rms * rng.normal();
+            let (ny, np) = (rng.normal(), rng.normal());
+            if self.channels.pressure[i] {
+                m.load_pressure[i] += self.pressure_rms * np;
+            }
+            if !self.channels.position[i] {
+                continue;
+            }
+            m.position[i] += self.position_rms * ny;
             if self.position_quantum > 0.0 {
                 m.position[i] =
                     (m.position[i] / self.position_quantum).round() * self.position_quantum;
@@ -158,6 +236,15 @@ pub struct ActuatorMetrics {
     pub max_abs_position_mm: f64,
     /// Samples in end-stop contact over the whole run, start-up included.
     pub stop_contact_samples: usize,
+    /// RMS of u above 50 Hz over the window (V; [`crate::valve`]).
+    pub hf_rms_voltage: f64,
+    /// Peak-to-peak of u above 50 Hz over the window (V; [`crate::valve`]).
+    pub hf_pp_voltage: f64,
+    /// max|u_req| (V) the true plant needs to follow the demand over the window (NaN if unknown).
+    pub required_voltage: f64,
+    /// Rail time caused by noise (%): `saturated_pct` if `required_voltage` < u_max, else NaN
+    /// ([`crate::valve::noise_rail_pct`]).
+    pub noise_rail_pct: f64,
 }
 
 /// Recorded signals at the recorded sample instants (SI units).
@@ -313,6 +400,7 @@ pub fn run_with<C: Controller>(
     let mut samples = 0usize;
     let mut series = (cfg.record_every > 0).then(TimeSeries::default);
     let lumped = [cfg.plant.arm.upper_arm_mass, cfg.plant.arm.forearm_mass];
+    let mut activity = [crate::valve::Activity::new(cfg.control_rate); 2];
     for k in 0..n {
         let t = k as f64 * tc;
         let out = plant.outputs();
@@ -326,7 +414,11 @@ pub fn run_with<C: Controller>(
             s.max_y = s.max_y.max(out.measurement.position[i].abs());
             s.n_stop += usize::from(out.stop_force[i] != 0.0);
         }
-        if t >= cfg.metrics_start - 1e-9 * tc {
+        let in_window = t >= cfg.metrics_start - 1e-9 * tc;
+        for (i, a) in activity.iter_mut().enumerate() {
+            a.push(u.voltage[i], in_window);
+        }
+        if in_window {
             samples += 1;
             for (i, a) in acc.iter_mut().enumerate() {
                 let e = demand.position[i] - out.measurement.position[i];
@@ -372,9 +464,25 @@ pub fn run_with<C: Controller>(
         stop_contact_pct: 100.0 * a.n_stop as f64 / m,
         ..ActuatorMetrics::default()
     });
-    for (m, s) in metrics.iter_mut().zip(startup) {
+    let required = eha::plant::inverse::InversePlant::new(&cfg.plant)
+        .map(|inv| {
+            inv.feasibility(
+                |t| cfg.demand.at(t),
+                cfg.metrics_start,
+                cfg.duration,
+                crate::robustness::FEASIBILITY_STEP,
+            )
+            .peak_voltage
+        })
+        .unwrap_or(Vec2::new(f64::NAN, f64::NAN));
+    for (i, (m, s)) in metrics.iter_mut().zip(startup).enumerate() {
         m.max_abs_position_mm = s.max_y * 1e3;
         m.stop_contact_samples = s.n_stop;
+        m.hf_rms_voltage = activity[i].rms();
+        m.hf_pp_voltage = activity[i].peak_to_peak();
+        m.required_voltage = required[i];
+        m.noise_rail_pct =
+            crate::valve::noise_rail_pct(m.saturated_pct, required[i], cfg.controller.u_max);
     }
     Ok(RunResult {
         metrics,
@@ -465,7 +573,7 @@ pub struct TableEntry {
     pub result: Result<RunResult, SimError>,
 }
 
-const HEADER: [&str; 17] = [
+const HEADER: [&str; NCOL] = [
     "case",
     "controller",
     "preset",
@@ -483,9 +591,15 @@ const HEADER: [&str; 17] = [
     "rms(dhat-d)_m/s2",
     "max|pL|_bar",
     "stop_%",
+    "u_hf_rms_V",
+    "u_hf_pp_V",
+    "u_req_V",
+    "noise_rail_%",
 ];
+const NCOL: usize = 21;
+const NMETRIC: usize = NCOL - 9;
 
-fn rows(entries: &[TableEntry]) -> Vec<[String; 17]> {
+fn rows(entries: &[TableEntry]) -> Vec<[String; NCOL]> {
     let mut out = Vec::new();
     for e in entries {
         let l = &e.label;
@@ -501,7 +615,14 @@ fn rows(entries: &[TableEntry]) -> Vec<[String; 17]> {
                 if l.noise { "yes" } else { "no" }.into(),
                 format!("{}", i + 1),
             ];
-            let tail: [String; 8] = match &e.result {
+            let opt = |x: f64, digits: usize| {
+                if x.is_nan() {
+                    String::new()
+                } else {
+                    format!("{x:.digits$}")
+                }
+            };
+            let tail: [String; NMETRIC] = match &e.result {
                 Ok(r) => {
                     let m = &r.metrics[i];
                     [
@@ -513,15 +634,19 @@ fn rows(entries: &[TableEntry]) -> Vec<[String; 17]> {
                         format!("{:.2}", m.rms_observer_error),
                         format!("{:.2}", m.max_pressure_bar),
                         format!("{:.2}", m.stop_contact_pct),
+                        format!("{:.4}", m.hf_rms_voltage),
+                        format!("{:.4}", m.hf_pp_voltage),
+                        opt(m.required_voltage, 4),
+                        opt(m.noise_rail_pct, 2),
                     ]
                 }
                 Err(err) => {
-                    let mut t: [String; 8] = Default::default();
+                    let mut t: [String; NMETRIC] = Default::default();
                     t[0] = format!("FAILED: {err}");
                     t
                 }
             };
-            let mut row: [String; 17] = Default::default();
+            let mut row: [String; NCOL] = Default::default();
             for (k, s) in head.into_iter().chain(tail).enumerate() {
                 row[k] = s;
             }
@@ -631,5 +756,44 @@ mod tests {
         let rms_p = (sp / (2 * n) as f64).sqrt();
         assert!((rms_y - 1.041e-6).abs() < 0.03e-6, "{rms_y}");
         assert!((rms_p - 5e3).abs() < 150.0, "{rms_p}");
+    }
+
+    #[test]
+    fn channels_switched_off_see_no_noise_and_leave_the_others_draws() {
+        let exact = Measurement {
+            position: Vec2::new(0.012_345_678, -0.003_210_987),
+            velocity: Vec2::new(0.1, -0.2),
+            load_pressure: Vec2::new(1e6, -5e5),
+            spool_position: Vec2::new(1e-4, 2e-4),
+        };
+        let all = SensorNoise::default();
+        let y1 = SensorNoise {
+            channels: NoiseChannels::parse("y1").unwrap(),
+            ..all
+        };
+        let none = SensorNoise {
+            channels: NoiseChannels::parse("none").unwrap(),
+            ..all
+        };
+        let (mut ra, mut r1, mut rn) = (
+            NormalRng::new(all.seed),
+            NormalRng::new(all.seed),
+            NormalRng::new(all.seed),
+        );
+        for _ in 0..100 {
+            let (a, o, n) = (
+                all.measure(&exact, &mut ra),
+                y1.measure(&exact, &mut r1),
+                none.measure(&exact, &mut rn),
+            );
+            assert_eq!(n, exact);
+            assert_eq!(o.position[0], a.position[0]);
+            assert_eq!(o.position[1], exact.position[1]);
+            assert_eq!(o.load_pressure, exact.load_pressure);
+        }
+        assert!(NoiseChannels::parse("y3").is_err());
+        for s in ["all", "none", "y1", "y1,pL2"] {
+            assert_eq!(NoiseChannels::parse(s).unwrap().name(), s);
+        }
     }
 }

@@ -179,13 +179,18 @@ fn results_table_formats() {
     }];
     let csv = sim::format_csv(&entries);
     assert_eq!(csv.lines().count(), 3, "header + one row per actuator");
-    assert!(csv.lines().all(|l| l.split(',').count() == 17));
+    assert!(csv.lines().all(|l| l.split(',').count() == 21));
+    assert!(csv
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with(",stop_%,u_hf_rms_V,u_hf_pp_V,u_req_V,noise_rail_%"));
     let md = sim::format_markdown(&entries);
     assert_eq!(md.lines().count(), 4);
-    // 17 cells per line: 18 unescaped '|' separators.
+    // 21 cells per line: 22 unescaped '|' separators.
     for line in md.lines() {
         let seps = line.replace("\\|", "").matches('|').count();
-        assert_eq!(seps, 18, "{line}");
+        assert_eq!(seps, 22, "{line}");
     }
     assert!(sim::format_terminal(&entries).contains("cdob_backstepping"));
 }

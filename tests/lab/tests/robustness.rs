@@ -25,6 +25,7 @@ fn run(kind: ControllerKind, case: DemandCase, rate: f64, p: &rb::Perturbation) 
         seed: rb::MONTE_CARLO_SEED,
         exact_sensing: false,
         settings: Vec::new(),
+        noise_channels: Default::default(),
     }];
     rb::run_jobs(&jobs, SHORT, 1).pop().unwrap()
 }
@@ -217,6 +218,7 @@ fn graceful_at_the_valve_limit() {
             seed: rb::MONTE_CARLO_SEED,
             exact_sensing: false,
             settings: Vec::new(),
+            noise_channels: Default::default(),
         }],
         LIMIT_RUN,
         1,

@@ -51,6 +51,7 @@ fn eha_robustness_writes_the_data_and_run_json_not_the_report() {
         "\"samples\": 1,",
         "\"duration_s\": 1.2,",
         "\"sensing\": \"realistic\",",
+        "\"noise_channels\": \"all\",",
         "\"settings\": [[\"saturation_recovery_max_period\", 0.001]],",
         "\"rates_Hz\": [1000],",
         "\"cases\": [\"case2\"],",

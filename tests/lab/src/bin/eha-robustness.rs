@@ -8,7 +8,7 @@
 //!                [--duration S] [--mc-cases 2] [--cases 1,2]
 //!                [--controllers cdob_backstepping,hdob_backstepping,flatness_pidob]
 //!                [--only LABEL,...] [--trace DIR] [--sensing realistic|exact]
-//!                [--set NAME=VALUE,...] [--study FILE]
+//!                [--noise y1,pL1,y2,pL2|all] [--set NAME=VALUE,...] [--study FILE]
 //! ```
 //!
 //! For iterating on a subset: `--controllers` (the controller FMU's item names), `--cases` (the
@@ -16,7 +16,9 @@
 //! `rated_flow_low`, `mcK`), `--samples 0` (no Monte Carlo). `--trace DIR` also writes every run's time series
 //! (1 ms resolution) to `DIR/<controller>_<case>_<rate>_<label>.csv`. `--sensing exact` runs
 //! every loop with exact sensing and the measured velocity instead (the best the laws do, against
-//! which the capacity bound is checked; the targets are for realistic sensing). `--set` sets
+//! which the capacity bound is checked; the targets are for realistic sensing). `--noise` keeps
+//! the realistic sensing's noise (and quantisation) on the listed channels only, the others
+//! exact (for finding where the noise enters; `eha_lab::sim::NoiseChannels`). `--set` sets
 //! controller parameters (the controller FMU's names, e.g. `saturation_recovery_max_period=1e-3`)
 //! over the bench preset's values in every run of the selected controllers, for measuring a
 //! variant; the report's first paragraph names them (from `run.json`). `--study FILE` reads the
@@ -42,6 +44,7 @@ mod args;
 use eha::control::ControllerKind;
 use eha::types::DemandCase;
 use eha_lab::robustness::{self as rb, targets, Job};
+use eha_lab::sim::NoiseChannels;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -61,12 +64,14 @@ struct Args {
     exact: bool,
     settings: Vec<(&'static str, f64)>,
     study: PathBuf,
+    noise: NoiseChannels,
 }
 
 const USAGE: &str = "usage: eha-robustness [--samples N] [--seed S] [--rates 10000,1000] \
 [--threads N] [--out DIR] [--duration S] [--mc-cases 2] [--cases 1,2] \
 [--controllers cdob_backstepping,hdob_backstepping,flatness_pidob] [--only LABEL,...] \
-[--trace DIR] [--sensing realistic|exact] [--set NAME=VALUE,...] [--study FILE]
+[--trace DIR] [--sensing realistic|exact] [--noise y1,pL1,y2,pL2|all] [--set NAME=VALUE,...] \
+[--study FILE]
 writes DIR/{corners.csv,montecarlo.csv,run.json}; then render report.md and the figure with
 python -m eha_validation.robustness_report --dir DIR";
 
@@ -110,6 +115,7 @@ fn parse() -> Result<Args, String> {
         exact: false,
         settings: Vec::new(),
         study: PathBuf::from(rb::DEFAULT_STUDY),
+        noise: NoiseChannels::default(),
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -147,6 +153,7 @@ fn parse() -> Result<Args, String> {
             }
             "--set" => a.settings.extend(settings(&value("--set")?)?),
             "--study" => a.study = PathBuf::from(value("--study")?),
+            "--noise" => a.noise = NoiseChannels::parse(&value("--noise")?)?,
             "--trace" => a.trace = Some(PathBuf::from(value("--trace")?)),
             "--sensing" => {
                 a.exact = match value("--sensing")?.as_str() {
@@ -279,7 +286,7 @@ fn run_json(args: &Args, rejected: usize, runs: usize, wall: f64, cpu: f64) -> S
     .join(",\n");
     format!(
         "{{\n  \"seed\": {},\n  \"samples\": {},\n  \"rejected_draws\": {rejected},\n  \
-         \"duration_s\": {},\n  \"sensing\": {},\n  \"settings\": [{}],\n  \"study\": {},\n  \
+         \"duration_s\": {},\n  \"sensing\": {},\n  \"noise_channels\": {},\n  \"settings\": [{}],\n  \"study\": {},\n  \
          \"threads\": {},\n  \"rates_Hz\": [{}],\n  \"cases\": {},\n  \"mc_cases\": {},\n  \
          \"controllers\": {},\n  \"corners\": {},\n  \"runs\": {runs},\n  \"wall_s\": {},\n  \
          \"run_s_summed\": {},\n  \"envelope\": [\n{}\n  ],\n  \
@@ -288,6 +295,7 @@ fn run_json(args: &Args, rejected: usize, runs: usize, wall: f64, cpu: f64) -> S
         args.samples,
         json_num(args.duration),
         json_str(if args.exact { "exact" } else { "realistic" }),
+        json_str(&args.noise.name()),
         settings.join(", "),
         json_str(&envelope.source),
         args.threads,
@@ -336,6 +344,7 @@ fn main() {
                         seed,
                         exact_sensing: args.exact,
                         settings: args.settings.clone(),
+                        noise_channels: args.noise,
                     })
                 };
                 push("nominal".into(), rb::nominal(), args.seed);
@@ -360,6 +369,7 @@ fn main() {
                         seed: args.seed.wrapping_add(1 + k as u64),
                         exact_sensing: args.exact,
                         settings: args.settings.clone(),
+                        noise_channels: args.noise,
                     });
                 }
             }
