@@ -107,6 +107,38 @@ def test_metrics_on_known_signals():
     assert m4[0].rms_obs == pytest.approx(100.0 / math.sqrt(2), rel=2e-2)  # RMS(d) of 100·cos t
 
 
+def test_valve_activity_reproduces_the_golden_values_the_rust_lab_reproduces():
+    """One definition in two languages (eha_lab::valve, eha_validation.metrics): both reproduce the
+    shared golden values (tests/lab/src/valve.rs checks the same file) to 1e-12 relative, through
+    the functions and through :func:`metrics.compute` on a record."""
+    import tomllib
+
+    golden = tomllib.loads((DATA / "valve_activity_golden.toml").read_text())["case"]
+    assert [c["rate_hz"] for c in golden] == [10000.0, 1000.0]
+    for c in golden:
+        fs = c["rate_hz"]
+        b, a = metrics.high_pass_coefficients(metrics.HIGH_PASS_HZ, fs)
+        assert list(b) + list(a) == pytest.approx(c["b"] + c["a"], rel=1e-12, abs=0)
+        n = int(10 * fs)
+        u = [
+            4 * math.sin(math.pi * (k / fs)) + 0.3 * math.sin(2 * math.pi * 180 * (k / fs))
+            + 0.1 * math.cos(2 * math.pi * 2345 * (k / fs))
+            for k in range(n)
+        ]
+        rms, pp = metrics.activity(metrics.high_pass(u, fs)[int(fs) :])
+        assert (rms, pp) == pytest.approx((c["hf_rms_V"], c["hf_pp_V"]), rel=1e-12, abs=0)
+        # The same through the record: rows t_0 .. t_n, the window [1, 10] s.
+        t = np.arange(n + 1) * (1.0 / fs)
+        rec = np.zeros((n + 1, NCOL))
+        rec[:n, COL["u1"]] = u
+        m = metrics.compute(t, rec, 10.0, True, required=(9.0, 10.0))
+        assert (m[0].u_hf_rms_V, m[0].u_hf_pp_V) == pytest.approx((c["hf_rms_V"], c["hf_pp_V"]), rel=1e-12, abs=0)
+        assert m[1].u_hf_rms_V == 0.0
+        # Rail time counts as noise's only where the plant needs less than u_max.
+        assert (m[0].u_req_V, m[0].noise_rail_pct) == (9.0, m[0].sat_pct)
+        assert math.isnan(m[1].noise_rail_pct)
+
+
 def test_metric_window_excludes_the_start_up():
     r = synthetic()
     r.rec[: int(0.5 / r.config.step), COL["y1"]] += 0.01  # a 10 mm transient before t = 1 s
@@ -119,8 +151,15 @@ def test_metric_window_excludes_the_start_up():
 def test_native_comparisons(tmp_path):
     r = synthetic(step=1e-4)
     m = metrics.compute(r.t, r.rec, r.u_max, True)
-    printed = [{k: (float(f"{v:.4f}"), 4) for k, v in mi.as_dict().items()} for mi in m]
+    # What the native table prints and the comparison reads (native.NATIVE_METRIC), valve activity included.
+    compared = set(native.NATIVE_METRIC.values())
+    assert {"u_hf_rms_V", "u_hf_pp_V"} <= compared
+    printed = [{k: (float(f"{v:.4f}"), 4) for k, v in mi.as_dict().items() if k in compared} for mi in m]
     assert native.compare_metrics(m, printed).ok
+    hf = [dict(p) for p in printed]
+    hf[0]["u_hf_rms_V"] = (printed[0]["u_hf_rms_V"][0] + 2e-4, 4)
+    res = native.compare_metrics(m, hf)
+    assert not res.ok and res.metric == "u_hf_rms_V"
     off = [dict(p) for p in printed]
     off[1]["max_e_mm"] = (printed[1]["max_e_mm"][0] + 2e-4, 4)
     res = native.compare_metrics(m, off)
@@ -183,6 +222,12 @@ def test_report_tables_checks_and_files(tmp_path):
     report.write_markdown(results, cs, tmp_path / "r.md", ["pre"])
     lines = (tmp_path / "r.csv").read_text().splitlines()
     assert len(lines) == 1 + 2 * len(results)
+    # The existing columns keep their order; the valve activity is appended after them.
+    head = lines[0].split(",")
+    assert head[-6:] == ["paper_claim", "error", "u_hf_rms_V", "u_hf_pp_V", "u_req_V", "noise_rail_pct"]
+    assert head[7:14] == ["max_e_mm", "rms_e_mm", "max_u_V", "sat_pct", "max_d", "rms_obs", "max_pL_bar"]
+    md_head = report.table_header(False)
+    assert md_head[-5:] == ["paper", "u >50 Hz RMS (V)", "u >50 Hz p-p (V)", "required max|u| (V)", "noise rail (%)"]
     md = (tmp_path / "r.md").read_text()
     assert "| paper |" in md and "FmuError: boom" in md and "µs" in md
     # A broken ranking is reported as a failure.
@@ -192,7 +237,7 @@ def test_report_tables_checks_and_files(tmp_path):
 
 def test_plots_write_pngs(tmp_path):
     r = synthetic(controller="cdob_backstepping")
-    p = plots.run_figure(r, tmp_path / "run.png")
+    p = plots.run_figure(r, tmp_path / "run.png", metrics.compute(r.t, r.rec, r.u_max, True))
     assert p.stat().st_size > 20000
     r4 = synthetic(controller="robust_hinf")
     plots.run_figure(r4, tmp_path / "run4.png")

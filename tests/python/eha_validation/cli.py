@@ -198,10 +198,11 @@ def validate(argv: list[str]) -> int:
 
     natives = None
     native_us: dict = {}
+    required: dict = {}
     native_note = "native closed loop: not run (--native off)"
     if a.native == "auto":
         try:
-            natives, native_us = native.prepare(configs, out / "native", jobs)
+            natives, native_us, required = native.prepare(configs, out / "native", jobs)
             native_note = (
                 f"native closed loop: `cargo run --release -p {native.PACKAGE} --bin {native.BIN}` (output in {out / 'native'}), "
                 f"{len(natives)} of {len(configs)} runs have a native counterpart"
@@ -213,6 +214,14 @@ def validate(argv: list[str]) -> int:
     results = runner.run_all(
         configs, jobs, fig_dir, out / "traces" if a.save_traces else None, window, progress, natives, fdir
     )
+
+    # The rail time caused by noise needs the voltage the true plant needs (the native lab's inverse
+    # plant, a column of its table): known for the nominal plant and the paper's cases.
+    for r in results:
+        c = r.config
+        req = None if c.plant_params else required.get((c.demand.name, c.load_model, c.stop_time))
+        if r.metrics is not None and req is not None:
+            r.metrics = tuple(metrics.with_required(m, req[i], r.u_max) for i, m in enumerate(r.metrics))
 
     if fig_dir is not None:
         ok = [r for r in results if r.ok]
@@ -249,6 +258,13 @@ def validate(argv: list[str]) -> int:
         "(velocity_source = estimated).",
         "",
         native_note + ".",
+        "",
+        "Valve activity (the last columns): `u >50 Hz RMS`, `p-p` — the valve command through a 2nd-order "
+        "Butterworth high-pass at 50 Hz (bilinear, corner prewarped, at the control rate, from t = 0), over "
+        "the metrics window; `required max|u|` — the voltage the true plant needs to follow the demand "
+        "exactly (the native lab's inverse plant; — where not known, e.g. without the native run); "
+        "`noise rail` — the rail time (`sat`) counted as caused by noise where that required voltage stays "
+        "below u_max on the actuator, — otherwise (definition: `eha_validation.metrics`, `eha_lab::valve`).",
         "",
         f"Machine: {os.cpu_count()} cores, {jobs} runs in parallel; 1-min load average {load0:.1f} at the "
         f"start and {os.getloadavg()[0]:.1f} at the end (timings scale with it).",

@@ -52,7 +52,12 @@ NATIVE_METRIC = {
     "max|d|_m/s2": "max_d",
     "rms(dhat-d)_m/s2": "rms_obs",
     "max|pL|_bar": "max_pL_bar",
+    "u_hf_rms_V": "u_hf_rms_V",
+    "u_hf_pp_V": "u_hf_pp_V",
 }
+#: The native column of the voltage the true plant needs (a property of plant, demand and window,
+#: not of the controller: :func:`read_required`).
+NATIVE_REQUIRED = "u_req_V"
 #: Native series column → record column.
 SERIES_COLUMNS = {
     "y1_m": "y1",
@@ -200,6 +205,19 @@ def read_table(path: Path) -> dict[tuple[str, str, str, str, float], list[Native
     return out
 
 
+def read_required(path: Path) -> dict[tuple[str, str], tuple[float, float]]:
+    """Native results.csv → {(case, load_model): (required max|u| 1, 2) (V)} (the nominal plant's)."""
+    out: dict = {}
+    with open(path, newline="") as fh:
+        for row in csv.DictReader(fh):
+            cell = row.get(NATIVE_REQUIRED, "")
+            if not cell:
+                continue
+            entry = out.setdefault((row["case"], row["load"]), [math.nan, math.nan])
+            entry[int(row["act"]) - 1] = float(cell)
+    return {k: (v[0], v[1]) for k, v in out.items() if not any(math.isnan(x) for x in v)}
+
+
 def read_series(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     with open(path, newline="") as fh:
         r = csv.reader(fh)
@@ -283,22 +301,28 @@ def comparable(cfg) -> bool:
     )
 
 
-def prepare(configs, out_dir: Path, jobs: int, log=print) -> tuple[dict[str, NativeRun], dict[float, float]]:
+def prepare(
+    configs, out_dir: Path, jobs: int, log=print
+) -> tuple[dict[str, NativeRun], dict[float, float], dict[tuple[str, str, float], tuple[float, float]]]:
     """Build and run the native loop for every (step, velocity source, stop time) the FMU configs use.
 
-    Returns ({config.key: NativeRun}, {step: native µs per control step}).
+    Returns ({config.key: NativeRun}, {step: native µs per control step}, {(case, load model, stop
+    time): the nominal plant's required max|u| per actuator (V)}).
     """
     exe = build()
     todo = [c for c in configs if comparable(c)]
     groups = sorted({(c.step, c.effective_velocity_source, c.stop_time) for c in todo})
     found: dict[str, NativeRun] = {}
     timing: dict[float, float] = {}
+    required: dict[tuple[str, str, float], tuple[float, float]] = {}
     for step, vs, stop in groups:
         d = out_dir / f"native_h{step:g}_{vs}"
         log(f"native closed loop: {exe.name} --rate {1 / step:g} --velocity {vs} ...", flush=True)
         t0 = time.perf_counter()
         run(exe, step, vs, d, jobs, stop)
         table = read_table(d / "results.csv")
+        for (case, load), req in read_required(d / "results.csv").items():
+            required.setdefault((case, load, stop), req)
         us = per_step_us((d / "stdout.txt").read_text())
         if us is not None:
             timing[step] = us
@@ -314,4 +338,4 @@ def prepare(configs, out_dir: Path, jobs: int, log=print) -> tuple[dict[str, Nat
                 continue
             sp = d / series_name(*key)
             found[c.key] = NativeRun(actuators=(nat[0], nat[1]), series=sp if sp.is_file() else None)
-    return found, timing
+    return found, timing, required

@@ -45,8 +45,10 @@ def run_title(cfg, extra: str = "") -> str:
 DEMAND_COLOR = {1: "navy", 2: "darkred"}
 
 
-def run_figure(result, path: Path) -> Path:
-    """Write the four-panel figure of one run to `path` (PNG)."""
+def run_figure(result, path: Path, metrics=None) -> Path:
+    """Write the four-panel figure of one run to `path` (PNG); `metrics` (the run's two
+    :class:`~eha_validation.metrics.ActuatorMetrics`), if given, puts each valve's activity above
+    50 Hz into the legend of panel (d)."""
     cfg = result.config
     rec = result.rec[:-1]
     t = result.t[:-1]
@@ -133,7 +135,11 @@ def run_figure(result, path: Path) -> Path:
     ax[2].legend(loc="center left", bbox_to_anchor=(1.005, 0.5), fontsize=8)
 
     for i in (1, 2):
-        ax[3].plot(t, rec[:, COL[f"u{i}"]], color=ACT_COLOR[i], lw=0.8, label=f"$u_{i}$")
+        label = f"$u_{i}$"
+        if metrics is not None:
+            m = metrics[i - 1]
+            label += f" (> 50 Hz: {m.u_hf_rms_V:.3g} V RMS, {m.u_hf_pp_V:.3g} V p-p)"
+        ax[3].plot(t, rec[:, COL[f"u{i}"]], color=ACT_COLOR[i], lw=0.8, label=label)
     for s in (1, -1):
         ax[3].axhline(s * result.u_max, color="k", lw=0.8, ls=":", label="±u_max" if s > 0 else None)
     ax[3].set_ylabel("valve voltage (V)")

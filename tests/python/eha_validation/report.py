@@ -13,7 +13,7 @@ from pathlib import Path
 
 from . import markdown
 from .cosim import controller_label
-from .metrics import METRIC_HEADERS, METRICS
+from .metrics import METRIC_HEADERS, METRICS, VALVE_METRICS
 from .native import TRAJ_TOL
 from .runner import RunSummary
 
@@ -184,7 +184,7 @@ def table_header(native: bool) -> list[str]:
     if native:
         h += ["native max|e| (mm)", "FMU vs native"]
     h += ["paper"]
-    return h
+    return h + [METRIC_HEADERS[k] for k in VALVE_METRICS]
 
 
 _LEFT = 7  # the identifying columns, left-aligned in the terminal
@@ -213,14 +213,20 @@ def table_rows(results: list[RunSummary], native: bool) -> list[list[str]]:
         if native:
             cells += [_fmt(row.native_max_e_mm), agreement_cell(row.result) if row.act == 1 else ""]
         claim = claim_for(c.demand.name, c.controller) if (row.act == 1 and paper_row(row.result)) else ""
-        out.append(base + cells + [claim])
+        valve = [""] * len(VALVE_METRICS) if m is None else [_fmt(getattr(m, k)) for k in VALVE_METRICS]
+        out.append(base + cells + [claim] + valve)
     return out
 
 
 def terminal_table(results: list[RunSummary]) -> str:
     native = any(r.native is not None for r in results)
-    head = table_header(native)
-    rows = table_rows(results, native)
+    claim = len(table_header(native)) - 1 - len(VALVE_METRICS)
+
+    def claim_last(cells):  # on a terminal the (long) claim goes last, after the valve columns
+        return cells[:claim] + cells[claim + 1 :] + [cells[claim]]
+
+    head = claim_last(table_header(native))
+    rows = [claim_last(r) for r in table_rows(results, native)]
     widths = [max(len(head[j]), *(len(r[j]) for r in rows)) for j in range(len(head))]
     widths[-1] = min(widths[-1], 40)
 
@@ -305,6 +311,7 @@ def write_csv(results: list[RunSummary], path: Path) -> None:
     if native:
         head += ["native_max_e_mm", "native_trajectory_max_rel_discrepancy", "native_agrees"]
     head += ["wall_s", "us_per_step", "us_controller", "us_plant", "us_python", "paper_claim", "error"]
+    head += VALVE_METRICS
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(head)
@@ -324,6 +331,7 @@ def write_csv(results: list[RunSummary], path: Path) -> None:
             else:
                 rec += [""] * 5
             rec += [claim_for(c.demand.name, c.controller) if paper_row(row.result) else "", row.result.error or ""]
+            rec += [("" if math.isnan(getattr(m, k)) else repr(getattr(m, k))) if m else "" for k in VALVE_METRICS]
             w.writerow(rec)
 
 

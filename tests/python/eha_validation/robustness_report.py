@@ -32,6 +32,12 @@ KINDS = ("cdob_backstepping", "hdob_backstepping", "flatness_pidob")
 CDOB = "cdob_backstepping"
 REQUIRED_COLUMN = "required max|u| 1 / 2 (V) (time above 10 V)"
 FIGURE = "montecarlo_max_error.png"
+VALVE_NOTE = (
+    "Valve activity (`eha_lab::valve`): `u >50 Hz` is each valve command through a 2nd-order Butterworth "
+    "high-pass at 50 Hz (bilinear, corner prewarped, at the control rate, from t = 0), RMS and peak-to-peak "
+    "over the metrics window; `noise rail` is the time on the rail (`sat`) on an actuator whose required "
+    "voltage stays below u_max over the window, counted as caused by noise (— where the plant needs ≥ u_max).\n"
+)
 
 
 def num(x: float) -> str:
@@ -129,6 +135,11 @@ class Run:
     settled_max_e: float
     bound: tuple[float, float] | None
     excess: tuple[float, float]
+    #: Valve activity (``eha_lab::valve``): u above 50 Hz, RMS and peak-to-peak (V), and the rail
+    #: time caused by noise (%, NaN where the plant needs ≥ u_max); NaN if not in the data.
+    hf_rms: tuple[float, float] = (math.nan, math.nan)
+    hf_pp: tuple[float, float] = (math.nan, math.nan)
+    noise_rail: tuple[float, float] = (math.nan, math.nan)
 
     @classmethod
     def from_row(cls, row: dict) -> "Run":
@@ -158,6 +169,9 @@ class Run:
             settled_max_e=_float(row, "settled_max_e_mm"),
             bound=None if all(math.isnan(v) for v in bound) else bound,
             excess=excess,
+            hf_rms=pair("hf_rms1_V", "hf_rms2_V"),
+            hf_pp=pair("hf_pp1_V", "hf_pp2_V"),
+            noise_rail=pair("noise_rail1_pct", "noise_rail2_pct"),
         )
 
     @property
@@ -234,11 +248,13 @@ class Report:
         rows = []
         for r in runs:
             req = "—" if r.required is None else f"{f(r.required[0], 2)} / {f(r.required[1], 2)}"
+            two = lambda p, d: f"{f(p[0], d)} / {f(p[1], d)}"  # noqa: E731
             if r.failed:
                 e, u, sat, y, obs = r.status, "", "", "", ""
+                valve = ["", "", ""]
             else:
-                two = lambda p, d: f"{f(p[0], d)} / {f(p[1], d)}"  # noqa: E731
                 e, u, sat, y, obs = two(r.max_e, 4), two(r.max_u, 2), two(r.sat, 2), two(r.max_y, 2), two(r.rms_obs, 3)
+                valve = [two(r.hf_rms, 3), two(r.hf_pp, 2), two(r.noise_rail, 2)]
             t = self.nominal_mm(r.case, r.rate_hz)
             verdict = ""
             if t is not None:
@@ -256,7 +272,7 @@ class Report:
                         f"max|y| {f(r.max_abs_position_mm(), 2)} ≤ {num(c['startup_max_y_mm'])} mm",
                     )
                 verdict = f"≤ {num(t)} mm {mark(ok)}"
-            rows.append([r.kind, r.case, num(r.rate_hz), e, u, req, sat, y, obs, verdict])
+            rows.append([r.kind, r.case, num(r.rate_hz), e, u, req, sat, y, obs, verdict, *valve])
         head = [
             "controller",
             "case",
@@ -268,8 +284,11 @@ class Report:
             "max|y| whole run 1 / 2 (mm)",
             "RMS(d̂−d) 1 / 2 (m/s²)",
             "target (CDOB)",
+            "u >50 Hz RMS 1 / 2 (V)",
+            "u >50 Hz p-p 1 / 2 (V)",
+            "noise rail 1 / 2 (%)",
         ]
-        self.text += f"## Nominal plant, realistic sensing\n\n{table(head, rows)}\n"
+        self.text += f"## Nominal plant, realistic sensing\n\n{table(head, rows)}\n{VALVE_NOTE}\n"
 
     def corner_section(self, corners: list[Run], rates: list[float]) -> None:
         c = self.c
@@ -440,6 +459,10 @@ class Report:
                             )
                         sat = [r.saturated_pct() for r in sel]
                         settled = [r.settled_error_mm() for r in sel]
+                        # Over the runs that have them: a failed run has no activity, a plant that
+                        # needs ≥ u_max no noise rail time.
+                        hf = [[r.hf_rms[i] for r in sel if not math.isnan(r.hf_rms[i])] for i in (0, 1)]
+                        rail = [x for r in sel for x in r.noise_rail if not math.isnan(x)]
                         rows.append(
                             [
                                 kind,
@@ -455,6 +478,9 @@ class Report:
                                 f(quantile(settled, 1.0), 4),
                                 str(sum(r.chatters() for r in sel)),
                                 f(quantile(sat, 1.0), 2),
+                                f"{f(quantile(hf[0], 0.95), 3)} / {f(quantile(hf[1], 0.95), 3)}",
+                                f"{f(quantile(hf[0], 1.0), 3)} / {f(quantile(hf[1], 1.0), 3)}",
+                                f(quantile(rail, 1.0), 2),
                             ]
                         )
         head = [
@@ -471,6 +497,9 @@ class Report:
             "worst settled max|e| (mm)",
             "chattering",
             "worst sat (%)",
+            "p95 u >50 Hz RMS 1 / 2 (V)",
+            "worst u >50 Hz RMS 1 / 2 (V)",
+            "worst noise rail (%)",
         ]
         self.text += (
             "### Monte Carlo by feasibility (the voltage the true plant needs to follow the demand "

@@ -107,7 +107,7 @@ def run_one(
     if native_entry is not None:
         out.native = native.compare(res, m, native_entry)
     if figure_dir:
-        out.figure = str(plots.run_figure(res, Path(figure_dir) / f"{cfg.key}.png"))
+        out.figure = str(plots.run_figure(res, Path(figure_dir) / f"{cfg.key}.png", m))
     if trace_dir:
         Path(trace_dir).mkdir(parents=True, exist_ok=True)
         np.savez_compressed(

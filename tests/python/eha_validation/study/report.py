@@ -202,7 +202,9 @@ def write_report(result) -> Path:
     lines += [
         "## Percentiles per controller and case",
         "",
-        "Over the runs that finished (status ok or end_stop); act 1 shoulder, 2 elbow.",
+        "Over the runs that finished (status ok or end_stop); act 1 shoulder, 2 elbow. `u >50 Hz`: the valve "
+        "command through a 2nd-order Butterworth high-pass at 50 Hz (bilinear, corner prewarped, at the control "
+        "rate, from t = 0) over the metrics window, RMS and peak-to-peak (`eha_validation.metrics`).",
         "",
     ]
     percentile_rows = []
@@ -210,13 +212,21 @@ def write_report(result) -> Path:
         bad = sum(1 for r in rs if r["status"] != "ok")
         for i in (1, 2):
             cells = []
-            for m in ("max_e_mm", "rms_e_mm", "sat_pct", "max_u_V", "rms_obs"):
+            for m in ("max_e_mm", "rms_e_mm", "sat_pct", "max_u_V", "rms_obs", "u_hf_rms_V", "u_hf_pp_V"):
                 cells.append(" / ".join(_fmt(v) for v in percentiles(np.array([r[f"{m}_{i}"] for r in rs]))))
             head = [controller_label(ctrl), preset, demand, sensing, f"{rate:g}", str(len(rs)), str(bad)] if i == 1 else [""] * 7
             percentile_rows.append(head + [str(i)] + cells)
     head = ["controller", "preset", "demand", "sensing", "rate (Hz)", "runs", "not ok", "act"] + [
         f"{m} median / p95 / worst ({unit})"
-        for m, unit in (("max|e|", "mm"), ("RMS e", "mm"), ("sat", "%"), ("max|u|", "V"), ("RMS(d̂−d)", "m/s²"))
+        for m, unit in (
+            ("max|e|", "mm"),
+            ("RMS e", "mm"),
+            ("sat", "%"),
+            ("max|u|", "V"),
+            ("RMS(d̂−d)", "m/s²"),
+            ("u >50 Hz RMS", "V"),
+            ("u >50 Hz p-p", "V"),
+        )
     ]
     lines.append(markdown.table(head, percentile_rows, escape_head=True))
     failed = [r for r in rows if r["status"] != "ok"]
@@ -245,7 +255,8 @@ def write_report(result) -> Path:
             f"{k}. **{r['row_id']}** — status {r['status']}"
             + (f" ({r['message']})" if r["message"] else "")
             + f", max|e| = {_fmt(r['max_e_mm_1'])} / {_fmt(r['max_e_mm_2'])} mm, "
-            f"valve saturated {_fmt(r['sat_pct_1'])} / {_fmt(r['sat_pct_2'])} % of the time"
+            f"valve saturated {_fmt(r['sat_pct_1'])} / {_fmt(r['sat_pct_2'])} % of the time, "
+            f"u above 50 Hz {_fmt(r['u_hf_rms_V_1'])} / {_fmt(r['u_hf_rms_V_2'])} V RMS"
             + (f", plant drawn after {r['redraws']} refused draw(s)" if r.get("redraws") else "")
             + f"; repeat: `{reproduce_command(result, r)}`",
         ]

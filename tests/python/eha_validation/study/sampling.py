@@ -29,7 +29,11 @@ KEY_COLUMNS = {
     "control_rate_hz": float,
 }
 #: Per-actuator metric columns (metric name, actuator): e.g. max_e_mm_1.
-METRIC_COLUMNS = [f"{m}_{i}" for m in METRICS for i in (1, 2)]
+#: The study's metrics: the accuracy metrics, then (appended, issue 19) the valve activity above
+#: 50 Hz. Not the required voltage nor the noise rail time: the study's plants are drawn through
+#: the plant FMU's parameters and their inverse is the native lab's (``eha-robustness``).
+STUDY_METRICS = METRICS + ["u_hf_rms_V", "u_hf_pp_V"]
+METRIC_COLUMNS = [f"{m}_{i}" for m in STUDY_METRICS for i in (1, 2)]
 
 
 def draw(spec: StudySpec, index: int, attempt: int = 0) -> dict[str, float | str | bool]:
@@ -102,7 +106,7 @@ def row(
         r["redraws"] = redraws
     r["status"] = status
     r["message"] = message
-    for name in METRICS:
+    for name in STUDY_METRICS:
         for i in (1, 2):
             r[f"{name}_{i}"] = math.nan if m is None else float(getattr(m[i - 1], name))
     return r
