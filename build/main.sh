@@ -5,7 +5,9 @@
 # table and writes it with the plots to target/validation/, then runs the native robustness
 # envelope (the one in tests/python/studies/default.toml) and Monte Carlo (`eha-robustness`:
 # target/robustness/corners.csv, montecarlo.csv, run.json; then `python -m
-# eha_validation.robustness_report` renders report.md and montecarlo_max_error.png), the observer structures under realistic sensing
+# eha_validation.robustness_report` renders report.md and montecarlo_max_error.png; `python -m
+# eha_validation.noise_paths`: target/robustness/noise_paths/report.md, where the valve noise
+# enters), the observer structures under realistic sensing
 # (`eha-observer`: target/observer/observer.md, observer.csv) and the small default robustness study
 # (tests/python/studies/default.toml, run afresh each time with the FMUs just built: results in
 # target/study/default/). Extra arguments go
@@ -49,6 +51,9 @@ else
             --study "$root/tests/python/studies/default.toml"
         # eha-robustness writes the data (CSVs, run.json); one renderer writes report.md and the figure.
         "$root/target/venv/bin/python" -m eha_validation.robustness_report --dir "$root/target/robustness"
+        step "where the valve noise enters, native: eha-robustness --noise/--set (target/robustness/noise_paths)"
+        "$root/target/venv/bin/python" -m eha_validation.noise_paths --dir "$root/target/robustness/noise_paths" \
+            --threads 2 >/dev/null
         step "observer structures under realistic sensing, native: eha-observer (target/observer)"
         cargo run --quiet --release --locked -p eha-lab --bin eha-observer -- --out "$root/target/observer" >/dev/null
         step "robustness study tests/python/studies/default.toml (target/study/default)"

@@ -1,5 +1,7 @@
 //! Native closed loop: cases 1 and 2 × every controller × both load models × both presets, and
-//! the results table (metrics over t ∈ [1, 10] s; see `eha_lab::sim`).
+//! the results table (metrics over t ∈ [1, 10] s; see `eha_lab::sim`; the last four columns are
+//! the valve activity of `eha_lab::valve`: u above 50 Hz RMS and peak-to-peak, the voltage the
+//! true plant needs, the rail time caused by noise).
 //!
 //! ```text
 //! eha-closed-loop [--rate 10000|1000] [--duration S] [--cases 1,2] [--noise]
