@@ -193,7 +193,7 @@ fn main() {
         nominal_table(&command, &jobs, &results, args.duration)
     };
     let mut csv = String::from(
-        "case,rate_hz,kd,observer,plant,actuator,rms_model_observer_error,rms_observer_error,max_error_mm,rms_error_mm,saturated_pct,max_voltage,stop_contact_samples\n",
+        "case,rate_hz,kd,observer,plant,actuator,rms_model_observer_error,rms_observer_error,max_error_mm,rms_error_mm,saturated_pct,max_voltage,stop_contact_samples,hf_rms_voltage,hf_pp_voltage,noise_rail_pct\n",
     );
     let mut failed = false;
     for (j, r) in jobs.iter().zip(&results) {
@@ -202,7 +202,7 @@ fn main() {
                 for (i, a) in r.metrics.iter().enumerate() {
                     let _ = writeln!(
                         csv,
-                        "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                         j.case.name(),
                         j.rate,
                         j.kd,
@@ -215,7 +215,14 @@ fn main() {
                         a.rms_error_mm,
                         a.saturated_pct,
                         a.max_voltage,
-                        a.stop_contact_samples
+                        a.stop_contact_samples,
+                        a.hf_rms_voltage,
+                        a.hf_pp_voltage,
+                        if a.noise_rail_pct.is_nan() {
+                            String::new()
+                        } else {
+                            a.noise_rail_pct.to_string()
+                        }
                     );
                 }
             }
@@ -257,9 +264,10 @@ fn nominal_table(command: &str, jobs: &[Job], results: &[Outcome], duration: f64
          `{command}`: {} runs. Per actuator (shoulder / elbow): RMS(δ̂ − δ) of the observer's \
          own estimate per design mass, its change against the HDOB's at the same gain and case \
          and rate, RMS(d̂ − d) in the plant's convention d = F_L/m_i, max|e| and the share of \
-         samples saturated. Metrics on t ∈ [1, {duration}] s.\n\n\
-         | case | rate (Hz) | Kd (1/s) | observer | RMS(δ̂−δ) (m/s²) | vs HDOB | RMS(d̂−d) (m/s²) | max\\|e\\| (mm) | sat (%) |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+         samples saturated; the valve command's RMS above 50 Hz (`eha_lab::valve`). Metrics on \
+         t ∈ [1, {duration}] s.\n\n\
+         | case | rate (Hz) | Kd (1/s) | observer | RMS(δ̂−δ) (m/s²) | vs HDOB | RMS(d̂−d) (m/s²) | max\\|e\\| (mm) | sat (%) | u >50 Hz RMS (V) |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
         jobs.len(),
     );
     let mut hdob: Option<(DemandCase, f64, f64, [f64; 2])> = None;
@@ -267,7 +275,7 @@ fn nominal_table(command: &str, jobs: &[Job], results: &[Outcome], duration: f64
         let Ok(r) = r else {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | failed | | | | |",
+                "| {} | {} | {} | {} | failed | | | | | |",
                 j.case.name(),
                 j.rate,
                 j.kd,
@@ -288,7 +296,7 @@ fn nominal_table(command: &str, jobs: &[Job], results: &[Outcome], duration: f64
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {:.4} / {:.4} | {} | {:.3} / {:.3} | {:.4} / {:.4} | {:.2} / {:.2} |",
+            "| {} | {} | {} | {} | {:.4} / {:.4} | {} | {:.3} / {:.3} | {:.4} / {:.4} | {:.2} / {:.2} | {:.3} / {:.3} |",
             j.case.name(),
             j.rate,
             j.kd,
@@ -302,6 +310,8 @@ fn nominal_table(command: &str, jobs: &[Job], results: &[Outcome], duration: f64
             m[1].max_error_mm,
             m[0].saturated_pct,
             m[1].saturated_pct,
+            m[0].hf_rms_voltage,
+            m[1].hf_rms_voltage,
         );
     }
     md
