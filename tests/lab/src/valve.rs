@@ -28,7 +28,10 @@
 //! voltage the true plant needs to follow the demand exactly (the inverse of
 //! [`eha::plant::inverse`] over the same window on the 0.1 ms grid, [`crate::robustness::FEASIBILITY_STEP`])
 //! stays strictly below u_max on that actuator over the whole window; otherwise the run reports
-//! its rail time (`sat_%`) but no noise rail time (NaN, printed empty or "—").
+//! its rail time (`sat_%`) but no noise rail time (NaN, printed empty or "—"). Strictly this is
+//! the rail time the plant does not force: on a stable loop (the same run with exact sensing is
+//! off the rail, as the bench preset is on the nominal plant) it is what the noise causes; a loop
+//! that is unstable on its own shows up in it too.
 
 use std::f64::consts::{PI, SQRT_2};
 

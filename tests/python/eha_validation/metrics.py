@@ -24,7 +24,8 @@ t_n, has no control output and is excluded). Definitions (:class:`ActuatorMetric
   ``u_req_V`` — max |u_req| the true plant needs to follow the demand over the window (V, from the
   native lab's inverse plant, :func:`with_required`; NaN where not known); ``noise_rail_pct`` —
   the rail time caused by noise: ``sat_pct`` if ``u_req_V`` < u_max, else NaN (the rail time is
-  then not attributable to noise).
+  then not attributable to noise). Strictly the rail time the plant does not force: on a loop that
+  is off the rail with exact sensing it is the noise's; a loop unstable on its own shows up in it too.
 """
 
 from __future__ import annotations

@@ -25,7 +25,9 @@ from pathlib import Path
 #: (name, what, eha-robustness arguments). The bench preset's values these change: velocity
 #: estimator 400 rad/s with at least 5 sampling periods (200 rad/s at 1 kHz), DSC time constant
 #: 1 ms with at least 2 periods (2 ms at 1 kHz), pressure and spool observers 200 / 300 1/s,
-#: Kd = [300 30; −30 300] 1/s, k_14 = 900 1/s (500 at 1 kHz).
+#: Kd = [300 30; −30 300] 1/s, k_1 = 80, 80, 150, 900 1/s (k_14 500 at 1 kHz). Not here: settings
+#: that break the loop (e.g. arm_inertia_fraction = 0 runs into the end stops), whose rail time is
+#: the loop's, not the noise's.
 SETTINGS: list[tuple[str, str, list[str]]] = [
     ("all", "realistic sensing, every channel (the bench rows)", []),
     ("exact", "exact sensing, measured velocity", ["--sensing", "exact"]),
@@ -55,6 +57,9 @@ SETTINGS: list[tuple[str, str, list[str]]] = [
     ("kd_half", "disturbance observer Kd halved ([150 15; −15 150])",
      ["--set", "Kd11=150,Kd12=15,Kd21=-15,Kd22=150"]),
     ("k14_half", "shoulder spool gain k_14 = 450 (10 kHz; 1 kHz capped at 500 anyway)", ["--set", "k14=450"]),
+    ("k11_half", "shoulder position gain k_11 = 40 (bench 80)", ["--set", "k11=40"]),
+    ("k12_half", "shoulder velocity gain k_12 = 40 (bench 80)", ["--set", "k12=40"]),
+    ("oc0", "disturbance observer's arm-model coupling off (observer_coupling = 0)", ["--set", "observer_coupling=0"]),
     ("y1_vbw_half", "noise on y1 only, velocity estimator 200 rad/s",
      ["--noise", "y1", "--set", "velocity_estimator_bandwidth=200"]),
     ("y1_dsc_double", "noise on y1 only, DSC 2 ms", ["--noise", "y1", "--set", "dsc_time_constant=2e-3"]),
