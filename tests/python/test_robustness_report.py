@@ -49,9 +49,9 @@ def test_renders_every_section_and_the_figure_from_the_data(tmp_path):
         "* ✓ Monte Carlo, CDOB, case2, 10 kHz, the 2 plants feasible with margin (required ≤ 9.5 V): 2 stable, "
         "0 with end stop, p95 max|e| 0.0799 ≤ 0.2 mm, worst 0.0799 ≤ 0.5 mm (mc28)",
         "| cdob_backstepping | case2 | 10000 | 0.0077 / 0.0187 | 9.95 / 7.14 | 7.46 / 6.93 | 0.00 / 0.00 "
-        "| 29.00 / 29.02 | 0.740 / 1.609 | ≤ 0.05 mm ✓ | 0.703 / 0.069 | 5.88 / 0.61 | 0.00 / 0.00 |",
+        "| 29.00 / 29.02 | 0.740 / 1.609 | ≤ 0.05 mm ✓ | 0.703 / 0.069 | 5.88 / 0.61 | 0.000 / 0.000 |",
         "| flatness_pidob | case2 | 10000 | infeasible (required > 10 V) | 2 | 100.0 | 0 | 0.0735 | 2.0344 "
-        "| 2.0344 (mc25) | 0.1420 | 0 | 41.57 | 0.396 / 0.039 | 0.396 / 0.039 | 0.00 |",
+        "| 2.0344 (mc25) | 0.1420 | 0 | 41.57 | 0.396 / 0.039 | 0.396 / 0.039 | 0.000 |",
         "| case2 | 4 | 2 | 0.0000 | 1.9884 | 1.9884 (mc25) |",
         "| `rod_pin_radius1` | -5 … +5 mm |",
         "| `payload` | × 0 … 2 on `disc_mass` and on `forearm_with_load_inertia − forearm_inertia` |",

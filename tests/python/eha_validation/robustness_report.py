@@ -254,7 +254,7 @@ class Report:
                 valve = ["", "", ""]
             else:
                 e, u, sat, y, obs = two(r.max_e, 4), two(r.max_u, 2), two(r.sat, 2), two(r.max_y, 2), two(r.rms_obs, 3)
-                valve = [two(r.hf_rms, 3), two(r.hf_pp, 2), two(r.noise_rail, 2)]
+                valve = [two(r.hf_rms, 3), two(r.hf_pp, 2), two(r.noise_rail, 3)]
             t = self.nominal_mm(r.case, r.rate_hz)
             verdict = ""
             if t is not None:
@@ -480,7 +480,7 @@ class Report:
                                 f(quantile(sat, 1.0), 2),
                                 f"{f(quantile(hf[0], 0.95), 3)} / {f(quantile(hf[1], 0.95), 3)}",
                                 f"{f(quantile(hf[0], 1.0), 3)} / {f(quantile(hf[1], 1.0), 3)}",
-                                f(quantile(rail, 1.0), 2),
+                                f(quantile(rail, 1.0), 3),
                             ]
                         )
         head = [
