@@ -637,7 +637,7 @@ fn rows(entries: &[TableEntry]) -> Vec<[String; NCOL]> {
                         format!("{:.4}", m.hf_rms_voltage),
                         format!("{:.4}", m.hf_pp_voltage),
                         opt(m.required_voltage, 4),
-                        opt(m.noise_rail_pct, 2),
+                        opt(m.noise_rail_pct, 3),
                     ]
                 }
                 Err(err) => {
