@@ -8,7 +8,7 @@
 //! `mcK` of the 200 Monte Carlo draws of `eha-robustness`); CDOB with the `bench` preset, case 2,
 //! exact sensing, `NAME=VALUE` overriding controller parameters (the FMU's names),
 //! `--measured` for `velocity_source = measured`. At t = 2.00, 2.05, …, 3.30 s (one period of
-//! the shoulder's 0.8 Hz demand) the one-sample map x[k+1] = F(x[k]) of the whole loop (plant
+//! the shoulder's 0.8 Hz demand) the one-sample map `x[k+1] = F(x[k])` of the whole loop (plant
 //! and controller states, `save_state`) is differentiated by central differences, each state
 //! perturbed by 1e-6 of its size, in coordinates scaled by that size (balanced, so that the
 //! eigenvalues are computed accurately); the eigenvalues λ give s = ln(λ)/h. Printed per
