@@ -497,6 +497,47 @@ pub(crate) fn capture_outputs<M: Model>(inst: &mut Instance<M>) -> Result<(), (&
     Ok(())
 }
 
+/// fmi2ExitInitializationMode and fmi3ExitInitializationMode after their state check: the model
+/// validates its parameters (each warning logged; the answer is then a warning), the outputs
+/// are captured, and the instance enters step mode. An unusable configuration or a non-finite
+/// output is an error. `fname` names the caller in the messages.
+pub(crate) fn exit_initialization<M: Model>(inst: &mut Instance<M>, fname: &str) -> fmi2Status {
+    let warnings = match inst.model.exit_initialization(inst.core.start_time) {
+        Ok(w) => w,
+        Err(e) => return inst.fail(format_args!("{fname}: {e}")),
+    };
+    if let Err((name, x)) = capture_outputs(inst) {
+        return inst.fail(format_args!(
+            "{fname}: output '{name}' is {x} after initialization"
+        ));
+    }
+    for w in &warnings {
+        inst.log(fmi2Warning, Category::Warning, format_args!("{fname}: {w}"));
+    }
+    inst.core.state = State::StepComplete;
+    inst.core.dirty = false;
+    inst.core.initialized = true;
+    inst.core.last_successful_time = inst.core.time;
+    if warnings.is_empty() {
+        fmi2OK
+    } else {
+        fmi2Warning
+    }
+}
+
+/// fmi2Reset and fmi3Reset after their state check: every variable back to its start value,
+/// time and logging filter as after instantiation.
+pub(crate) fn reset_instance<M: Model>(inst: &mut Instance<M>, fname: &str) -> fmi2Status {
+    inst.model = match inst.fresh_model() {
+        Ok(m) => m,
+        Err(e) => return inst.fail(format_args!("{fname}: {e}")),
+    };
+    inst.core = Core::fresh();
+    inst.held.fill(0.0);
+    inst.logger.mask = inst.initial_mask;
+    fmi2OK
+}
+
 /// `fmi2ExitInitializationMode`: the model validates its parameters; warnings are logged and
 /// answered with fmi2Warning, an unusable configuration with fmi2Error.
 ///
@@ -511,31 +552,7 @@ pub unsafe extern "C" fn exit_initialization_mode<M: Model>(c: fmi2Component) ->
             state::INITIALIZATION,
             |inst| {
                 inst.trace(format_args!("fmi2ExitInitializationMode"));
-                let warnings = match inst.model.exit_initialization(inst.core.start_time) {
-                    Ok(w) => w,
-                    Err(e) => return inst.fail(format_args!("fmi2ExitInitializationMode: {e}")),
-                };
-                if let Err((name, x)) = capture_outputs(inst) {
-                    return inst.fail(format_args!(
-                        "fmi2ExitInitializationMode: output '{name}' is {x} after initialization"
-                    ));
-                }
-                for w in &warnings {
-                    inst.log(
-                        fmi2Warning,
-                        Category::Warning,
-                        format_args!("fmi2ExitInitializationMode: {w}"),
-                    );
-                }
-                inst.core.state = State::StepComplete;
-                inst.core.dirty = false;
-                inst.core.initialized = true;
-                inst.core.last_successful_time = inst.core.time;
-                if warnings.is_empty() {
-                    fmi2OK
-                } else {
-                    fmi2Warning
-                }
+                exit_initialization(inst, "fmi2ExitInitializationMode")
             },
         )
     }
@@ -566,14 +583,7 @@ pub unsafe extern "C" fn reset<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
         guard::<M>(c, "fmi2Reset", state::FREE_RESET, |inst| {
             inst.trace(format_args!("fmi2Reset"));
-            inst.model = match inst.fresh_model() {
-                Ok(m) => m,
-                Err(e) => return inst.fail(format_args!("fmi2Reset: {e}")),
-            };
-            inst.core = Core::fresh();
-            inst.held.fill(0.0);
-            inst.logger.mask = inst.initial_mask;
-            fmi2OK
+            reset_instance(inst, "fmi2Reset")
         })
     }
 }

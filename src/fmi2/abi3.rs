@@ -40,11 +40,11 @@
 //! arrays hold at least the stated number of elements; strings are NUL-terminated.
 
 use super::abi::{
-    capture_outputs, create_instance, discard, guard_with, real_answer, refresh_initial,
-    serialized, slice, slice_mut, Creation,
+    capture_outputs, create_instance, discard, exit_initialization, guard_with, real_answer,
+    refresh_initial, reset_instance, serialized, slice, slice_mut, Creation,
 };
 use super::check::{check_integer, check_real, check_settable};
-use super::instance::{magic3_of, Core, Instance, Snapshot};
+use super::instance::{magic3_of, Instance, Snapshot};
 use super::log::{Category, LogMask, Logger};
 use super::model::{BaseType, Causality, Model, VarType, Variable};
 use super::serialize;
@@ -388,32 +388,7 @@ pub unsafe extern "C" fn exit_initialization_mode<M: Model>(c: fmi3Instance) -> 
     unsafe {
         guard::<M>(c, FNAME, state::INITIALIZATION, |inst| {
             inst.trace(format_args!("{FNAME}"));
-            let warnings = match inst.model.exit_initialization(inst.core.start_time) {
-                Ok(w) => w,
-                Err(e) => return fail(inst, format_args!("{FNAME}: {e}")),
-            };
-            if let Err((name, x)) = capture_outputs(inst) {
-                return fail(
-                    inst,
-                    format_args!("{FNAME}: output '{name}' is {x} after initialization"),
-                );
-            }
-            for w in &warnings {
-                inst.log(
-                    super::types::fmi2Warning,
-                    Category::Warning,
-                    format_args!("{FNAME}: {w}"),
-                );
-            }
-            inst.core.state = State::StepComplete;
-            inst.core.dirty = false;
-            inst.core.initialized = true;
-            inst.core.last_successful_time = inst.core.time;
-            if warnings.is_empty() {
-                fmi3OK
-            } else {
-                fmi3Warning
-            }
+            exit_initialization(inst, FNAME) as fmi3Status
         })
     }
 }
@@ -443,14 +418,7 @@ pub unsafe extern "C" fn reset<M: Model>(c: fmi3Instance) -> fmi3Status {
     unsafe {
         guard::<M>(c, "fmi3Reset", state::FREE_RESET, |inst| {
             inst.trace(format_args!("fmi3Reset"));
-            inst.model = match inst.fresh_model() {
-                Ok(m) => m,
-                Err(e) => return fail(inst, format_args!("fmi3Reset: {e}")),
-            };
-            inst.core = Core::fresh();
-            inst.held.fill(0.0);
-            inst.logger.mask = inst.initial_mask;
-            fmi3OK
+            reset_instance(inst, "fmi3Reset") as fmi3Status
         })
     }
 }
