@@ -342,22 +342,33 @@ pub(crate) fn create_instance<M: Model>(
 /// # Safety
 /// See the module docs.
 pub unsafe extern "C" fn free_instance<M: Model>(c: fmi2Component) {
+    // SAFETY: forwarded contract.
+    unsafe { free_tagged::<M>(c, magic_of::<M>(), "fmi2FreeInstance") }
+}
+
+/// fmi2FreeInstance and fmi3FreeInstance: NULL, or an instance not tagged `magic` (another model
+/// or standard, or one freed already), is left alone; else the instance and every FMU state it
+/// handed out are freed.
+///
+/// # Safety
+/// `c` is NULL or an instance created for `M` and not yet freed.
+pub(crate) unsafe fn free_tagged<M: Model>(c: *mut std::ffi::c_void, magic: u64, fname: &str) {
     if c.is_null() {
         return;
     }
     let p = c as *mut Instance<M>;
     // SAFETY: per the contract `c` is a live instance of M.
-    if unsafe { (*p).magic } != magic_of::<M>() {
+    if unsafe { (*p).magic } != magic {
         return;
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: as above; ownership returns to Rust exactly once (the tag is cleared).
         let mut inst = unsafe { Box::from_raw(p) };
-        inst.trace(format_args!("fmi2FreeInstance"));
+        inst.trace(format_args!("{fname}"));
         inst.magic = 0;
         for s in inst.snapshots.drain(..) {
             // SAFETY: every registered pointer came from Box::into_raw and is freed only here
-            // or in fmi2FreeFMUstate, which unregisters it.
+            // or in the FreeFMUstate functions, which unregister it.
             drop(unsafe { Box::from_raw(s) });
         }
     }));
@@ -376,42 +387,65 @@ pub unsafe extern "C" fn set_debug_logging<M: Model>(
     // SAFETY: forwarded contract.
     unsafe {
         guard::<M>(c, "fmi2SetDebugLogging", state::SET_DEBUG_LOGGING, |inst| {
-            let Some(cats) = slice(categories, n_categories) else {
-                return inst.fail(format_args!(
-                    "fmi2SetDebugLogging: categories[] is NULL but nCategories = {n_categories}"
-                ));
-            };
-            let mut listed = LogMask::NONE;
-            for (i, &cat) in cats.iter().enumerate() {
-                if cat.is_null() {
-                    return inst.fail(format_args!("fmi2SetDebugLogging: categories[{i}] is NULL"));
-                }
-                let name = CStr::from_ptr(cat).to_bytes();
-                match Category::mask_of(name) {
-                    Some(m) => listed.0 |= m.0,
-                    None => {
-                        let declared: Vec<&str> = xml::LOG_CATEGORIES.iter().map(|c| c.0).collect();
-                        return inst.fail(format_args!(
-                            "fmi2SetDebugLogging: unknown log category '{}' (declared: {})",
-                            String::from_utf8_lossy(name),
-                            declared.join(", ")
-                        ));
-                    }
-                }
-            }
-            let on = logging_on != fmi2False;
-            inst.logger.mask = match (on, n_categories) {
-                (true, 0) => LogMask::ALL,
-                (true, _) => listed,
-                (false, 0) => LogMask::NONE,
-                (false, _) => LogMask(inst.logger.mask.0 & !listed.0),
-            };
-            inst.trace(format_args!(
-                "fmi2SetDebugLogging(loggingOn={on}, nCategories={n_categories})"
-            ));
-            fmi2OK
+            set_log_categories(
+                inst,
+                "fmi2SetDebugLogging",
+                logging_on != fmi2False,
+                n_categories,
+                categories,
+            )
         })
     }
+}
+
+/// fmi2SetDebugLogging and fmi3SetDebugLogging after their state check: `on` with no category
+/// enables every one, with a list exactly those; off with none disables all, with a list those.
+/// An unknown or NULL category is an error and changes nothing.
+///
+/// # Safety
+/// `categories` is NULL or holds `n_categories` pointers, each NULL or a NUL-terminated string.
+pub(crate) unsafe fn set_log_categories<M: Model>(
+    inst: &mut Instance<M>,
+    fname: &str,
+    on: bool,
+    n_categories: usize,
+    categories: *const *const std::ffi::c_char,
+) -> fmi2Status {
+    // SAFETY: forwarded contract.
+    let Some(cats) = (unsafe { slice(categories, n_categories) }) else {
+        return inst.fail(format_args!(
+            "{fname}: categories[] is NULL but nCategories = {n_categories}"
+        ));
+    };
+    let mut listed = LogMask::NONE;
+    for (i, &cat) in cats.iter().enumerate() {
+        if cat.is_null() {
+            return inst.fail(format_args!("{fname}: categories[{i}] is NULL"));
+        }
+        // SAFETY: non-NULL, NUL-terminated per the contract.
+        let name = unsafe { CStr::from_ptr(cat) }.to_bytes();
+        match Category::mask_of(name) {
+            Some(m) => listed.0 |= m.0,
+            None => {
+                let declared: Vec<&str> = xml::LOG_CATEGORIES.iter().map(|c| c.0).collect();
+                return inst.fail(format_args!(
+                    "{fname}: unknown log category '{}' (declared: {})",
+                    String::from_utf8_lossy(name),
+                    declared.join(", ")
+                ));
+            }
+        }
+    }
+    inst.logger.mask = match (on, n_categories) {
+        (true, 0) => LogMask::ALL,
+        (true, _) => listed,
+        (false, 0) => LogMask::NONE,
+        (false, _) => LogMask(inst.logger.mask.0 & !listed.0),
+    };
+    inst.trace(format_args!(
+        "{fname}(loggingOn={on}, nCategories={n_categories})"
+    ));
+    fmi2OK
 }
 
 /// `fmi2SetupExperiment`.

@@ -40,17 +40,17 @@
 //! arrays hold at least the stated number of elements; strings are NUL-terminated.
 
 use super::abi::{
-    capture_outputs, create_instance, discard, exit_initialization, guard_with, real_answer,
-    refresh_initial, reset_instance, serialized, slice, slice_mut, Creation,
+    capture_outputs, create_instance, discard, exit_initialization, free_tagged, guard_with,
+    real_answer, refresh_initial, reset_instance, serialized, set_log_categories, slice, slice_mut,
+    Creation,
 };
 use super::check::{check_integer, check_real, check_settable};
 use super::instance::{magic3_of, Instance, Snapshot};
-use super::log::{Category, LogMask, Logger};
+use super::log::{Category, Logger};
 use super::model::{BaseType, Causality, Model, VarType, Variable};
 use super::serialize;
 use super::state::{self, State};
 use super::types3::*;
-use super::xml;
 pub use super::xml3::TIME_VR;
 use super::xml3::{is_initial_unknown, output_dependencies};
 use std::ffi::{c_char, CStr};
@@ -247,25 +247,8 @@ pub unsafe extern "C" fn instantiate_scheduled_execution<M: Model>(
 /// # Safety
 /// See the module docs.
 pub unsafe extern "C" fn free_instance<M: Model>(c: fmi3Instance) {
-    if c.is_null() {
-        return;
-    }
-    let p = c as *mut Instance<M>;
-    // SAFETY: per the contract `c` is a live instance of M.
-    if unsafe { (*p).magic } != magic3_of::<M>() {
-        return;
-    }
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: as above; ownership returns to Rust exactly once (the tag is cleared).
-        let mut inst = unsafe { Box::from_raw(p) };
-        inst.trace(format_args!("fmi3FreeInstance"));
-        inst.magic = 0;
-        for s in inst.snapshots.drain(..) {
-            // SAFETY: every registered pointer came from Box::into_raw and is freed only here
-            // or in fmi3FreeFMUState, which unregisters it.
-            drop(unsafe { Box::from_raw(s) });
-        }
-    }));
+    // SAFETY: forwarded contract.
+    unsafe { free_tagged::<M>(c, magic3_of::<M>(), "fmi3FreeInstance") }
 }
 
 /// `fmi3SetDebugLogging`: unknown categories are an error and change nothing.
@@ -282,43 +265,7 @@ pub unsafe extern "C" fn set_debug_logging<M: Model>(
     // SAFETY: forwarded contract.
     unsafe {
         guard::<M>(c, FNAME, state::SET_DEBUG_LOGGING, |inst| {
-            let Some(cats) = slice(categories, n_categories) else {
-                return fail(
-                    inst,
-                    format_args!("{FNAME}: categories[] is NULL but nCategories = {n_categories}"),
-                );
-            };
-            let mut listed = LogMask::NONE;
-            for (i, &cat) in cats.iter().enumerate() {
-                if cat.is_null() {
-                    return fail(inst, format_args!("{FNAME}: categories[{i}] is NULL"));
-                }
-                let name = CStr::from_ptr(cat).to_bytes();
-                match Category::mask_of(name) {
-                    Some(m) => listed.0 |= m.0,
-                    None => {
-                        let declared: Vec<&str> = xml::LOG_CATEGORIES.iter().map(|c| c.0).collect();
-                        return fail(
-                            inst,
-                            format_args!(
-                                "{FNAME}: unknown log category '{}' (declared: {})",
-                                String::from_utf8_lossy(name),
-                                declared.join(", ")
-                            ),
-                        );
-                    }
-                }
-            }
-            inst.logger.mask = match (logging_on, n_categories) {
-                (true, 0) => LogMask::ALL,
-                (true, _) => listed,
-                (false, 0) => LogMask::NONE,
-                (false, _) => LogMask(inst.logger.mask.0 & !listed.0),
-            };
-            inst.trace(format_args!(
-                "{FNAME}(loggingOn={logging_on}, nCategories={n_categories})"
-            ));
-            fmi3OK
+            set_log_categories(inst, FNAME, logging_on, n_categories, categories) as fmi3Status
         })
     }
 }
